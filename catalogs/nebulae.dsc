@@ -1,0 +1,103 @@
+# Nebulon's demo universe: the eight nebulae of the thesis's chapter 6
+# ("Visualisierung von planetarischen Nebeln in Celestia", Univ. Stuttgart 2012).
+# Positions are J2000; distances and radii in light-years. The Mesh volumes are not
+# shipped: Nebulon generates each from the preset named by its file stem into the user's
+# cache folder on first use (`nebulon vol gen --preset NAME` makes one by hand).
+
+# Calabash Nebula: a protoplanetary nebula, a long, lopsided bipolar outflow of gas knots.
+Nebula "Calabash Nebula:OH 231.8+04.2:Rotten Egg Nebula"
+{
+	Type      "Protoplanetary"
+	Mesh      "calabash.vol"
+	RA        7.7047
+	Dec       -14.7139
+	Distance  5000
+	Radius    0.7
+	InfoURL   "https://en.wikipedia.org/wiki/Calabash_Nebula"
+}
+
+# Red Rectangle: a protoplanetary nebula, an X-shaped bicone with ladder-like rungs.
+Nebula "Red Rectangle:HD 44179"
+{
+	Type      "Protoplanetary"
+	Mesh      "red-rectangle.vol"
+	RA        6.3328
+	Dec       -10.6375
+	Distance  2300
+	Radius    0.35
+	InfoURL   "https://en.wikipedia.org/wiki/Red_Rectangle_Nebula"
+}
+
+# M2-9: a planetary nebula with twin narrow wings from a bright core (thesis Listing 5.1).
+Nebula "M2-9:Minkowski 2-9"
+{
+	Type      "Planetary"
+	Mesh      "m2-9.vol"
+	RA        17.0938
+	Dec       -10.1423
+	Distance  2100
+	Radius    0.7
+	Axis      [-0.1045 0.7799 0.6171]
+	Angle     173.587
+	InfoURL   "https://en.wikipedia.org/wiki/Minkowski_2-9"
+}
+
+# Mz 3, the Ant Nebula: a planetary nebula with two pairs of bulbous lobes and thin rays.
+Nebula "Mz 3:Menzel 3:Ant Nebula"
+{
+	Type      "Planetary"
+	Mesh      "mz3.vol"
+	RA        16.2871
+	Dec       -51.9861
+	Distance  8000
+	Radius    1.0
+	InfoURL   "https://en.wikipedia.org/wiki/Ant_Nebula"
+}
+
+# NGC 6302, the Bug Nebula: a broad butterfly planetary nebula with a dark dusty waist.
+Nebula "NGC 6302:Bug Nebula"
+{
+	Type      "Planetary"
+	Mesh      "ngc6302.vol"
+	RA        17.2289
+	Dec       -37.1044
+	Distance  3100
+	Radius    1.6
+	InfoURL   "https://en.wikipedia.org/wiki/NGC_6302"
+}
+
+# Cat's Eye Nebula: nested concentric shells around crossed inner ellipsoids.
+Nebula "Cat's Eye Nebula:NGC 6543"
+{
+	Type      "Planetary"
+	Mesh      "cats-eye.vol"
+	RA        17.9759
+	Dec       66.6331
+	Distance  3300
+	Radius    0.2
+	InfoURL   "https://en.wikipedia.org/wiki/Cat%27s_Eye_Nebula"
+}
+
+# NGC 6826, the Blinking Planetary: a bright inner shell with two red knots, a faint halo.
+Nebula "NGC 6826:Blinking Planetary"
+{
+	Type      "Planetary"
+	Mesh      "ngc6826.vol"
+	RA        19.7467
+	Dec       50.5250
+	Distance  2000
+	Radius    0.2
+	InfoURL   "https://en.wikipedia.org/wiki/NGC_6826"
+}
+
+# NGC 7009, the Saturn Nebula: an ellipsoidal shell with ansae on thin jets.
+Nebula "NGC 7009:Saturn Nebula"
+{
+	Type      "Planetary"
+	Mesh      "ngc7009.vol"
+	RA        21.0697
+	Dec       -11.3633
+	Distance  3000
+	Radius    0.4
+	InfoURL   "https://en.wikipedia.org/wiki/Saturn_Nebula"
+}

@@ -1,0 +1,305 @@
+// Emission-only raymarcher for one nebula volume (SPEC §3, §4; thesis 4.2, 5.2.1, 5.2.2).
+//
+// The box of the volume is rasterized (front faces from outside, back faces from inside);
+// the faces only decide which pixels are covered. Every fragment then builds its own ray
+// from the camera through the pixel centre and intersects it with the box analytically,
+// so the front and the back pass compute the same integral by construction.
+//
+// All positions are in *box space*: the volume box centred at the origin, axis-aligned,
+// scaled so that a distance of 1 is the path-length unit of SPEC §3 (the longest box edge
+// has length 1). The CPU turns f64 universe positions into this camera-relative f32 frame.
+//
+// Keep in sync with `NebulaUniforms` in src/render/raymarch.rs and with the CPU port in
+// src/render/raymarch_cpu.rs, which follows this file function by function.
+
+struct Nebula {
+    clip_from_box: mat4x4<f32>,
+    // Rotation only: view-space directions to box-space directions.
+    box_from_view: mat4x4<f32>,
+    // xyz: the camera in box space.
+    camera_box: vec4<f32>,
+    // xyz: half extent of the box (path units); w: voxels per path unit (= max dimension).
+    half_extent: vec4<f32>,
+    // width, height (pixels), tan(fov_y / 2), width / height.
+    viewport: vec4<f32>,
+    // x: step Δ (path units), y: intensity.
+    params: vec4<f32>,
+    // xyz: volume dimensions W, H, D; w: per-ray cap on loop iterations (steps or cells).
+    dims: vec4<u32>,
+    // x: method, y: flags, z: occupancy bricks per axis edge (voxels), w: unused.
+    config: vec4<u32>,
+}
+
+@group(0) @binding(0) var<uniform> nebula: Nebula;
+@group(0) @binding(1) var volume: texture_3d<f32>;
+// Max of every channel over an 8³ brick plus a one-voxel apron; 0 means the trilinear
+// field is exactly zero everywhere a sample in that brick can reach.
+@group(0) @binding(2) var occupancy: texture_3d<u32>;
+
+const METHOD_RIEMANN: u32 = 0u;
+const METHOD_RIEMANN_LAST: u32 = 1u;
+const METHOD_MIDPOINT: u32 = 2u;
+const METHOD_EXACT: u32 = 3u;
+
+const FLAG_SKIP_EMPTY: u32 = 1u;
+const FLAG_EARLY_EXIT: u32 = 2u;
+
+const BIG: f32 = 3.0e38;
+// The rasterized box is this much larger than the volume's box, so that a pixel whose
+// centre ray touches the closed box is always covered whatever the rasterizer's
+// tie-breaking rule; the fragment's own ray-box intersection decides what it integrates.
+const RASTER_INFLATE: f32 = 1.01;
+// A direction component below this is treated as parallel to the slab: over the longest
+// possible path (√3) the ray then moves less than 2e-12 along that axis.
+const PARALLEL_EPS: f32 = 1.0e-12;
+
+struct VertexOutput {
+    @builtin(position) position: vec4<f32>,
+}
+
+// The 12 triangles of the box, counter-clockwise seen from outside. A corner index holds
+// the box's x, y, z sign in bits 0, 1, 2.
+const CUBE: array<u32, 36> = array<u32, 36>(
+    1u, 3u, 7u, 1u, 7u, 5u, // +x
+    0u, 4u, 6u, 0u, 6u, 2u, // -x
+    2u, 6u, 7u, 2u, 7u, 3u, // +y
+    0u, 1u, 5u, 0u, 5u, 4u, // -y
+    4u, 5u, 7u, 4u, 7u, 6u, // +z
+    0u, 2u, 3u, 0u, 3u, 1u, // -z
+);
+
+@vertex
+fn vs_main(@builtin(vertex_index) index: u32) -> VertexOutput {
+    let corner = CUBE[index];
+    let sign = vec3<f32>(
+        select(-1.0, 1.0, (corner & 1u) != 0u),
+        select(-1.0, 1.0, (corner & 2u) != 0u),
+        select(-1.0, 1.0, (corner & 4u) != 0u),
+    );
+    var out: VertexOutput;
+    out.position = nebula.clip_from_box * vec4<f32>(sign * nebula.half_extent.xyz * RASTER_INFLATE, 1.0);
+    return out;
+}
+
+// The ray through a pixel centre (SPEC §6), in view space (looking down -z).
+fn view_dir(pixel: vec2<f32>) -> vec3<f32> {
+    let x = (2.0 * pixel.x / nebula.viewport.x - 1.0) * nebula.viewport.z * nebula.viewport.w;
+    let y = (1.0 - 2.0 * pixel.y / nebula.viewport.y) * nebula.viewport.z;
+    return normalize(vec3<f32>(x, y, -1.0));
+}
+
+// One slab of the box: the ray's (t_near, t_far) inside it, or an empty interval.
+fn slab(o: f32, d: f32, h: f32) -> vec2<f32> {
+    if abs(d) < PARALLEL_EPS {
+        // Parallel: inside the closed slab for every t, or never.
+        if o < -h || o > h {
+            return vec2<f32>(BIG, -BIG);
+        }
+        return vec2<f32>(-BIG, BIG);
+    }
+    let t1 = (-h - o) / d;
+    let t2 = (h - o) / d;
+    return vec2<f32>(min(t1, t2), max(t1, t2));
+}
+
+// The part of the ray in front of the camera and inside the box: (s0, s1), empty if s1 <= s0.
+fn intersect_box(o: vec3<f32>, d: vec3<f32>, h: vec3<f32>) -> vec2<f32> {
+    let x = slab(o.x, d.x, h.x);
+    let y = slab(o.y, d.y, h.y);
+    let z = slab(o.z, d.z, h.z);
+    let t_near = max(max(x.x, y.x), max(z.x, 0.0));
+    let t_far = min(min(x.y, y.y), z.y);
+    return vec2<f32>(t_near, t_far);
+}
+
+fn voxel(i: vec3<i32>) -> vec3<f32> {
+    return textureLoad(volume, i, 0).rgb;
+}
+
+// The trilinear field with clamp-to-edge at lattice position g (voxel centres at integers),
+// interpolated in f32: hardware filtering weights can have as few as 8 fractional bits.
+fn field(g: vec3<f32>) -> vec3<f32> {
+    let hi = vec3<f32>(nebula.dims.xyz - vec3<u32>(1u));
+    let gc = clamp(g, vec3<f32>(0.0), hi);
+    let base = floor(gc);
+    let f = gc - base;
+    let i0 = vec3<i32>(base);
+    let i1 = min(i0 + vec3<i32>(1), vec3<i32>(nebula.dims.xyz) - vec3<i32>(1));
+    let c00 = mix(voxel(vec3<i32>(i0.x, i0.y, i0.z)), voxel(vec3<i32>(i1.x, i0.y, i0.z)), f.x);
+    let c10 = mix(voxel(vec3<i32>(i0.x, i1.y, i0.z)), voxel(vec3<i32>(i1.x, i1.y, i0.z)), f.x);
+    let c01 = mix(voxel(vec3<i32>(i0.x, i0.y, i1.z)), voxel(vec3<i32>(i1.x, i0.y, i1.z)), f.x);
+    let c11 = mix(voxel(vec3<i32>(i0.x, i1.y, i1.z)), voxel(vec3<i32>(i1.x, i1.y, i1.z)), f.x);
+    return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
+}
+
+// How far along the ray from lattice position g the ray stays inside g's occupancy brick,
+// or a negative value when the brick holds emission. The outermost bricks extend to
+// infinity because the clamped field is constant beyond the outer voxel centres.
+fn empty_brick_exit(g: vec3<f32>, dg: vec3<f32>) -> f32 {
+    let brick_size = f32(nebula.config.z);
+    let hi = vec3<f32>(nebula.dims.xyz - vec3<u32>(1u));
+    let gc = clamp(g, vec3<f32>(0.0), hi);
+    let brick = floor(gc / brick_size);
+    if textureLoad(occupancy, vec3<i32>(brick), 0).r != 0u {
+        return -1.0;
+    }
+    let last = floor(hi / brick_size);
+    let lo = select(brick * brick_size, vec3<f32>(-BIG), brick <= vec3<f32>(0.0));
+    let up = select((brick + 1.0) * brick_size, vec3<f32>(BIG), brick >= last);
+    var exit = BIG;
+    if dg.x > PARALLEL_EPS { exit = min(exit, (up.x - g.x) / dg.x); }
+    if dg.x < -PARALLEL_EPS { exit = min(exit, (lo.x - g.x) / dg.x); }
+    if dg.y > PARALLEL_EPS { exit = min(exit, (up.y - g.y) / dg.y); }
+    if dg.y < -PARALLEL_EPS { exit = min(exit, (lo.y - g.y) / dg.y); }
+    if dg.z > PARALLEL_EPS { exit = min(exit, (up.z - g.z) / dg.z); }
+    if dg.z < -PARALLEL_EPS { exit = min(exit, (lo.z - g.z) / dg.z); }
+    return max(exit, 0.0);
+}
+
+fn saturated(sum: vec3<f32>) -> bool {
+    return all(sum * nebula.params.y >= vec3<f32>(1.0));
+}
+
+// Fixed-step quadrature over [s0, s1] on the lattice s0 + kΔ (SPEC §3, thesis Listing 5.3).
+// riemann: sample at the left end of each step, weight Δ (the last, partial step is
+// over-weighted). riemann-last: the same samples, the last weighted by its true length.
+// midpoint: sample at the middle of each step (the last at the middle of its partial step).
+fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, method: u32) -> vec3<f32> {
+    let step = nebula.params.x;
+    let length = s1 - s0;
+    let cap = nebula.dims.w;
+    let flags = nebula.config.y;
+    var sum = vec3<f32>(0.0);
+    var k = 0u;
+    var samples = 0u;
+    loop {
+        let a = f32(k) * step;
+        if a >= length || samples >= cap {
+            break;
+        }
+        let b = min(a + step, length);
+        var s = a;
+        var weight = step;
+        if method == METHOD_RIEMANN_LAST {
+            weight = b - a;
+        } else if method == METHOD_MIDPOINT {
+            s = 0.5 * (a + b);
+            weight = b - a;
+        }
+        let g = g0 + (s0 + s) * dg;
+        if (flags & FLAG_SKIP_EMPTY) != 0u {
+            let exit = empty_brick_exit(g, dg);
+            if exit >= 0.0 {
+                // Every lattice sample before the brick exit reads zero: jump to the last
+                // one at or before it, so the lattice itself is unchanged.
+                let k_exit = u32(min(floor((s + exit - select(0.0, 0.5 * step, method == METHOD_MIDPOINT)) / step), 4.0e9));
+                k = max(k + 1u, k_exit);
+                samples += 1u;
+                continue;
+            }
+        }
+        sum += field(g) * weight;
+        samples += 1u;
+        k += 1u;
+        if (flags & FLAG_EARLY_EXIT) != 0u && saturated(sum) {
+            break;
+        }
+    }
+    return sum;
+}
+
+// The exact integral of the trilinear field (SPEC §3): walk the lattice cells the ray
+// crosses (Amanatides–Woo); inside a cell the field along the ray is a cubic in s, which
+// Simpson's rule integrates exactly. The field is continuous, so cell ends can be
+// evaluated from either side.
+fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
+    let cap = nebula.dims.w;
+    let flags = nebula.config.y;
+    let g_start = g0 + s0 * dg;
+    var cell = floor(g_start);
+    let step = sign(dg);
+    let parallel = abs(dg) < vec3<f32>(PARALLEL_EPS);
+    let safe_dg = select(dg, vec3<f32>(1.0), parallel);
+    // s at which the ray reaches the next integer plane on each axis.
+    var t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
+    var s = s0;
+    var f_s = vec3<f32>(0.0);
+    var have_f_s = false;
+    var sum = vec3<f32>(0.0);
+    var cells = 0u;
+    loop {
+        if s >= s1 || cells >= cap {
+            break;
+        }
+        // The cap counts cells walked, so it cuts GPU and CPU rays at the same plane.
+        cells += 1u;
+        var axis = 0u;
+        var s_next = t_max.x;
+        if t_max.y < s_next { axis = 1u; s_next = t_max.y; }
+        if t_max.z < s_next { axis = 2u; s_next = t_max.z; }
+        let s_end = min(s_next, s1);
+        if s_end > s {
+            var skip = false;
+            if (flags & FLAG_SKIP_EMPTY) != 0u {
+                skip = empty_brick_exit(g0 + (0.5 * (s + s_end)) * dg, dg) >= 0.0;
+            }
+            if skip {
+                have_f_s = false;
+            } else {
+                if !have_f_s {
+                    f_s = field(g0 + s * dg);
+                }
+                let f_mid = field(g0 + (0.5 * (s + s_end)) * dg);
+                let f_end = field(g0 + s_end * dg);
+                sum += (s_end - s) / 6.0 * (f_s + 4.0 * f_mid + f_end);
+                f_s = f_end;
+                have_f_s = true;
+                if (flags & FLAG_EARLY_EXIT) != 0u && saturated(sum) {
+                    break;
+                }
+            }
+            s = s_end;
+        }
+        // Step into the next cell on the axis whose plane came first; recomputing t_max
+        // from the integer cell index keeps the walk free of accumulated drift.
+        if axis == 0u {
+            cell.x += step.x;
+            t_max.x = (cell.x + max(step.x, 0.0) - g0.x) / safe_dg.x;
+        } else if axis == 1u {
+            cell.y += step.y;
+            t_max.y = (cell.y + max(step.y, 0.0) - g0.y) / safe_dg.y;
+        } else {
+            cell.z += step.z;
+            t_max.z = (cell.z + max(step.z, 0.0) - g0.z) / safe_dg.z;
+        }
+    }
+    return sum;
+}
+
+// C = intensity · ∫ c(u(s)) ds for the ray from `origin` along unit `dir` (box space).
+fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
+    let span = intersect_box(origin, dir, nebula.half_extent.xyz);
+    if span.y <= span.x {
+        return vec3<f32>(0.0);
+    }
+    // Lattice coordinates: g = u·N − ½ with u = b / (2h) + ½, i.e. g = b·max(N) + (N − 1)/2.
+    let vpu = nebula.half_extent.w;
+    let g0 = origin * vpu + 0.5 * (vec3<f32>(nebula.dims.xyz) - vec3<f32>(1.0));
+    let dg = dir * vpu;
+    let method = nebula.config.x;
+    var sum: vec3<f32>;
+    if method == METHOD_EXACT {
+        sum = integrate_exact(g0, dg, span.x, span.y);
+    } else {
+        sum = integrate_steps(g0, dg, span.x, span.y, method);
+    }
+    return sum * nebula.params.y;
+}
+
+@fragment
+fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let dir = normalize((nebula.box_from_view * vec4<f32>(view_dir(frag.xy), 0.0)).xyz);
+    let c = integrate(nebula.camera_box.xyz, dir);
+    // Emission only: nebulae add up (blend One + One) and the target clamps to [0, 1].
+    return vec4<f32>(min(c, vec3<f32>(1.0)), 1.0);
+}

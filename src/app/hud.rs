@@ -1,0 +1,214 @@
+//! The HUD (egui): the selection, camera speed, frame time, residency and loads in flight,
+//! the raymarch settings, labels of nearby objects, the name search and the help overlay.
+//! It only displays a [`HudModel`] the window fills each frame; nothing here changes state
+//! except the search box's text.
+
+use egui::{Align2, Color32, FontId, RichText};
+
+use super::input::{BINDINGS, MOUSE_HELP};
+
+/// Everything the HUD shows this frame.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct HudModel {
+    pub selection: Option<SelectionInfo>,
+    pub speed_ly_s: f64,
+    pub frame_ms: f64,
+    pub resident_volumes: usize,
+    pub resident_mib: f64,
+    pub budget_mib: f64,
+    /// (name, fraction done) of every load in flight.
+    pub loads: Vec<(String, f32)>,
+    pub step: f32,
+    pub step_is_default: bool,
+    pub intensity: f32,
+    pub method: String,
+    /// Screen position (points) and text of each label.
+    pub labels: Vec<([f32; 2], String)>,
+    pub message: Option<String>,
+    pub adapter: String,
+}
+
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SelectionInfo {
+    pub name: String,
+    pub kind: String,
+    pub distance_ly: f64,
+    pub radius_ly: f64,
+    /// `Some(true)`: its volume is on the GPU; `None`: it has no volume.
+    pub resident: Option<bool>,
+}
+
+impl HudModel {
+    /// The HUD's text lines, as drawn (tests read them through the window's state dump).
+    pub fn lines(&self) -> Vec<String> {
+        let mut l = Vec::new();
+        if let Some(s) = &self.selection {
+            l.push(format!("{} ({})", s.name, s.kind));
+            l.push(format!(
+                "distance {} · radius {}",
+                format_ly(s.distance_ly),
+                format_ly(s.radius_ly)
+            ));
+            match s.resident {
+                Some(true) => l.push("volume resident".into()),
+                Some(false) => l.push("volume not loaded".into()),
+                None => {}
+            }
+        } else {
+            l.push("no selection (Enter to search)".into());
+        }
+        l.push(format!("speed {}/s", format_ly(self.speed_ly_s.abs())));
+        l.push(format!("frame {:.1} ms", self.frame_ms));
+        l.push(format!(
+            "volumes {} · {:.1} / {:.0} MiB",
+            self.resident_volumes, self.resident_mib, self.budget_mib
+        ));
+        l.push(format!(
+            "step {:.3e}{} · intensity {:.3} · {}",
+            self.step,
+            if self.step_is_default {
+                " (1/voxel)"
+            } else {
+                ""
+            },
+            self.intensity,
+            self.method
+        ));
+        l
+    }
+}
+
+/// A distance in the unit a reader wants: km below 0.001 ly, ly up to a million, Mly beyond.
+pub fn format_ly(ly: f64) -> String {
+    if ly < 1e-3 {
+        format!("{:.3} km", ly * 9.460_730_472_580_8e12)
+    } else if ly < 1e6 {
+        format!("{ly:.3} ly")
+    } else {
+        format!("{:.3} Mly", ly / 1e6)
+    }
+}
+
+/// The name search (Enter): text, completions, and which completion Tab has reached.
+#[derive(Clone, Debug, Default)]
+pub struct Search {
+    pub open: bool,
+    pub text: String,
+    pub completions: Vec<String>,
+    pub cursor: usize,
+}
+
+/// Draws the HUD; `show` hides everything but the search and help.
+pub fn draw(ctx: &egui::Context, model: &HudModel, show: bool, help: bool, search: &mut Search) {
+    if show {
+        egui::Area::new(egui::Id::unique("hud"))
+            .anchor(Align2::LEFT_TOP, [10.0, 10.0])
+            .interactable(false)
+            .show(ctx, |ui| {
+                for (i, line) in model.lines().iter().enumerate() {
+                    let text = RichText::new(line).font(FontId::proportional(14.0));
+                    ui.label(if i == 0 {
+                        text.strong().color(Color32::WHITE)
+                    } else {
+                        text.color(Color32::LIGHT_GRAY)
+                    });
+                }
+                for (name, progress) in &model.loads {
+                    ui.add(
+                        egui::ProgressBar::new(*progress)
+                            .desired_width(220.0)
+                            .text(format!("loading {name} {:.0} %", progress * 100.0)),
+                    );
+                }
+                if let Some(m) = &model.message {
+                    ui.label(RichText::new(m).color(Color32::YELLOW));
+                }
+            });
+        let painter = ctx.layer_painter(egui::LayerId::background());
+        for (pos, text) in &model.labels {
+            painter.text(
+                egui::pos2(pos[0] + 6.0, pos[1] - 6.0),
+                Align2::LEFT_BOTTOM,
+                text,
+                FontId::proportional(12.0),
+                Color32::from_rgb(150, 190, 230),
+            );
+        }
+        egui::Area::new(egui::Id::unique("hud-adapter"))
+            .anchor(Align2::RIGHT_BOTTOM, [-10.0, -10.0])
+            .interactable(false)
+            .show(ctx, |ui| {
+                ui.label(
+                    RichText::new(&model.adapter)
+                        .small()
+                        .color(Color32::DARK_GRAY),
+                );
+            });
+    }
+    if search.open {
+        egui::Window::new("Find")
+            .anchor(Align2::CENTER_TOP, [0.0, 40.0])
+            .collapsible(false)
+            .resizable(false)
+            .show(ctx, |ui| {
+                let r =
+                    ui.add(egui::TextEdit::singleline(&mut search.text).hint_text("name or alias"));
+                r.request_focus();
+                for (i, c) in search.completions.iter().take(8).enumerate() {
+                    let t = RichText::new(c);
+                    ui.label(if i == search.cursor {
+                        t.strong().color(Color32::WHITE)
+                    } else {
+                        t
+                    });
+                }
+            });
+    }
+    if help {
+        egui::Window::new("Keys")
+            .anchor(Align2::CENTER_CENTER, [0.0, 0.0])
+            .collapsible(false)
+            .resizable(false)
+            .show(ctx, |ui| {
+                egui::Grid::new("keys").striped(true).show(ui, |ui| {
+                    for (keys, what, _) in BINDINGS {
+                        ui.label(RichText::new(*keys).strong());
+                        ui.label(*what);
+                        ui.end_row();
+                    }
+                    for (input, what) in MOUSE_HELP {
+                        ui.label(RichText::new(*input).strong());
+                        ui.label(*what);
+                        ui.end_row();
+                    }
+                });
+            });
+    }
+}
+
+/// egui's fonts from the bundled font files (egui's own `default_fonts` feature is not
+/// available from this registry; these are the same files).
+pub fn fonts() -> egui::FontDefinitions {
+    let mut fonts = egui::FontDefinitions::empty();
+    fonts.font_data.insert(
+        "ubuntu".into(),
+        std::sync::Arc::new(egui::FontData::from_static(
+            epaint_default_fonts::UBUNTU_LIGHT,
+        )),
+    );
+    fonts.font_data.insert(
+        "hack".into(),
+        std::sync::Arc::new(egui::FontData::from_static(
+            epaint_default_fonts::HACK_REGULAR,
+        )),
+    );
+    fonts.families.insert(
+        egui::FontFamily::Proportional,
+        vec!["ubuntu".into(), "hack".into()],
+    );
+    fonts.families.insert(
+        egui::FontFamily::Monospace,
+        vec!["hack".into(), "ubuntu".into()],
+    );
+    fonts
+}

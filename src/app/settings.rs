@@ -1,0 +1,204 @@
+//! What the window remembers between runs (TOML in the user's config folder): intensity per
+//! nebula (the thesis's "Speicherfunktion", 5.2), step, method, window size and the last
+//! camera pose. A missing file gives defaults; a corrupt or unreadable one gives a warning
+//! with its path and the parser's location, then defaults, never a crash.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::render::Method;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Settings {
+    /// Intensity per nebula, by display name.
+    pub intensity: BTreeMap<String, f32>,
+    /// The intensity of nebulae without their own entry.
+    pub default_intensity: f32,
+    /// `None`: one sample per voxel (the default step of each volume).
+    pub step: Option<f32>,
+    pub method: Method,
+    pub window_size: [u32; 2],
+    pub last_position_ly: Option<[f64; 3]>,
+    /// world_from_view as (x, y, z, w).
+    pub last_orientation: Option<[f64; 4]>,
+    pub last_selection: Option<String>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            intensity: BTreeMap::new(),
+            default_intensity: 1.0,
+            step: None,
+            method: Method::default(),
+            window_size: [1280, 720],
+            last_position_ly: None,
+            last_orientation: None,
+            last_selection: None,
+        }
+    }
+}
+
+impl Settings {
+    /// `settings.toml` in the user's config folder (`NEBULON_CONFIG_DIR` overrides it).
+    pub fn default_path() -> PathBuf {
+        if let Ok(dir) = std::env::var("NEBULON_CONFIG_DIR") {
+            return PathBuf::from(dir).join("settings.toml");
+        }
+        directories::ProjectDirs::from("org", "Nebulon", "nebulon")
+            .map(|d| d.config_dir().join("settings.toml"))
+            .unwrap_or_else(|| PathBuf::from("nebulon-settings.toml"))
+    }
+
+    /// Loads `path`; any problem is a warning and the defaults.
+    pub fn load(path: &Path) -> Self {
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Self::default(),
+            Err(e) => {
+                log::warn!(
+                    "cannot read settings ({e}), using defaults: {}",
+                    path.display()
+                );
+                return Self::default();
+            }
+        };
+        match toml::from_str::<Settings>(&text) {
+            Ok(s) => s.sanitized(),
+            Err(e) => {
+                let at = e
+                    .span()
+                    .map(|span| {
+                        let line = text[..span.start].matches('\n').count() + 1;
+                        let col =
+                            span.start - text[..span.start].rfind('\n').map_or(0, |i| i + 1) + 1;
+                        format!("{}:{line}:{col}", path.display())
+                    })
+                    .unwrap_or_else(|| path.display().to_string());
+                log::warn!(
+                    "corrupt settings file, using defaults: {at}: {}",
+                    e.message()
+                );
+                Self::default()
+            }
+        }
+    }
+
+    /// Values a user could have typed out of range are clamped, non-finite ones dropped.
+    fn sanitized(mut self) -> Self {
+        use crate::render::raymarch::{INTENSITY_MAX, INTENSITY_MIN, STEP_MAX, STEP_MIN};
+        let ok = |x: f32| x.is_finite() && x > 0.0;
+        self.intensity.retain(|_, v| ok(*v));
+        for v in self.intensity.values_mut() {
+            *v = v.clamp(INTENSITY_MIN, INTENSITY_MAX);
+        }
+        if !ok(self.default_intensity) {
+            self.default_intensity = 1.0;
+        }
+        self.default_intensity = self.default_intensity.clamp(INTENSITY_MIN, INTENSITY_MAX);
+        self.step = self
+            .step
+            .filter(|s| ok(*s))
+            .map(|s| s.clamp(STEP_MIN, STEP_MAX));
+        self.window_size = self.window_size.map(|d| d.clamp(160, 16384));
+        if self
+            .last_position_ly
+            .is_some_and(|p| !p.iter().all(|c| c.is_finite()))
+        {
+            self.last_position_ly = None;
+        }
+        if self.last_orientation.is_some_and(|q| {
+            !DQuat::from_array(q).is_finite() || DQuat::from_array(q).length() < 1e-6
+        }) {
+            self.last_orientation = None;
+        }
+        self
+    }
+
+    /// Writes atomically (temp file + rename), creating the folder.
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        let text = toml::to_string_pretty(self).map_err(std::io::Error::other)?;
+        let tmp = path.with_extension("toml.tmp");
+        std::fs::write(&tmp, text)?;
+        std::fs::rename(&tmp, path)
+    }
+
+    pub fn intensity_for(&self, name: &str) -> f32 {
+        self.intensity
+            .get(name)
+            .copied()
+            .unwrap_or(self.default_intensity)
+    }
+
+    pub fn last_pose(&self) -> Option<(DVec3, DQuat)> {
+        Some((
+            DVec3::from_array(self.last_position_ly?),
+            DQuat::from_array(self.last_orientation?).normalize(),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str) -> PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("nebulon-settings-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&d).expect("temp dir");
+        d.join("settings.toml")
+    }
+
+    #[test]
+    fn round_trip() {
+        let p = tmp("rt");
+        let mut s = Settings::default();
+        s.intensity.insert("M2-9".into(), 4.5);
+        s.step = Some(0.002);
+        s.method = Method::Exact;
+        s.last_position_ly = Some([1.0, 2.0, 3.0]);
+        s.last_orientation = Some([0.0, 0.0, 0.0, 1.0]);
+        s.save(&p).expect("save");
+        assert_eq!(Settings::load(&p), s);
+    }
+
+    #[test]
+    fn corrupt_files_give_defaults() {
+        let p = tmp("corrupt");
+        for text in [
+            "this is [not toml",
+            "step = \"fast\"",
+            "method = \"simpson\"",
+            "\u{0}\u{1}\u{2}",
+            "window_size = \"big\"",
+        ] {
+            std::fs::write(&p, text).expect("write");
+            assert_eq!(Settings::load(&p), Settings::default(), "{text:?}");
+        }
+        // Out of range values are clamped rather than rejected.
+        std::fs::write(
+            &p,
+            "step = 5.0\ndefault_intensity = -3.0\n[intensity]\n\"A\" = 1e9\n",
+        )
+        .expect("w");
+        let s = Settings::load(&p);
+        assert_eq!(s.step, Some(crate::render::raymarch::STEP_MAX));
+        assert_eq!(s.default_intensity, 1.0);
+        assert_eq!(s.intensity["A"], crate::render::raymarch::INTENSITY_MAX);
+        // A folder where the file should be is unreadable: defaults again.
+        let d = tmp("dir");
+        std::fs::create_dir_all(&d).expect("dir");
+        assert_eq!(Settings::load(&d), Settings::default());
+        assert_eq!(
+            Settings::load(&tmp("missing").with_file_name("nope.toml")),
+            Settings::default()
+        );
+    }
+}

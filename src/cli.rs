@@ -1,0 +1,794 @@
+//! The `nebulon` command line (SPEC §6). `--json` output is one JSON document on stdout;
+//! human text and progress go to stderr. Exit status: 0 success, 1 invalid input, 2 usage.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context as _, anyhow, bail};
+use clap::{Args, Parser, Subcommand};
+use glam::{DQuat, DVec3};
+use serde_json::json;
+
+use nebulon::catalog::{Catalog, ObjectKind, Severity};
+use nebulon::render::raymarch_cpu::{CpuVolume, render_rgba8};
+use nebulon::render::target::OffscreenTarget;
+use nebulon::render::volume_texture::Upload;
+use nebulon::render::{
+    AdapterPreference, Camera, Draw, FrameRenderer, GpuContext, GpuVolume, Method, NebulaPlacement,
+    NebulaView, PassMode, RenderSettings, Sprites,
+};
+use nebulon::scene::{View, nebula_camera};
+use nebulon::universe::Universe;
+use nebulon::volume::residency::{Residency, ResidencySettings};
+use nebulon::volume::{Preset, VolumeFile, generate};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "nebulon",
+    version,
+    about = "A universe browser with raymarched planetary nebulae"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Fly through the universe (the default, on the bundled demo).
+    Fly(FlyArgs),
+    /// Render one frame headless to a PNG.
+    Shot(Box<ShotArgs>),
+    /// Inspect .dsc catalogs.
+    #[command(subcommand)]
+    Catalog(CatalogCommand),
+    /// Inspect and generate .vol volumes.
+    #[command(subcommand)]
+    Vol(VolCommand),
+    /// Measurements, side by side in one run.
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Debug, Default)]
+struct FlyArgs {
+    /// A .dsc file or a folder of them (repeatable); the bundled demo when absent.
+    #[arg(long = "catalog")]
+    catalogs: Vec<PathBuf>,
+    /// Select this object and fly to it.
+    #[arg(long)]
+    goto: Option<String>,
+    /// Size (longest axis) of generated demo volumes.
+    #[arg(long)]
+    demo_size: Option<u32>,
+    /// Drive the window from a script (see `nebulon::app::script`).
+    #[arg(long)]
+    script: Option<PathBuf>,
+    /// Window size in pixels, WxH (default: the saved size).
+    #[arg(long, value_parser = parse_size)]
+    size: Option<[u32; 2]>,
+    /// The settings file (default: settings.toml in the user's config folder).
+    #[arg(long)]
+    settings: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct ShotArgs {
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value = "640x360", value_parser = parse_size)]
+    size: [u32; 2],
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = 45.0)]
+    fov: f64,
+    #[arg(long)]
+    step: Option<f32>,
+    #[arg(long, default_value_t = 1.0)]
+    intensity: f32,
+    #[arg(long, default_value = "riemann")]
+    method: Method,
+    #[arg(long, default_value = "auto")]
+    pass: PassMode,
+    /// Render with the CPU reference instead of the GPU.
+    #[arg(long)]
+    cpu: bool,
+    /// Turn off empty-space skipping (for comparisons; the image must not change).
+    #[arg(long)]
+    no_skip: bool,
+    /// Turn off early ray termination (for comparisons; the image must not change).
+    #[arg(long)]
+    no_early_exit: bool,
+    /// A .vol file, centred at the origin, axis-aligned.
+    #[arg(long, conflicts_with_all = ["goto", "catalogs"])]
+    vol: Option<PathBuf>,
+    /// Radius of the --vol box (its longest half-edge).
+    #[arg(long, default_value_t = 1.0)]
+    radius: f64,
+    #[arg(long, value_parser = parse_vec3)]
+    camera: Option<DVec3>,
+    #[arg(long, value_parser = parse_vec3)]
+    target: Option<DVec3>,
+    #[arg(long, value_parser = parse_vec3)]
+    up: Option<DVec3>,
+    #[arg(long = "catalog")]
+    catalogs: Vec<PathBuf>,
+    #[arg(long, required_unless_present = "vol")]
+    goto: Option<String>,
+    /// Camera distance from the object's centre in ly (overrides --view's distance).
+    #[arg(long)]
+    distance: Option<f64>,
+    #[arg(long, default_value = "near")]
+    view: View,
+    #[arg(long)]
+    demo_size: Option<u32>,
+}
+
+#[derive(Subcommand, Debug)]
+enum CatalogCommand {
+    /// Counts per type and every error as path:line:col.
+    Check {
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Look an object up by name or alias (case-insensitive).
+    Find {
+        name: String,
+        #[arg(long = "catalog")]
+        catalogs: Vec<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum VolCommand {
+    /// Dimensions, bytes, non-zero fraction and per-channel min/mean/max.
+    Info {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Generate a preset volume.
+    Gen {
+        #[arg(long)]
+        preset: String,
+        /// Voxels on the longest axis.
+        #[arg(long)]
+        size: u32,
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Args, Debug)]
+struct BenchArgs {
+    /// render, load, octree or accuracy
+    what: String,
+    #[arg(long)]
+    json: bool,
+    /// `load`: voxels on the longest axis (default 512). `render`, `accuracy`: WxH.
+    #[arg(long)]
+    size: Option<String>,
+    /// Frames per measurement (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    frames: usize,
+    /// `accuracy`: also write the error-vs-time plot to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// `render`: time this volume instead of the demo scenes (camera flags as for `shot`).
+    #[arg(long)]
+    vol: Option<PathBuf>,
+    #[arg(long, default_value_t = 1.0)]
+    radius: f64,
+    #[arg(long, value_parser = parse_vec3)]
+    camera: Option<DVec3>,
+    #[arg(long, value_parser = parse_vec3)]
+    target: Option<DVec3>,
+    #[arg(long, value_parser = parse_vec3)]
+    up: Option<DVec3>,
+    #[arg(long, default_value_t = 45.0)]
+    fov: f64,
+    #[arg(long, default_value = "riemann")]
+    method: Method,
+    #[arg(long)]
+    step: Option<f32>,
+    #[arg(long, default_value_t = 1.0)]
+    intensity: f32,
+    /// `render` demo scenes / `accuracy` presets: voxels on the longest axis.
+    #[arg(long)]
+    volume_size: Option<u32>,
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WxH, got {s:?}"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&n| (1..=16384).contains(&n))
+            .ok_or_else(|| format!("bad size {s:?}: each side must be 1..16384"))
+    };
+    Ok([p(w)?, p(h)?])
+}
+
+fn parse_vec3(s: &str) -> Result<DVec3, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|c| c.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("expected X,Y,Z, got {s:?}: {e}"))?;
+    match v[..] {
+        [x, y, z] if x.is_finite() && y.is_finite() && z.is_finite() => Ok(DVec3::new(x, y, z)),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got {s:?}")),
+    }
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command.unwrap_or(Command::Fly(FlyArgs::default())) {
+        Command::Fly(args) => fly(args),
+        Command::Shot(args) => shot(*args),
+        Command::Catalog(CatalogCommand::Check { paths, json }) => catalog_check(&paths, json),
+        Command::Catalog(CatalogCommand::Find {
+            name,
+            catalogs,
+            json,
+        }) => catalog_find(&name, &catalogs, json),
+        Command::Vol(VolCommand::Info { file, json }) => vol_info(&file, json),
+        Command::Vol(VolCommand::Gen { preset, size, out }) => vol_gen(&preset, size, &out),
+        Command::Bench(args) => bench(args),
+    }
+}
+
+fn fly(args: FlyArgs) -> anyhow::Result<ExitCode> {
+    nebulon::app::run(nebulon::app::FlyOptions {
+        catalogs: args.catalogs,
+        goto: args.goto,
+        demo_size: args.demo_size,
+        script: args.script,
+        size: args.size,
+        settings_path: args.settings,
+    })?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn settings_of(args: &ShotArgs) -> anyhow::Result<RenderSettings> {
+    if let Some(step) = args.step
+        && !(nebulon::render::raymarch::STEP_MIN..=nebulon::render::raymarch::STEP_MAX)
+            .contains(&step)
+    {
+        bail!("--step {step} is outside [1e-4, 1e-2]");
+    }
+    if !(nebulon::render::raymarch::INTENSITY_MIN..=nebulon::render::raymarch::INTENSITY_MAX)
+        .contains(&args.intensity)
+    {
+        bail!("--intensity {} is outside [1e-3, 1e3]", args.intensity);
+    }
+    if !(args.fov > 0.0 && args.fov < 180.0) {
+        bail!("--fov {} must be between 0 and 180 degrees", args.fov);
+    }
+    Ok(RenderSettings {
+        step: args.step,
+        intensity: args.intensity,
+        method: args.method,
+        pass: args.pass,
+        skip_empty: !args.no_skip,
+        early_exit: !args.no_early_exit,
+        ..RenderSettings::default()
+    })
+}
+
+fn gpu() -> anyhow::Result<GpuContext> {
+    Ok(GpuContext::new_headless(
+        AdapterPreference::HighPerformance,
+    )?)
+}
+
+fn save_png(img: &image::RgbaImage, out: &std::path::Path) -> anyhow::Result<()> {
+    img.save(out)
+        .with_context(|| format!("writing {}", out.display()))?;
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
+    let settings = settings_of(&args)?;
+    let fov = args.fov.to_radians();
+    if let Some(vol_path) = &args.vol {
+        let file = VolumeFile::open(vol_path)?;
+        let r = args.radius;
+        if !(r.is_finite() && r > 0.0) {
+            bail!("--radius {r} must be a positive number");
+        }
+        let eye = args.camera.unwrap_or(DVec3::new(0.0, 0.0, 3.0 * r));
+        let target = args.target.unwrap_or(DVec3::ZERO);
+        let camera = Camera::look_at(eye, target, args.up.unwrap_or(DVec3::Y), fov);
+        let placement = NebulaPlacement {
+            center_ly: DVec3::ZERO,
+            orientation: DQuat::IDENTITY,
+            radius_ly: r,
+        };
+        let view = NebulaView::new(&camera, args.size, &placement, file.dims(), &settings);
+        let img = if args.cpu {
+            let vol = CpuVolume::new(file.dims(), file.voxels().to_vec());
+            render_rgba8(args.size, &[(view, &vol)])
+        } else {
+            let ctx = gpu()?;
+            let renderer = FrameRenderer::new(&ctx);
+            let label = vol_path.display().to_string();
+            let upload = Upload {
+                budget_bytes: ResidencySettings::default().budget_bytes,
+                ..Upload::new(&label, file.dims(), file.voxels())
+            };
+            let volume =
+                GpuVolume::upload(&ctx, &renderer.volumes, upload)?.expect("never cancelled");
+            let view = NebulaView::new(&camera, args.size, &placement, volume.dims, &settings);
+            let target = OffscreenTarget::new(&ctx, args.size);
+            target.render(
+                &ctx,
+                &renderer,
+                &[Draw {
+                    volume: &volume,
+                    view,
+                }],
+            )?
+        };
+        save_png(&img, &args.out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+
+    let name = args
+        .goto
+        .as_deref()
+        .expect("clap requires --goto without --vol");
+    let universe = Universe::load(&args.catalogs, args.demo_size)?;
+    let id = universe
+        .catalog
+        .find(name)
+        .ok_or_else(|| anyhow!("no object named {name:?} in the loaded catalogs"))?;
+    let placement = universe.placement(id).expect("found index is valid");
+    let dims = universe.volume_dims(id).unwrap_or([1, 1, 1]);
+    // An explicit pose (universe frame, ly) wins over --view and --distance; the target
+    // defaults to the object's centre.
+    let camera = match args.camera {
+        Some(eye) => Camera::look_at(
+            eye,
+            args.target.unwrap_or(placement.center_ly),
+            args.up.unwrap_or(DVec3::Y),
+            fov,
+        ),
+        None => nebula_camera(&placement, dims, args.view, args.distance, fov),
+    };
+    let img = render_universe_shot(&universe, &camera, args.size, &settings, args.cpu)?;
+    save_png(&img, &args.out)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// One frame of the universe from `camera`, with volumes loaded through the residency
+/// manager exactly as the window loads them.
+pub fn render_universe_shot(
+    universe: &Universe,
+    camera: &Camera,
+    size: [u32; 2],
+    settings: &RenderSettings,
+    cpu: bool,
+) -> anyhow::Result<image::RgbaImage> {
+    let ctx = gpu()?;
+    let renderer = std::sync::Arc::new(FrameRenderer::new(&ctx));
+    let mut residency = Residency::new(&ctx, renderer.clone(), ResidencySettings::default());
+    universe.update_residency(&mut residency, camera, size);
+    residency.wait_idle();
+    universe.update_residency(&mut residency, camera, size);
+    for s in residency.status().slots {
+        if let nebulon::volume::residency::SlotState::Failed { error } = s.state {
+            eprintln!("warning: {}: {error}", s.name);
+        }
+    }
+    let draws = universe.frame_draws(&residency, camera, size, |_| *settings);
+    if cpu {
+        // The CPU reference reads the same files the residency manager loaded. It draws
+        // the nebulae only: sprites are a GPU-side decoration.
+        let mut cpu_draws = Vec::new();
+        for (id, loc) in &universe.volumes {
+            if residency.volume(*id).is_none() {
+                continue;
+            }
+            let file = VolumeFile::open(loc.path())?;
+            let placement = universe.placement(*id).expect("volume ids are catalog ids");
+            let view = NebulaView::new(camera, size, &placement, file.dims(), settings);
+            cpu_draws.push((view, CpuVolume::new(file.dims(), file.voxels().to_vec())));
+        }
+        let refs: Vec<_> = cpu_draws.iter().map(|(v, c)| (*v, c)).collect();
+        return Ok(render_rgba8(size, &refs));
+    }
+    let sprites = universe.frame_sprites(&residency, camera, size);
+    let target = OffscreenTarget::new(&ctx, size);
+    Ok(target.render_with_sprites(
+        &ctx,
+        &renderer,
+        &draws,
+        Some(Sprites {
+            camera,
+            size,
+            instances: &sprites,
+        }),
+    )?)
+}
+
+fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
+    let mut files = Vec::new();
+    let mut total = 0usize;
+    let mut any_error = false;
+    for path in paths {
+        let mut catalog = Catalog::new();
+        let reports = match catalog.load_path(path) {
+            Ok(r) => r,
+            Err(e) => {
+                any_error = true;
+                eprintln!("error: {e}");
+                files.push(json!({"path": path, "objects": {}, "errors": [{"line": 0, "col": 0, "message": e.to_string()}]}));
+                continue;
+            }
+        };
+        for r in reports {
+            let n: usize = r.counts.values().sum();
+            total += n;
+            let objects: serde_json::Map<String, serde_json::Value> = r
+                .counts
+                .iter()
+                .map(|(t, n)| (t.to_string(), json!(n)))
+                .collect();
+            let errors: Vec<_> = r
+                .diagnostics
+                .iter()
+                .filter(|d| d.severity == Severity::Error)
+                .map(|d| json!({"line": d.line, "col": d.col, "message": d.message}))
+                .collect();
+            let warnings: Vec<_> = r
+                .diagnostics
+                .iter()
+                .filter(|d| d.severity == Severity::Warning)
+                .map(|d| json!({"line": d.line, "col": d.col, "message": d.message}))
+                .collect();
+            any_error |= !errors.is_empty();
+            for d in &r.diagnostics {
+                eprintln!("{d}");
+            }
+            let counts: Vec<String> = r.counts.iter().map(|(t, n)| format!("{n} {t}")).collect();
+            eprintln!(
+                "{}: {} objects ({}), {} errors, {} warnings",
+                r.path.display(),
+                n,
+                counts.join(", "),
+                errors.len(),
+                warnings.len()
+            );
+            files.push(
+                json!({"path": r.path, "objects": objects, "errors": errors, "warnings": warnings}),
+            );
+        }
+    }
+    if json {
+        println!("{}", json!({"files": files, "total": total}));
+    }
+    eprintln!("total: {total} objects");
+    Ok(if any_error {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn catalog_find(name: &str, catalogs: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
+    let universe = Universe::load(catalogs, None)?;
+    let Some(id) = universe.catalog.find(name) else {
+        eprintln!("no object named {name:?}");
+        if json {
+            println!("null");
+        }
+        return Ok(ExitCode::from(1));
+    };
+    let o = universe.catalog.get(id).expect("found index is valid");
+    let mesh = match &o.kind {
+        ObjectKind::Nebula { mesh, .. } => mesh.as_ref().map(|m| m.display().to_string()),
+        _ => None,
+    };
+    if json {
+        let doc = json!({
+            "name": o.name(),
+            "aliases": o.names.iter().skip(1).collect::<Vec<_>>(),
+            "type": o.object_type().to_string(),
+            "position_ly": o.position_ly.to_array(),
+            "radius_ly": o.radius_ly,
+            "axis": o.axis.to_array(),
+            "angle_deg": o.angle_deg,
+            "mesh": mesh,
+            "abs_mag": o.abs_mag,
+            "info_url": o.info_url,
+            "source": format!("{}:{}", o.source.path.display(), o.source.line),
+        });
+        println!("{doc}");
+    } else {
+        eprintln!("{} ({})", o.name(), o.object_type());
+        if o.names.len() > 1 {
+            eprintln!("  aliases:  {}", o.names[1..].join(" : "));
+        }
+        let p = o.position_ly;
+        eprintln!(
+            "  position: ({:.1}, {:.1}, {:.1}) ly, {:.1} ly away",
+            p.x,
+            p.y,
+            p.z,
+            p.length()
+        );
+        eprintln!("  radius:   {} ly", o.radius_ly);
+        if let Some(m) = mesh {
+            eprintln!("  mesh:     {m}");
+        }
+        eprintln!("  defined:  {}:{}", o.source.path.display(), o.source.line);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn vol_info(file: &std::path::Path, json: bool) -> anyhow::Result<ExitCode> {
+    let vol = VolumeFile::open(file)?;
+    let s = vol.stats();
+    if json {
+        println!("{}", serde_json::to_string(&s)?);
+    } else {
+        eprintln!(
+            "{}: {}x{}x{}, {} bytes, {:.2} % non-zero\n  min  {:?}\n  mean [{:.2}, {:.2}, {:.2}]\n  max  {:?}",
+            file.display(),
+            s.dims[0],
+            s.dims[1],
+            s.dims[2],
+            s.bytes,
+            100.0 * s.nonzero_fraction,
+            s.min,
+            s.mean[0],
+            s.mean[1],
+            s.mean[2],
+            s.max
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn vol_gen(preset: &str, size: u32, out: &std::path::Path) -> anyhow::Result<ExitCode> {
+    let preset: Preset = preset.parse().map_err(|e| anyhow!("{e}"))?;
+    if !(1..=4096).contains(&size) {
+        bail!("--size {size} must be 1..4096");
+    }
+    let t = std::time::Instant::now();
+    let dims = generate::generate_to_file(preset, size, out, true)
+        .with_context(|| format!("writing {}", out.display()))?;
+    eprintln!(
+        "wrote {} ({}x{}x{}) in {:.2} s",
+        out.display(),
+        dims[0],
+        dims[1],
+        dims[2],
+        t.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    let json_out = |v: &dyn erased::Json| -> anyhow::Result<()> {
+        if args.json {
+            println!("{}", v.to_json()?);
+        }
+        Ok(())
+    };
+    match args.what.as_str() {
+        "octree" => {
+            let report = nebulon::bench::octree::run();
+            report.print_table();
+            json_out(&report)?;
+        }
+        "load" => {
+            let size = match &args.size {
+                Some(s) => s
+                    .parse::<u32>()
+                    .map_err(|_| anyhow!("--size {s:?}: expected a voxel count"))?,
+                None => 512,
+            };
+            let ctx = gpu()?;
+            let dir = nebulon::volume::cache_dir().join("bench");
+            let report = nebulon::bench::load::run(&ctx, size, &dir)?;
+            report.print_table();
+            json_out(&report)?;
+        }
+        "render" => {
+            let report = bench_render(&args)?;
+            report.print_table();
+            json_out(&report)?;
+        }
+        "accuracy" => {
+            let report = bench_accuracy(&args)?;
+            report.print_table();
+            if let Some(plot) = &args.plot {
+                report.plot(plot)?;
+                eprintln!("wrote {}", plot.display());
+            }
+            json_out(&report)?;
+        }
+        other => {
+            eprintln!(
+                "error: unknown benchmark {other:?}; expected render, load, octree or accuracy"
+            );
+            return Ok(ExitCode::from(2));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `serde_json::to_string` behind a trait object, so one closure prints every report.
+mod erased {
+    pub trait Json {
+        fn to_json(&self) -> serde_json::Result<String>;
+    }
+    impl<T: serde::Serialize> Json for T {
+        fn to_json(&self) -> serde_json::Result<String> {
+            serde_json::to_string(self)
+        }
+    }
+}
+
+fn image_size(arg: &Option<String>, default: [u32; 2]) -> anyhow::Result<[u32; 2]> {
+    arg.as_deref()
+        .map_or(Ok(default), parse_size)
+        .map_err(|e| anyhow!("--size: {e}"))
+}
+
+/// Uploads a volume file whole (benchmarks: no residency, no budget).
+fn upload_file(
+    ctx: &GpuContext,
+    renderer: &FrameRenderer,
+    path: &std::path::Path,
+) -> anyhow::Result<(VolumeFile, GpuVolume)> {
+    let file = VolumeFile::open(path)?;
+    let label = path.display().to_string();
+    let volume = GpuVolume::upload(
+        ctx,
+        &renderer.volumes,
+        Upload::new(&label, file.dims(), file.voxels()),
+    )?
+    .expect("never cancelled");
+    Ok((file, volume))
+}
+
+/// A preset volume of `size`, generated once into the bench cache.
+fn bench_volume(preset: Preset, size: u32) -> anyhow::Result<PathBuf> {
+    let dir = nebulon::volume::cache_dir().join(format!("bench-{size}"));
+    let path = dir.join(format!("{}.vol", preset.name()));
+    if !path.exists() {
+        std::fs::create_dir_all(&dir)?;
+        eprintln!("generating {} at {size} voxels", preset.name());
+        generate::generate_to_file(preset, size, &path, true)?;
+    }
+    Ok(path)
+}
+
+fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::RenderBenchReport> {
+    use nebulon::bench::render::{BenchScene, run};
+    let size = image_size(&args.size, [640, 360])?;
+    let settings = RenderSettings {
+        step: args.step,
+        intensity: args.intensity,
+        method: args.method,
+        ..RenderSettings::default()
+    };
+    let ctx = gpu()?;
+    let renderer = FrameRenderer::new(&ctx);
+    let fov = args.fov.to_radians();
+    if let Some(path) = &args.vol {
+        let (_, volume) = upload_file(&ctx, &renderer, path)?;
+        let r = args.radius;
+        let camera = Camera::look_at(
+            args.camera.unwrap_or(DVec3::new(0.0, 0.0, 3.0 * r)),
+            args.target.unwrap_or(DVec3::ZERO),
+            args.up.unwrap_or(DVec3::Y),
+            fov,
+        );
+        let scene = BenchScene {
+            name: path.display().to_string(),
+            volume: &volume,
+            placement: NebulaPlacement {
+                center_ly: DVec3::ZERO,
+                orientation: DQuat::IDENTITY,
+                radius_ly: r,
+            },
+            camera,
+        };
+        return run(&ctx, &renderer, &[scene], size, &settings, args.frames);
+    }
+    // The default scenes: the eight demo nebulae, far / near / inside, presets at 256³.
+    let voxels = args.volume_size.unwrap_or(256);
+    let universe = Universe::load(&[], Some(voxels))?;
+    let mut loaded = Vec::new();
+    let mut ids: Vec<usize> = universe.volumes.keys().copied().collect();
+    ids.sort_unstable();
+    for id in ids {
+        let o = universe
+            .catalog
+            .get(id)
+            .expect("volume ids are catalog ids");
+        let preset = universe.volumes[&id]
+            .path()
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .and_then(Preset::from_name)
+            .ok_or_else(|| anyhow!("{} has no preset volume", o.name()))?;
+        let (_, volume) = upload_file(&ctx, &renderer, &bench_volume(preset, voxels)?)?;
+        loaded.push((
+            o.name().to_owned(),
+            universe.placement(id).expect("valid id"),
+            volume,
+        ));
+    }
+    let mut scenes = Vec::new();
+    for (name, placement, volume) in &loaded {
+        for view in View::ALL {
+            scenes.push(BenchScene {
+                name: format!("{name} {}", view.name()),
+                volume,
+                placement: *placement,
+                camera: nebula_camera(placement, volume.dims, view, None, fov),
+            });
+        }
+    }
+    run(&ctx, &renderer, &scenes, size, &settings, args.frames)
+}
+
+fn bench_accuracy(args: &BenchArgs) -> anyhow::Result<nebulon::bench::accuracy::AccuracyReport> {
+    use nebulon::bench::accuracy::{AccuracyCase, run};
+    let size = image_size(&args.size, [128, 72])?;
+    let voxels = args.volume_size.unwrap_or(64);
+    let ctx = gpu()?;
+    let renderer = FrameRenderer::new(&ctx);
+    let presets = [
+        Preset::Const,
+        Preset::Ramp,
+        Preset::Gauss,
+        Preset::Shell,
+        Preset::Spike,
+        Preset::M2_9,
+        Preset::CatsEye,
+        Preset::Ngc7009,
+    ];
+    let mut volumes = Vec::new();
+    for p in presets {
+        let (file, gpu_volume) = upload_file(&ctx, &renderer, &bench_volume(p, voxels)?)?;
+        let cpu = CpuVolume::new(file.dims(), file.voxels().to_vec());
+        volumes.push((p, gpu_volume, cpu));
+    }
+    let placement = NebulaPlacement {
+        center_ly: DVec3::ZERO,
+        orientation: DQuat::IDENTITY,
+        radius_ly: 1.0,
+    };
+    let mut cases = Vec::new();
+    for (p, g, c) in &volumes {
+        for view in View::ALL {
+            cases.push(AccuracyCase {
+                volume_name: p.name().to_owned(),
+                view_name: view.name().to_owned(),
+                gpu: g,
+                cpu: c,
+                placement,
+                camera: nebula_camera(&placement, c.dims, view, None, args.fov.to_radians()),
+            });
+        }
+    }
+    run(
+        &ctx,
+        &renderer,
+        &cases,
+        size,
+        args.frames,
+        args.frames.div_ceil(2),
+    )
+}

@@ -1,0 +1,103 @@
+//! Rendering: one GPU context ([`context`]), the raycaster ([`raymarch`], its shader in
+//! `shaders/raymarch.wgsl` and its CPU port [`raymarch_cpu`]), volume upload
+//! ([`volume_texture`]) and headless frames ([`target`]). The window and `nebulon shot`
+//! both draw through [`FrameRenderer`], so a screenshot is the same bytes as the window.
+
+pub mod camera;
+pub mod context;
+pub mod method;
+pub mod points;
+pub mod raymarch;
+pub mod raymarch_cpu;
+pub mod target;
+pub mod volume_texture;
+
+pub use camera::Camera;
+pub use context::{AdapterPreference, GpuContext};
+pub use raymarch::{
+    Draw, GpuVolume, Method, NebulaPlacement, NebulaView, Pass, PassMode, RenderSettings,
+    VolumeRenderer,
+};
+
+/// Everything that can go wrong on the GPU side.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(
+        "no GPU adapter found. Install a Vulkan driver; for the CPU one (Mesa lavapipe): \
+         apt-get install mesa-vulkan-drivers libvulkan1"
+    )]
+    NoAdapter,
+    #[error("no GPU adapter matches WGPU_ADAPTER_NAME={wanted:?}; available: {available:?}")]
+    AdapterNotFound {
+        wanted: String,
+        available: Vec<String>,
+    },
+    #[error("GPU device error: {0}")]
+    Device(String),
+    #[error("GPU readback failed: {0}")]
+    Readback(String),
+}
+
+/// The pixel format of every frame: linear 8-bit, no sRGB transfer (SPEC §3).
+pub const FRAME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// The sprites of a frame: deep-sky objects drawn as points.
+#[derive(Clone, Copy, Debug)]
+pub struct Sprites<'a> {
+    pub camera: &'a Camera,
+    pub size: [u32; 2],
+    pub instances: &'a [points::PointInstance],
+}
+
+/// Draws a frame: clear to black, then deep-sky sprites and every nebula, additively.
+/// Shared by the window and the headless path.
+#[derive(Debug)]
+pub struct FrameRenderer {
+    pub volumes: VolumeRenderer,
+    pub points: points::PointRenderer,
+}
+
+impl FrameRenderer {
+    pub fn new(ctx: &GpuContext) -> Self {
+        Self {
+            volumes: VolumeRenderer::new(&ctx.device),
+            points: points::PointRenderer::new(&ctx.device),
+        }
+    }
+
+    /// Records the frame into `encoder`, targeting `view` of `format`.
+    pub fn render(
+        &self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        view: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        draws: &[Draw<'_>],
+        sprites: Option<Sprites<'_>>,
+    ) {
+        self.volumes.prepare(&ctx.queue, draws);
+        let sprite_count = sprites.map_or(0, |s| {
+            self.points
+                .prepare(&ctx.device, &ctx.queue, s.camera, s.size, s.instances)
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("FrameRenderer::pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        self.points
+            .draw(&ctx.device, &mut pass, format, sprite_count);
+        self.volumes.draw(&ctx.device, &mut pass, format, draws);
+    }
+}

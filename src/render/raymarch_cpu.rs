@@ -1,0 +1,362 @@
+//! The CPU reference raymarcher: a port of `shaders/raymarch.wgsl`, function by function
+//! and in `f32`, fed the same [`NebulaUniforms`]. It is the first reference for every GPU
+//! test and is what `nebulon shot --cpu` renders. Keep the two in step: a change to one
+//! function in the shader is the same change here.
+
+use glam::{Mat4, UVec3, Vec3, Vec4};
+use rayon::prelude::*;
+
+use super::raymarch::{FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, NebulaUniforms, NebulaView, Pass};
+use crate::volume::occupancy::Occupancy;
+
+const METHOD_RIEMANN_LAST: u32 = 1;
+const METHOD_MIDPOINT: u32 = 2;
+const METHOD_EXACT: u32 = 3;
+const BIG: f32 = 3.0e38;
+const PARALLEL_EPS: f32 = 1.0e-12;
+
+/// A volume as the shader sees it: RGB bytes (x fastest) and its occupancy bricks.
+#[derive(Clone, Debug)]
+pub struct CpuVolume {
+    pub dims: [u32; 3],
+    pub voxels: Vec<u8>,
+    pub occupancy: Occupancy,
+}
+
+impl CpuVolume {
+    pub fn new(dims: [u32; 3], voxels: Vec<u8>) -> Self {
+        assert_eq!(
+            voxels.len(),
+            3 * dims[0] as usize * dims[1] as usize * dims[2] as usize,
+            "voxel count does not match the dimensions"
+        );
+        let occupancy = Occupancy::from_rgb(dims, &voxels);
+        Self {
+            dims,
+            voxels,
+            occupancy,
+        }
+    }
+
+    fn voxel(&self, i: [i32; 3]) -> Vec3 {
+        let [w, h, _] = self.dims;
+        let idx = 3 * (i[0] as usize + w as usize * (i[1] as usize + h as usize * i[2] as usize));
+        // Rgba8Unorm textureLoad returns v / 255.
+        Vec3::new(
+            self.voxels[idx] as f32 / 255.0,
+            self.voxels[idx + 1] as f32 / 255.0,
+            self.voxels[idx + 2] as f32 / 255.0,
+        )
+    }
+}
+
+/// The shader's uniforms, unpacked once.
+struct Uniforms<'a> {
+    u: &'a NebulaUniforms,
+    vol: &'a CpuVolume,
+    dims: UVec3,
+}
+
+fn mix(a: Vec3, b: Vec3, t: f32) -> Vec3 {
+    a * (1.0 - t) + b * t
+}
+
+impl Uniforms<'_> {
+    fn step(&self) -> f32 {
+        self.u.params[0]
+    }
+    fn intensity(&self) -> f32 {
+        self.u.params[1]
+    }
+    fn cap(&self) -> u32 {
+        self.u.dims[3]
+    }
+    fn flags(&self) -> u32 {
+        self.u.config[1]
+    }
+
+    // fn view_dir
+    fn view_dir(&self, pixel: [f32; 2]) -> Vec3 {
+        let v = self.u.viewport;
+        let x = (2.0 * pixel[0] / v[0] - 1.0) * v[2] * v[3];
+        let y = (1.0 - 2.0 * pixel[1] / v[1]) * v[2];
+        Vec3::new(x, y, -1.0).normalize()
+    }
+
+    // fn field
+    fn field(&self, g: Vec3) -> Vec3 {
+        let hi = (self.dims - UVec3::ONE).as_vec3();
+        let gc = g.clamp(Vec3::ZERO, hi);
+        let base = gc.floor();
+        let f = gc - base;
+        let i0 = base.as_ivec3();
+        let i1 = (i0 + 1).min(self.dims.as_ivec3() - 1);
+        let v = |x: i32, y: i32, z: i32| self.vol.voxel([x, y, z]);
+        let c00 = mix(v(i0.x, i0.y, i0.z), v(i1.x, i0.y, i0.z), f.x);
+        let c10 = mix(v(i0.x, i1.y, i0.z), v(i1.x, i1.y, i0.z), f.x);
+        let c01 = mix(v(i0.x, i0.y, i1.z), v(i1.x, i0.y, i1.z), f.x);
+        let c11 = mix(v(i0.x, i1.y, i1.z), v(i1.x, i1.y, i1.z), f.x);
+        mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z)
+    }
+
+    // fn empty_brick_exit
+    fn empty_brick_exit(&self, g: Vec3, dg: Vec3) -> f32 {
+        let brick_size = self.u.config[2] as f32;
+        let hi = (self.dims - UVec3::ONE).as_vec3();
+        let gc = g.clamp(Vec3::ZERO, hi);
+        let brick = (gc / brick_size).floor();
+        if self.vol.occupancy.get(brick.as_uvec3().to_array()) != 0 {
+            return -1.0;
+        }
+        let last = (hi / brick_size).floor();
+        let lo = Vec3::select(
+            brick.cmple(Vec3::ZERO),
+            Vec3::splat(-BIG),
+            brick * brick_size,
+        );
+        let up = Vec3::select(
+            brick.cmpge(last),
+            Vec3::splat(BIG),
+            (brick + 1.0) * brick_size,
+        );
+        let mut exit = BIG;
+        for a in 0..3 {
+            if dg[a] > PARALLEL_EPS {
+                exit = exit.min((up[a] - g[a]) / dg[a]);
+            }
+            if dg[a] < -PARALLEL_EPS {
+                exit = exit.min((lo[a] - g[a]) / dg[a]);
+            }
+        }
+        exit.max(0.0)
+    }
+
+    fn saturated(&self, sum: Vec3) -> bool {
+        (sum * self.intensity()).cmpge(Vec3::ONE).all()
+    }
+
+    // fn integrate_steps
+    fn integrate_steps(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32, method: u32) -> Vec3 {
+        let step = self.step();
+        let length = s1 - s0;
+        let cap = self.cap();
+        let flags = self.flags();
+        let mut sum = Vec3::ZERO;
+        let mut k = 0u32;
+        let mut samples = 0u32;
+        loop {
+            let a = k as f32 * step;
+            if a >= length || samples >= cap {
+                break;
+            }
+            let b = (a + step).min(length);
+            let mut s = a;
+            let mut weight = step;
+            if method == METHOD_RIEMANN_LAST {
+                weight = b - a;
+            } else if method == METHOD_MIDPOINT {
+                s = 0.5 * (a + b);
+                weight = b - a;
+            }
+            let g = g0 + (s0 + s) * dg;
+            if flags & FLAG_SKIP_EMPTY != 0 {
+                let exit = self.empty_brick_exit(g, dg);
+                if exit >= 0.0 {
+                    let offset = if method == METHOD_MIDPOINT {
+                        0.5 * step
+                    } else {
+                        0.0
+                    };
+                    let k_exit = ((s + exit - offset) / step).floor().clamp(0.0, 4.0e9) as u32;
+                    k = (k + 1).max(k_exit.saturating_add(1));
+                    samples += 1;
+                    continue;
+                }
+            }
+            sum += self.field(g) * weight;
+            samples += 1;
+            k += 1;
+            if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
+                break;
+            }
+        }
+        sum
+    }
+
+    // fn integrate_exact
+    fn integrate_exact(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32) -> Vec3 {
+        let cap = self.cap();
+        let flags = self.flags();
+        let g_start = g0 + s0 * dg;
+        let mut cell = g_start.floor();
+        let step = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
+        let parallel = dg.abs().cmplt(Vec3::splat(PARALLEL_EPS));
+        let safe_dg = Vec3::select(parallel, Vec3::ONE, dg);
+        let mut t_max = Vec3::select(
+            parallel,
+            Vec3::splat(BIG),
+            (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
+        );
+        let mut s = s0;
+        let mut f_s = Vec3::ZERO;
+        let mut have_f_s = false;
+        let mut sum = Vec3::ZERO;
+        let mut cells = 0u32;
+        loop {
+            if s >= s1 || cells >= cap {
+                break;
+            }
+            cells += 1;
+            let mut axis = 0;
+            let mut s_next = t_max.x;
+            if t_max.y < s_next {
+                axis = 1;
+                s_next = t_max.y;
+            }
+            if t_max.z < s_next {
+                axis = 2;
+                s_next = t_max.z;
+            }
+            let s_end = s_next.min(s1);
+            if s_end > s {
+                let skip = flags & FLAG_SKIP_EMPTY != 0
+                    && self.empty_brick_exit(g0 + (0.5 * (s + s_end)) * dg, dg) >= 0.0;
+                if skip {
+                    have_f_s = false;
+                } else {
+                    if !have_f_s {
+                        f_s = self.field(g0 + s * dg);
+                    }
+                    let f_mid = self.field(g0 + (0.5 * (s + s_end)) * dg);
+                    let f_end = self.field(g0 + s_end * dg);
+                    sum += (s_end - s) / 6.0 * (f_s + 4.0 * f_mid + f_end);
+                    f_s = f_end;
+                    have_f_s = true;
+                    if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
+                        break;
+                    }
+                }
+                s = s_end;
+            }
+            cell[axis] += step[axis];
+            t_max[axis] = (cell[axis] + step[axis].max(0.0) - g0[axis]) / safe_dg[axis];
+        }
+        sum
+    }
+
+    // fn integrate
+    fn integrate(&self, origin: Vec3, dir: Vec3) -> Vec3 {
+        let h = Vec4::from(self.u.half_extent);
+        let span = intersect_box(origin, dir, h.truncate());
+        if span[1] <= span[0] {
+            return Vec3::ZERO;
+        }
+        let vpu = h.w;
+        let g0 = origin * vpu + 0.5 * (self.dims.as_vec3() - Vec3::ONE);
+        let dg = dir * vpu;
+        let method = self.u.config[0];
+        let sum = if method == METHOD_EXACT {
+            self.integrate_exact(g0, dg, span[0], span[1])
+        } else {
+            self.integrate_steps(g0, dg, span[0], span[1], method)
+        };
+        sum * self.intensity()
+    }
+}
+
+// fn slab
+fn slab(o: f32, d: f32, h: f32) -> [f32; 2] {
+    if d.abs() < PARALLEL_EPS {
+        if o < -h || o > h {
+            return [BIG, -BIG];
+        }
+        return [-BIG, BIG];
+    }
+    let t1 = (-h - o) / d;
+    let t2 = (h - o) / d;
+    [t1.min(t2), t1.max(t2)]
+}
+
+// fn intersect_box
+/// The part of the ray in front of its origin and inside the box `[-h, h]`: `[s0, s1]`,
+/// empty when `s1 <= s0`.
+pub fn intersect_box(o: Vec3, d: Vec3, h: Vec3) -> [f32; 2] {
+    let x = slab(o.x, d.x, h.x);
+    let y = slab(o.y, d.y, h.y);
+    let z = slab(o.z, d.z, h.z);
+    let t_near = x[0].max(y[0]).max(z[0].max(0.0));
+    let t_far = x[1].min(y[1]).min(z[1]);
+    [t_near, t_far]
+}
+
+/// The intensity-scaled, unclamped emission of one pixel (centre at `pixel`, in framebuffer
+/// coordinates: (i + 0.5, j + 0.5)), as `fs_main` computes it before the clamp.
+pub fn shade_pixel(view: &NebulaView, volume: &CpuVolume, pixel: [f32; 2]) -> Vec3 {
+    let u = Uniforms {
+        u: &view.uniforms,
+        vol: volume,
+        dims: UVec3::from_array([volume.dims[0], volume.dims[1], volume.dims[2]]),
+    };
+    if view.pass == Pass::Front && view.camera_in_raster_box {
+        // From inside no face of the rasterized box faces the camera: the front pass
+        // draws nothing.
+        return Vec3::ZERO;
+    }
+    let box_from_view = Mat4::from_cols_array_2d(&view.uniforms.box_from_view);
+    let dir = box_from_view
+        .mul_vec4(u.view_dir(pixel).extend(0.0))
+        .truncate()
+        .normalize();
+    u.integrate(Vec3::from_slice(&view.uniforms.camera_box[..3]), dir)
+}
+
+/// Renders the sum of several nebulae into linear RGB `f32` (unclamped), row-major from
+/// the top, on all cores.
+pub fn render_linear(size: [u32; 2], draws: &[(NebulaView, &CpuVolume)]) -> Vec<Vec3> {
+    let (w, h) = (size[0] as usize, size[1] as usize);
+    let mut out = vec![Vec3::ZERO; w * h];
+    out.par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(j, row)| {
+            for (i, px) in row.iter_mut().enumerate() {
+                let centre = [i as f32 + 0.5, j as f32 + 0.5];
+                for (view, vol) in draws {
+                    *px += shade_pixel(view, vol, centre).min(Vec3::ONE);
+                }
+            }
+        });
+    out
+}
+
+/// Renders into RGBA bytes exactly as the GPU target stores them (SPEC §3: clamp, then
+/// `round(255·x)`, no sRGB transfer).
+pub fn render_rgba8(size: [u32; 2], draws: &[(NebulaView, &CpuVolume)]) -> image::RgbaImage {
+    let linear = render_linear(size, draws);
+    let mut img = image::RgbaImage::new(size[0], size[1]);
+    for (px, c) in img.pixels_mut().zip(linear) {
+        let b = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+        *px = image::Rgba([b(c.x), b(c.y), b(c.z), 255]);
+    }
+    img
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parallel_rays_on_a_face_stay_inside() {
+        let h = Vec3::splat(0.5);
+        // On the +x face, moving along y: inside the closed slab.
+        let s = intersect_box(Vec3::new(0.5, -2.0, 0.0), Vec3::Y, h);
+        assert_eq!(s, [1.5, 2.5]);
+        // Just outside the face: a miss.
+        let s = intersect_box(Vec3::new(0.5001, -2.0, 0.0), Vec3::Y, h);
+        assert!(s[1] <= s[0]);
+        // From a corner, along the diagonal inward.
+        let d = Vec3::new(-1.0, -1.0, -1.0).normalize();
+        let s = intersect_box(Vec3::splat(0.5), d, h);
+        assert_eq!(s[0], 0.0);
+        assert!((s[1] - 3f32.sqrt()).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,146 @@
+//! Headless frames: an offscreen `Rgba8Unorm` target and its readback into an image.
+
+use super::{Draw, FRAME_FORMAT, FrameRenderer, GpuContext, RenderError, Sprites};
+
+/// An offscreen colour target with a readback buffer, reused across frames of one size.
+#[derive(Debug)]
+pub struct OffscreenTarget {
+    pub size: [u32; 2],
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+impl OffscreenTarget {
+    pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Self {
+        let [w, h] = size.map(|s| s.max(1));
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("OffscreenTarget::texture"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: FRAME_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let padded_row = (w * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("OffscreenTarget::readback"),
+            size: padded_row as u64 * h as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Self {
+            size: [w, h],
+            texture,
+            view,
+            readback,
+            padded_row,
+        }
+    }
+
+    /// Renders `draws`, waits for the GPU and returns the frame's bytes.
+    pub fn render(
+        &self,
+        ctx: &GpuContext,
+        renderer: &FrameRenderer,
+        draws: &[Draw<'_>],
+    ) -> Result<image::RgbaImage, RenderError> {
+        self.render_with_sprites(ctx, renderer, draws, None)
+    }
+
+    /// Renders nebulae and sprites, waits for the GPU and returns the frame's bytes.
+    pub fn render_with_sprites(
+        &self,
+        ctx: &GpuContext,
+        renderer: &FrameRenderer,
+        draws: &[Draw<'_>],
+        sprites: Option<Sprites<'_>>,
+    ) -> Result<image::RgbaImage, RenderError> {
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("OffscreenTarget::encoder"),
+            });
+        renderer.render(ctx, &mut encoder, &self.view, FRAME_FORMAT, draws, sprites);
+        self.read(ctx, encoder)
+    }
+
+    /// Renders `draws` and waits for the GPU, without reading the frame back (benchmarks).
+    pub fn render_no_readback(
+        &self,
+        ctx: &GpuContext,
+        renderer: &FrameRenderer,
+        draws: &[Draw<'_>],
+    ) -> Result<(), RenderError> {
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("OffscreenTarget::bench_encoder"),
+            });
+        renderer.render(ctx, &mut encoder, &self.view, FRAME_FORMAT, draws, None);
+        ctx.queue.submit([encoder.finish()]);
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Device(e.to_string()))?;
+        Ok(())
+    }
+
+    /// Finishes `encoder` with a copy of the target and reads it back.
+    fn read(
+        &self,
+        ctx: &GpuContext,
+        mut encoder: wgpu::CommandEncoder,
+    ) -> Result<image::RgbaImage, RenderError> {
+        let [w, h] = self.size;
+        encoder.copy_texture_to_buffer(
+            self.texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        ctx.queue.submit([encoder.finish()]);
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let mut img = image::RgbaImage::new(w, h);
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            for (row, dst) in data
+                .chunks_exact(self.padded_row as usize)
+                .zip(img.chunks_exact_mut(w as usize * 4))
+            {
+                dst.copy_from_slice(&row[..w as usize * 4]);
+            }
+        }
+        self.readback.unmap();
+        Ok(img)
+    }
+}

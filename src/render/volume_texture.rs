@@ -1,0 +1,347 @@
+//! Uploading a volume: RGB voxels (usually a memory map) → an `Rgba8Unorm` 3D texture,
+//! streamed in bounded z-slabs so extra host memory stays far under 64 MiB whatever the
+//! volume's size, and never two full copies (SPEC §5, thesis 5.2). A volume larger than
+//! the device's `max_texture_dimension_3d` or the byte budget is halved per axis with a box
+//! filter until it fits. The occupancy grid for empty-space skipping is built in the same
+//! pass.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::RenderError;
+use super::context::GpuContext;
+use super::raymarch::{GpuVolume, NebulaUniforms, VolumeRenderer};
+use crate::volume::occupancy::{Occupancy, OccupancyBuilder};
+
+/// Upper bound on the RGBA bytes of one slab (plus as much again inside wgpu's staging).
+pub const SLAB_BYTES: usize = 8 << 20;
+
+/// GPU bytes of a volume of `dims` (RGBA8 texture + occupancy bricks).
+pub fn gpu_bytes(dims: [u32; 3]) -> u64 {
+    let voxels = dims.iter().map(|&d| d as u64).product::<u64>();
+    let bricks = dims
+        .iter()
+        .map(|&d| d.div_ceil(super::raymarch::BRICK) as u64)
+        .product::<u64>();
+    voxels * 4 + bricks
+}
+
+/// The power-of-two reduction that makes `dims` fit both limits, and the dims it gives.
+pub fn fit(dims: [u32; 3], max_dim: u32, budget_bytes: u64) -> (u32, [u32; 3]) {
+    let mut factor = 1u32;
+    loop {
+        let out = dims.map(|d| d.div_ceil(factor));
+        let fits = out.iter().all(|&d| d <= max_dim.max(1)) && gpu_bytes(out) <= budget_bytes;
+        if fits || out == [1, 1, 1] {
+            return (factor, out);
+        }
+        factor *= 2;
+    }
+}
+
+/// What an upload reports while it runs (fraction done, 0–1).
+pub type Progress<'a> = &'a (dyn Fn(f32) + Sync);
+
+/// One volume to upload.
+pub struct Upload<'a> {
+    /// Names the volume in warnings.
+    pub label: &'a str,
+    pub dims: [u32; 3],
+    /// RGB, x fastest (usually a memory map).
+    pub voxels: &'a [u8],
+    /// The most GPU bytes it may take; larger volumes are halved until they fit.
+    pub budget_bytes: u64,
+    pub progress: Progress<'a>,
+    /// Checked between slabs.
+    pub cancel: &'a AtomicBool,
+}
+
+impl std::fmt::Debug for Upload<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Upload")
+            .field("label", &self.label)
+            .field("dims", &self.dims)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'a> Upload<'a> {
+    /// An upload with no budget limit, no progress report and no cancellation.
+    pub fn new(label: &'a str, dims: [u32; 3], voxels: &'a [u8]) -> Self {
+        static NEVER: AtomicBool = AtomicBool::new(false);
+        Self {
+            label,
+            dims,
+            voxels,
+            budget_bytes: u64::MAX,
+            progress: &|_| {},
+            cancel: &NEVER,
+        }
+    }
+}
+
+impl GpuVolume {
+    /// Uploads a volume, halving as needed to fit the device's 3D limit and the budget.
+    /// Returns `Ok(None)` when `cancel` was set before it finished.
+    pub fn upload(
+        ctx: &GpuContext,
+        renderer: &VolumeRenderer,
+        job: Upload<'_>,
+    ) -> Result<Option<Self>, RenderError> {
+        let Upload {
+            label,
+            dims,
+            voxels,
+            budget_bytes,
+            progress,
+            cancel,
+        } = job;
+        let (factor, out_dims) = fit(dims, ctx.max_texture_dimension_3d(), budget_bytes);
+        if factor > 1 {
+            log::warn!(
+                "{label}: volume {}x{}x{} exceeds the device limit ({} per axis) or the budget ({} MiB); halved {}x to {}x{}x{}",
+                dims[0],
+                dims[1],
+                dims[2],
+                ctx.max_texture_dimension_3d(),
+                budget_bytes >> 20,
+                factor.trailing_zeros(),
+                out_dims[0],
+                out_dims[1],
+                out_dims[2]
+            );
+        }
+        let [w, h, d] = out_dims;
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("VolumeRenderer::volume_texture"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: d,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+
+        let slice_rgba = w as usize * h as usize * 4;
+        let slices_per_slab = (SLAB_BYTES / slice_rgba.max(1)).clamp(1, d as usize) as u32;
+        let mut slab = Vec::with_capacity(slices_per_slab as usize * slice_rgba);
+        let mut occupancy = OccupancyBuilder::new(out_dims);
+        let mut reducer = (factor > 1).then(|| BoxReducer::new(dims, factor));
+        let mut z0 = 0u32;
+        while z0 < d {
+            if cancel.load(Ordering::Relaxed) {
+                return Ok(None);
+            }
+            let z1 = (z0 + slices_per_slab).min(d);
+            slab.clear();
+            for z in z0..z1 {
+                let start = slab.len();
+                match reducer.as_mut() {
+                    None => {
+                        let n = w as usize * h as usize * 3;
+                        let src = &voxels[z as usize * n..(z as usize + 1) * n];
+                        slab.extend(src.chunks_exact(3).flat_map(|c| [c[0], c[1], c[2], 255]));
+                    }
+                    Some(r) => r.reduce_slice(voxels, z, &mut slab),
+                }
+                occupancy.add_slice(z, &slab[start..], 4);
+            }
+            ctx.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d { x: 0, y: 0, z: z0 },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                &slab,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(w * 4),
+                    rows_per_image: Some(h),
+                },
+                wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: z1 - z0,
+                },
+            );
+            // Submit and wait so wgpu's staging copy of this slab is freed before the next.
+            ctx.queue.submit([]);
+            ctx.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| RenderError::Device(e.to_string()))?;
+            z0 = z1;
+            progress(z0 as f32 / d as f32);
+        }
+        let occupancy = occupancy.finish();
+        let mut volume = Self::from_parts(ctx, renderer, dims, out_dims, texture, &occupancy);
+        volume.reduction = factor;
+        Ok(Some(volume))
+    }
+
+    fn from_parts(
+        ctx: &GpuContext,
+        renderer: &VolumeRenderer,
+        source_dims: [u32; 3],
+        dims: [u32; 3],
+        texture: wgpu::Texture,
+        occupancy: &Occupancy,
+    ) -> Self {
+        let [bx, by, bz] = occupancy.bricks;
+        let size = wgpu::Extent3d {
+            width: bx,
+            height: by,
+            depth_or_array_layers: bz,
+        };
+        let occ = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("VolumeRenderer::occupancy_texture"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::R8Uint,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        ctx.queue.write_texture(
+            occ.as_image_copy(),
+            &occupancy.data,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(bx),
+                rows_per_image: Some(by),
+            },
+            size,
+        );
+        let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("VolumeRenderer::nebula_uniforms"),
+            size: std::mem::size_of::<NebulaUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let volume_view = texture.create_view(&Default::default());
+        let occ_view = occ.create_view(&Default::default());
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("VolumeRenderer::nebula_bind_group"),
+            layout: &renderer.bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&volume_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&occ_view),
+                },
+            ],
+        });
+        Self {
+            dims,
+            source_dims,
+            reduction: 1,
+            texture,
+            occupancy: occ,
+            uniforms,
+            bind_group,
+            bytes: gpu_bytes(dims),
+        }
+    }
+}
+
+/// Averages `factor`³ blocks of source voxels into one output slice at a time (the box
+/// filter; blocks at odd edges average the voxels that exist).
+struct BoxReducer {
+    dims: [u32; 3],
+    factor: u32,
+    out: [u32; 3],
+    sums: Vec<u32>,
+    counts: Vec<u32>,
+}
+
+impl BoxReducer {
+    fn new(dims: [u32; 3], factor: u32) -> Self {
+        let out = dims.map(|d| d.div_ceil(factor));
+        let n = (out[0] * out[1]) as usize;
+        Self {
+            dims,
+            factor,
+            out,
+            sums: vec![0; n * 3],
+            counts: vec![0; n],
+        }
+    }
+
+    /// Appends output slice `z` (RGBA) to `dst`.
+    fn reduce_slice(&mut self, voxels: &[u8], z: u32, dst: &mut Vec<u8>) {
+        let [w, h, d] = self.dims;
+        let f = self.factor;
+        self.sums.fill(0);
+        self.counts.fill(0);
+        for sz in z * f..((z + 1) * f).min(d) {
+            for sy in 0..h {
+                let row = 3 * (w as usize * (sy as usize + h as usize * sz as usize));
+                let oy = (sy / f) as usize;
+                for sx in 0..w {
+                    let o = oy * self.out[0] as usize + (sx / f) as usize;
+                    let v = &voxels[row + 3 * sx as usize..row + 3 * sx as usize + 3];
+                    self.sums[3 * o] += v[0] as u32;
+                    self.sums[3 * o + 1] += v[1] as u32;
+                    self.sums[3 * o + 2] += v[2] as u32;
+                    self.counts[o] += 1;
+                }
+            }
+        }
+        for (s, &n) in self.sums.chunks_exact(3).zip(&self.counts) {
+            let avg = |x: u32| ((x + n / 2) / n.max(1)) as u8;
+            dst.extend([avg(s[0]), avg(s[1]), avg(s[2]), 255]);
+        }
+    }
+}
+
+/// The same reduction on the CPU for a whole volume, for the reference renderer and tests.
+pub fn reduce_rgb(dims: [u32; 3], voxels: &[u8], factor: u32) -> ([u32; 3], Vec<u8>) {
+    if factor <= 1 {
+        return (dims, voxels.to_vec());
+    }
+    let mut r = BoxReducer::new(dims, factor);
+    let out = r.out;
+    let mut rgba = Vec::new();
+    for z in 0..out[2] {
+        r.reduce_slice(voxels, z, &mut rgba);
+    }
+    let rgb = rgba
+        .chunks_exact(4)
+        .flat_map(|c| [c[0], c[1], c[2]])
+        .collect();
+    (out, rgb)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_halves_until_it_fits() {
+        assert_eq!(fit([256, 64, 16], 2048, u64::MAX), (1, [256, 64, 16]));
+        assert_eq!(fit([300, 10, 10], 128, u64::MAX), (4, [75, 3, 3]));
+        // 64³·4 = 1 MiB; a 300 KiB budget needs 32³ (128 KiB + bricks).
+        assert_eq!(fit([64, 64, 64], 2048, 300 << 10), (2, [32, 32, 32]));
+        assert_eq!(fit([5, 5, 5], 2048, 0), (8, [1, 1, 1]));
+    }
+
+    #[test]
+    fn box_filter_averages_blocks() {
+        // 3x1x1 halved: (0 + 10) / 2 = 5 and the lone edge voxel 30.
+        let (dims, rgb) = reduce_rgb([3, 1, 1], &[0, 0, 0, 10, 20, 30, 30, 30, 30], 2);
+        assert_eq!(dims, [2, 1, 1]);
+        assert_eq!(rgb, vec![5, 10, 15, 30, 30, 30]);
+    }
+}

@@ -1,0 +1,129 @@
+//! The coarse occupancy grid for empty-space skipping: for every 8³ brick of voxels, the
+//! maximum of every channel over the brick *plus a one-voxel apron*. The raymarcher reads a
+//! brick of 0 as "the trilinear field is exactly zero wherever a sample in this brick can
+//! look" (a sample at lattice position g reads voxels floor(g) and floor(g)+1), so skipping
+//! it cannot change the image. Built in one streaming pass, slice by slice, while a volume
+//! is uploaded.
+
+use crate::render::raymarch::BRICK;
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Occupancy {
+    /// Bricks per axis: ceil(dims / 8).
+    pub bricks: [u32; 3],
+    /// Max channel value per brick, x fastest.
+    pub data: Vec<u8>,
+}
+
+impl Occupancy {
+    /// The bricks of a whole RGB volume.
+    pub fn from_rgb(dims: [u32; 3], voxels: &[u8]) -> Self {
+        let mut builder = OccupancyBuilder::new(dims);
+        let slice = dims[0] as usize * dims[1] as usize * 3;
+        for (z, data) in voxels.chunks_exact(slice.max(1)).enumerate() {
+            builder.add_slice(z as u32, data, 3);
+        }
+        builder.finish()
+    }
+
+    pub fn get(&self, brick: [u32; 3]) -> u8 {
+        let [bx, by, _] = self.bricks;
+        self.data[(brick[0] + bx * (brick[1] + by * brick[2])) as usize]
+    }
+
+    /// Fraction of bricks that are empty.
+    pub fn empty_fraction(&self) -> f64 {
+        self.data.iter().filter(|&&v| v == 0).count() as f64 / self.data.len().max(1) as f64
+    }
+}
+
+/// The bricks whose apron-extended range [8b − 1, 8b + 8] holds voxel index `i`.
+fn bricks_touching(i: u32, bricks: u32) -> impl Iterator<Item = u32> {
+    let b = i / BRICK;
+    let below = (i.is_multiple_of(BRICK) && b > 0).then(|| b - 1);
+    let above = (i % BRICK == BRICK - 1 && b + 1 < bricks).then_some(b + 1);
+    below.into_iter().chain(std::iter::once(b)).chain(above)
+}
+
+/// Accumulates z-slices in any order.
+#[derive(Debug)]
+pub struct OccupancyBuilder {
+    dims: [u32; 3],
+    occupancy: Occupancy,
+    /// Per-slice scratch: max per (x, y) brick column with apron.
+    plane: Vec<u8>,
+}
+
+impl OccupancyBuilder {
+    pub fn new(dims: [u32; 3]) -> Self {
+        let bricks = dims.map(|d| d.div_ceil(BRICK).max(1));
+        Self {
+            dims,
+            occupancy: Occupancy {
+                bricks,
+                data: vec![0; (bricks[0] * bricks[1] * bricks[2]) as usize],
+            },
+            plane: vec![0; (bricks[0] * bricks[1]) as usize],
+        }
+    }
+
+    /// Adds slice `z`; `data` holds W·H voxels of `stride` bytes whose first three are RGB.
+    pub fn add_slice(&mut self, z: u32, data: &[u8], stride: usize) {
+        let [w, h, _] = self.dims;
+        let [bx, by, _] = self.occupancy.bricks;
+        self.plane.fill(0);
+        for y in 0..h {
+            let row = &data[(y * w) as usize * stride..((y + 1) * w) as usize * stride];
+            for x in 0..w {
+                let v = &row[x as usize * stride..x as usize * stride + 3];
+                let m = v[0].max(v[1]).max(v[2]);
+                if m == 0 {
+                    continue;
+                }
+                for cy in bricks_touching(y, by) {
+                    for cx in bricks_touching(x, bx) {
+                        let p = &mut self.plane[(cx + bx * cy) as usize];
+                        *p = (*p).max(m);
+                    }
+                }
+            }
+        }
+        let layer = (bx * by) as usize;
+        for bz in bricks_touching(z, self.occupancy.bricks[2]) {
+            let dst = &mut self.occupancy.data[bz as usize * layer..(bz as usize + 1) * layer];
+            for (d, &p) in dst.iter_mut().zip(&self.plane) {
+                *d = (*d).max(p);
+            }
+        }
+    }
+
+    pub fn finish(self) -> Occupancy {
+        self.occupancy
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn apron_marks_neighbours() {
+        // 24³, one lit voxel at x = 8 (first voxel of brick 1): bricks 0 and 1 on x.
+        let dims = [24, 24, 24];
+        let mut v = vec![0u8; 24 * 24 * 24 * 3];
+        let idx = |x: usize, y: usize, z: usize| 3 * (x + 24 * (y + 24 * z));
+        v[idx(8, 12, 12) + 1] = 9;
+        let occ = Occupancy::from_rgb(dims, &v);
+        assert_eq!(occ.bricks, [3, 3, 3]);
+        assert_eq!(occ.get([0, 1, 1]), 9);
+        assert_eq!(occ.get([1, 1, 1]), 9);
+        assert_eq!(occ.get([2, 1, 1]), 0);
+        assert_eq!(occ.get([1, 0, 1]), 0);
+        // x = 15 (last voxel of brick 1) also reaches brick 2.
+        let mut v = vec![0u8; 24 * 24 * 24 * 3];
+        v[idx(15, 3, 3)] = 1;
+        let occ = Occupancy::from_rgb(dims, &v);
+        assert_eq!(occ.get([2, 0, 0]), 1);
+        assert_eq!(occ.get([0, 0, 0]), 0);
+    }
+}

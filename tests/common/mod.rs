@@ -1,0 +1,175 @@
+//! Shared helpers for the integration tests: one headless GPU context for all GPU tests
+//! (the CPU adapter, validation on), analytic volumes built here independently of the
+//! generator, image comparison with the project-wide tolerances, and goldens.
+
+#![allow(dead_code, reason = "each test binary uses a different subset")]
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use glam::{DQuat, DVec3};
+use nebulon::render::raymarch_cpu::{CpuVolume, render_rgba8};
+use nebulon::render::target::OffscreenTarget;
+use nebulon::render::volume_texture::Upload;
+use nebulon::render::{
+    AdapterPreference, Camera, Draw, FrameRenderer, GpuContext, GpuVolume, NebulaPlacement,
+    NebulaView, RenderSettings,
+};
+
+/// The one GPU context of this test binary: prefers llvmpipe, validation on, adapter logged.
+pub fn gpu() -> &'static GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| {
+        let _ = env_logger::builder().is_test(true).try_init();
+        let ctx = GpuContext::new_headless_with(
+            AdapterPreference::Cpu,
+            wgpu::InstanceFlags::VALIDATION | wgpu::InstanceFlags::DEBUG,
+        )
+        .expect("a GPU adapter: install mesa-vulkan-drivers libvulkan1 (see README)");
+        eprintln!(
+            "GPU tests run on: {} ({:?})",
+            ctx.adapter_info.name, ctx.adapter_info.backend
+        );
+        ctx.device.on_uncaptured_error(std::sync::Arc::new(|e| {
+            panic!("wgpu validation error: {e}");
+        }));
+        ctx
+    })
+}
+
+/// Builds an RGB volume from a function of the voxel index.
+pub fn volume_from(dims: [u32; 3], f: impl Fn(u32, u32, u32) -> [u8; 3]) -> Vec<u8> {
+    let mut v = Vec::with_capacity(3 * (dims[0] * dims[1] * dims[2]) as usize);
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                v.extend(f(i, j, k));
+            }
+        }
+    }
+    v
+}
+
+/// Per-channel absolute difference statistics between two images, in byte units.
+#[derive(Debug, Clone, Copy)]
+pub struct Diff {
+    pub max: u8,
+    pub mean: f64,
+}
+
+pub fn diff(a: &image::RgbaImage, b: &image::RgbaImage) -> Diff {
+    assert_eq!(a.dimensions(), b.dimensions(), "image sizes differ");
+    let mut max = 0u8;
+    let mut sum = 0u64;
+    let mut n = 0u64;
+    for (pa, pb) in a.pixels().zip(b.pixels()) {
+        for c in 0..3 {
+            let d = pa[c].abs_diff(pb[c]);
+            max = max.max(d);
+            sum += d as u64;
+            n += 1;
+        }
+    }
+    Diff {
+        max,
+        mean: sum as f64 / n.max(1) as f64,
+    }
+}
+
+/// The project-wide GPU-vs-reference tolerance (issue 4): max ≤ 2/255, mean ≤ 0.5/255.
+pub fn assert_close(what: &str, gpu: &image::RgbaImage, reference: &image::RgbaImage) {
+    let d = diff(gpu, reference);
+    if d.max > 2 || d.mean > 0.5 {
+        let dir = out_dir();
+        let g = dir.join(format!("{what}.gpu.png"));
+        let r = dir.join(format!("{what}.ref.png"));
+        let _ = gpu.save(&g);
+        let _ = reference.save(&r);
+        panic!(
+            "{what}: GPU differs from the reference: max {} / 255, mean {:.3} / 255 (saved {} and {})",
+            d.max,
+            d.mean,
+            g.display(),
+            r.display()
+        );
+    }
+}
+
+/// Where failing tests leave their images (git-ignored).
+pub fn out_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/test-out");
+    std::fs::create_dir_all(&dir).expect("creating target/test-out");
+    dir
+}
+
+/// Mean brightness of an image (all channels), in byte units.
+pub fn mean_brightness(img: &image::RgbaImage) -> f64 {
+    let s: u64 = img
+        .pixels()
+        .map(|p| p[0] as u64 + p[1] as u64 + p[2] as u64)
+        .sum();
+    s as f64 / (3 * img.width() * img.height()).max(1) as f64
+}
+
+/// The shared frame renderer of this test binary.
+pub fn renderer() -> &'static FrameRenderer {
+    static R: OnceLock<FrameRenderer> = OnceLock::new();
+    R.get_or_init(|| FrameRenderer::new(gpu()))
+}
+
+/// A unit-radius box at the origin, axis-aligned.
+pub fn unit_box() -> NebulaPlacement {
+    NebulaPlacement {
+        center_ly: DVec3::ZERO,
+        orientation: DQuat::IDENTITY,
+        radius_ly: 1.0,
+    }
+}
+
+pub fn upload(dims: [u32; 3], voxels: &[u8]) -> GpuVolume {
+    GpuVolume::upload(
+        gpu(),
+        &renderer().volumes,
+        Upload::new("test", dims, voxels),
+    )
+    .expect("upload")
+    .expect("not cancelled")
+}
+
+/// The GPU image of one volume from one camera.
+pub fn render_gpu(
+    size: [u32; 2],
+    dims: [u32; 3],
+    voxels: &[u8],
+    camera: &Camera,
+    placement: &NebulaPlacement,
+    settings: &RenderSettings,
+) -> image::RgbaImage {
+    let vol = upload(dims, voxels);
+    let view = NebulaView::new(camera, size, placement, vol.dims, settings);
+    OffscreenTarget::new(gpu(), size)
+        .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
+        .expect("render")
+}
+
+/// GPU and CPU-reference images of one volume from one camera.
+pub fn render_both(
+    size: [u32; 2],
+    dims: [u32; 3],
+    voxels: &[u8],
+    camera: &Camera,
+    placement: &NebulaPlacement,
+    settings: &RenderSettings,
+) -> (image::RgbaImage, image::RgbaImage) {
+    let vol = upload(dims, voxels);
+    let view = NebulaView::new(camera, size, placement, vol.dims, settings);
+    let target = OffscreenTarget::new(gpu(), size);
+    let g = target
+        .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
+        .expect("render");
+    let (cpu_dims, cpu_voxels) =
+        nebulon::render::volume_texture::reduce_rgb(dims, voxels, vol.reduction);
+    let cpu = CpuVolume::new(cpu_dims, cpu_voxels);
+    let c = render_rgba8(size, &[(view, &cpu)]);
+    (g, c)
+}

@@ -1,0 +1,261 @@
+//! Residency within 250 ly (SPEC §5) on lavapipe with small volumes: loads and unloads
+//! exactly when expected, hysteresis, cancellation, budget eviction, bad files.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::DVec3;
+use nebulon::render::FrameRenderer;
+use nebulon::volume::VolumeLocation;
+use nebulon::volume::format::{encode_header, write};
+use nebulon::volume::residency::{Residency, ResidencySettings, SlotState, VolumeSource};
+
+use common::{gpu, volume_from};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("nebulon-residency-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn write_vol(dir: &Path, name: &str, n: u32) -> PathBuf {
+    let path = dir.join(name);
+    let v = volume_from([n, n, n], |i, j, k| {
+        [(i * 7) as u8, (j * 5) as u8, (k * 3) as u8]
+    });
+    write(&path, [n, n, n], &v).expect("write volume");
+    path
+}
+
+fn source(id: usize, center: [f64; 3], path: &Path) -> VolumeSource {
+    VolumeSource {
+        id,
+        name: format!("nebula {id}"),
+        center_ly: DVec3::from_array(center),
+        location: VolumeLocation::File(path.to_owned()),
+    }
+}
+
+fn manager(settings: ResidencySettings) -> Residency {
+    let renderer = Arc::new(FrameRenderer::new(gpu()));
+    Residency::new(gpu(), renderer, settings)
+}
+
+/// One frame: update, then let the loader finish so the next decision is deterministic.
+fn step(r: &mut Residency, camera: DVec3, sources: &[VolumeSource]) {
+    r.update(camera, sources.iter().cloned(), |_| true);
+    r.wait_idle();
+    r.update(camera, sources.iter().cloned(), |_| true);
+}
+
+fn state(r: &Residency, id: usize) -> Option<SlotState> {
+    r.status()
+        .slots
+        .into_iter()
+        .find(|s| s.id == id)
+        .map(|s| s.state)
+}
+
+#[test]
+fn issue_3_crossing_the_boundary_100_times_loads_and_unloads_exactly_then() {
+    let dir = temp_dir("cross");
+    let a = write_vol(&dir, "a.vol", 16);
+    let sources = [source(0, [0.0, 0.0, 0.0], &a)];
+    let mut r = manager(ResidencySettings::default());
+    let before = nebulon::bench::rss_anon_kib();
+    let mut mid_rss = None;
+    // Radial distances: in (240), the hysteresis band (260, no change), out (290).
+    let path = [240.0, 260.0, 290.0, 260.0];
+    let mut expected_loads = 0;
+    let mut resident = false;
+    for cycle in 0..100 {
+        for &d in &path {
+            step(&mut r, DVec3::new(d, 0.0, 0.0), &sources);
+            // The rule, restated independently: load at ≤ 250, unload at > 275.
+            if d <= 250.0 && !resident {
+                resident = true;
+                expected_loads += 1;
+            } else if d > 275.0 {
+                resident = false;
+            }
+            let s = r.status();
+            assert_eq!(
+                s.resident_count(),
+                usize::from(resident),
+                "cycle {cycle}, d = {d}"
+            );
+            assert_eq!(
+                s.counters.loads_started, expected_loads,
+                "cycle {cycle}, d = {d}"
+            );
+        }
+        if cycle == 10 {
+            mid_rss = nebulon::bench::rss_anon_kib();
+        }
+    }
+    let s = r.status();
+    assert_eq!(s.counters.loads_completed, 100);
+    assert_eq!(s.counters.unloads, 100);
+    assert_eq!(s.counters.duplicate_loads, 0);
+    assert_eq!(s.resident_bytes, 0, "everything unloaded at the end");
+    if let (Some(mid), Some(end)) = (mid_rss, nebulon::bench::rss_anon_kib()) {
+        // 90 more load/unload cycles of a 16³ volume must not grow the process.
+        assert!(
+            end < mid + 16 * 1024,
+            "RssAnon grew from {mid} KiB to {end} KiB"
+        );
+        let _ = before;
+    }
+}
+
+#[test]
+fn issue_3_hysteresis_prevents_thrashing() {
+    let dir = temp_dir("thrash");
+    let a = write_vol(&dir, "a.vol", 8);
+    let sources = [source(0, [0.0, 0.0, 0.0], &a)];
+    let mut r = manager(ResidencySettings::default());
+    for n in 0..200 {
+        let d = if n % 2 == 0 { 249.0 } else { 274.0 };
+        step(&mut r, DVec3::new(0.0, d, 0.0), &sources);
+    }
+    let c = r.status().counters;
+    assert_eq!((c.loads_started, c.unloads), (1, 0), "{c:?}");
+}
+
+#[test]
+fn issue_3_flying_between_two_nebulae_swaps_them() {
+    let dir = temp_dir("between");
+    let a = write_vol(&dir, "a.vol", 16);
+    let b = write_vol(&dir, "b.vol", 12);
+    let sources = [
+        source(0, [0.0, 0.0, 0.0], &a),
+        source(1, [1000.0, 0.0, 0.0], &b),
+    ];
+    let mut r = manager(ResidencySettings::default());
+    let mut seen_b = false;
+    for n in 0..=100 {
+        let x = 10.0 * n as f64;
+        step(&mut r, DVec3::new(x, 0.0, 0.0), &sources);
+        let a_res = r.volume(0).is_some();
+        let b_res = r.volume(1).is_some();
+        // a loads at ≤ 250 and stays until > 275; b from ≥ 750 (it only approaches).
+        assert_eq!(a_res, x <= 275.0, "x = {x}: a resident = {a_res}");
+        assert_eq!(b_res, x >= 750.0, "x = {x}: b resident = {b_res}");
+        seen_b |= b_res;
+    }
+    assert!(seen_b);
+    let c = r.status().counters;
+    assert_eq!((c.loads_started, c.unloads, c.duplicate_loads), (2, 1, 0));
+}
+
+#[test]
+fn issue_3_bad_files_fail_clearly_and_the_others_still_load() {
+    let dir = temp_dir("bad");
+    let good = write_vol(&dir, "good.vol", 8);
+    let truncated = dir.join("truncated.vol");
+    std::fs::write(
+        &truncated,
+        [&encode_header([8, 8, 8])[..], &[1u8; 100]].concat(),
+    )
+    .expect("w");
+    let long = dir.join("long.vol");
+    std::fs::write(&long, [&encode_header([2, 2, 2])[..], &[1u8; 25]].concat()).expect("w");
+    let zero = dir.join("zero.vol");
+    std::fs::write(&zero, encode_header([0, 8, 8])).expect("w");
+    let overflow = dir.join("overflow.vol");
+    std::fs::write(&overflow, encode_header([u32::MAX, u32::MAX, 2])).expect("w");
+    let missing = dir.join("missing.vol");
+    let sources = [
+        source(0, [0.0, 0.0, 0.0], &truncated),
+        source(1, [1.0, 0.0, 0.0], &good),
+        source(2, [2.0, 0.0, 0.0], &long),
+        source(3, [3.0, 0.0, 0.0], &zero),
+        source(4, [4.0, 0.0, 0.0], &overflow),
+        source(5, [5.0, 0.0, 0.0], &missing),
+    ];
+    let mut r = manager(ResidencySettings::default());
+    step(&mut r, DVec3::ZERO, &sources);
+    assert!(r.volume(1).is_some(), "the good volume loads");
+    let expect = [
+        (0, vec!["1548", "112", "truncated", "truncated.vol"]),
+        (2, vec!["36", "37", "trailing", "long.vol"]),
+        (3, vec!["0x8x8", "zero.vol"]),
+        (4, vec!["overflow", "overflow.vol"]),
+        (5, vec!["missing.vol"]),
+    ];
+    for (id, words) in expect {
+        match state(&r, id) {
+            Some(SlotState::Failed { error }) => {
+                for w in words {
+                    assert!(error.contains(w), "error of {id} lacks {w:?}: {error}");
+                }
+            }
+            other => panic!("nebula {id}: expected a failure, got {other:?}"),
+        }
+    }
+    // Failures are not retried every frame, and the manager keeps working.
+    let started = r.status().counters.loads_started;
+    step(&mut r, DVec3::new(0.5, 0.0, 0.0), &sources);
+    assert_eq!(r.status().counters.loads_started, started);
+    assert!(r.volume(1).is_some());
+}
+
+#[test]
+fn issue_3_budget_evicts_the_least_recently_visible() {
+    let dir = temp_dir("budget");
+    let a = write_vol(&dir, "a.vol", 16);
+    let b = write_vol(&dir, "b.vol", 16);
+    // Each 16³ volume takes 16 KiB + 8 bricks: a budget for one and a half.
+    let budget = 16 * 16 * 16 * 4 * 3 / 2;
+    let settings = ResidencySettings {
+        budget_bytes: budget,
+        ..Default::default()
+    };
+    let sources = [
+        source(0, [0.0, 0.0, 0.0], &a),
+        source(1, [10.0, 0.0, 0.0], &b),
+    ];
+    let mut r = manager(settings);
+    // Only nebula 0 is visible in the first frames, so nebula 1 is the one to go... but it
+    // loads later and is then the most recent: show 1, hide 0.
+    r.update(DVec3::ZERO, sources.iter().cloned(), |id| id == 0);
+    r.wait_idle();
+    r.update(DVec3::ZERO, sources.iter().cloned(), |id| id == 1);
+    let s = r.status();
+    assert!(s.resident_bytes <= budget, "{s:?}");
+    assert_eq!(s.counters.evictions, 1);
+    assert!(r.volume(1).is_some(), "the visible one stays");
+    assert_eq!(state(&r, 0), Some(SlotState::Evicted));
+}
+
+#[test]
+fn issue_3_a_load_no_longer_wanted_is_cancelled_or_dropped() {
+    let dir = temp_dir("cancel");
+    let a = write_vol(&dir, "a.vol", 96);
+    let sources = [source(0, [0.0, 0.0, 0.0], &a)];
+    let mut r = manager(ResidencySettings::default());
+    r.update(DVec3::ZERO, sources.iter().cloned(), |_| true);
+    // Leave at once: whatever the loader had done is thrown away.
+    r.update(
+        DVec3::new(1000.0, 0.0, 0.0),
+        sources.iter().cloned(),
+        |_| true,
+    );
+    r.wait_idle();
+    r.update(
+        DVec3::new(1000.0, 0.0, 0.0),
+        sources.iter().cloned(),
+        |_| true,
+    );
+    let s = r.status();
+    assert_eq!(s.resident_bytes, 0);
+    assert_eq!(s.slots.len(), 0, "{s:?}");
+    assert_eq!(
+        s.counters.loads_cancelled + s.counters.unloads,
+        1,
+        "{:?}",
+        s.counters
+    );
+}

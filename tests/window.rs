@@ -1,0 +1,199 @@
+//! Issue 6: the real window on a virtual X display (Xvfb), driven by a script: a captured
+//! frame equals `nebulon shot` of the same pose, Shift makes the nebula brighter, and
+//! PageDown changes the step the HUD shows.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{diff, mean_brightness};
+
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Self {
+        let mut last_err = String::new();
+        for n in 0..20 {
+            let num = 70 + (std::process::id() as usize + n * 7) % 200;
+            if Path::new(&format!("/tmp/.X11-unix/X{num}")).exists() {
+                continue;
+            }
+            let child = Command::new("Xvfb")
+                .args([
+                    format!(":{num}").as_str(),
+                    "-screen",
+                    "0",
+                    "800x600x24",
+                    "-nolisten",
+                    "tcp",
+                ])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn();
+            let mut child = match child {
+                Ok(c) => c,
+                Err(e) => panic!("cannot start Xvfb ({e}); install it: apt-get install xvfb xauth"),
+            };
+            let socket = format!("/tmp/.X11-unix/X{num}");
+            let t = Instant::now();
+            while t.elapsed() < Duration::from_secs(10) {
+                if Path::new(&socket).exists() {
+                    return Self {
+                        child,
+                        display: format!(":{num}"),
+                    };
+                }
+                if let Ok(Some(status)) = child.try_wait() {
+                    last_err = format!("Xvfb :{num} exited with {status}");
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            let _ = child.kill();
+        }
+        panic!("could not start Xvfb: {last_err}");
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn run_with_timeout(mut cmd: Command, what: &str, secs: u64) {
+    let mut child = cmd
+        .spawn()
+        .unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    let t = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            assert!(status.success(), "{what} failed: {status}");
+            return;
+        }
+        if t.elapsed() > Duration::from_secs(secs) {
+            let _ = child.kill();
+            panic!("{what} did not finish within {secs} s");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
+fn vec3(v: &serde_json::Value) -> String {
+    let a: Vec<String> = v
+        .as_array()
+        .expect("array")
+        .iter()
+        .map(|x| format!("{:.17e}", x.as_f64().expect("number")))
+        .collect();
+    a.join(",")
+}
+
+#[test]
+fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
+    let dir = std::env::temp_dir().join(format!("nebulon-window-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let out = |name: &str| -> PathBuf { dir.join(name) };
+    let script = out("script.txt");
+    std::fs::write(
+        &script,
+        "wait-loaded\nwait 3\nhud off\ncapture a.png\ndump a.json\nkey Shift\nwait 2\ncapture b.png\nkey PageDown\nhud on\nwait 3\ndump c.json\nquit\n",
+    )
+    .expect("script");
+    let xvfb = Xvfb::start();
+    let bin = env!("CARGO_BIN_EXE_nebulon");
+    let mut fly = Command::new(bin);
+    fly.args(["fly", "--size", "240x160", "--demo-size", "48", "--script"])
+        .arg(&script)
+        .arg("--settings")
+        .arg(out("settings.toml"))
+        .env("DISPLAY", &xvfb.display)
+        .env("NEBULON_CACHE_DIR", out("cache"))
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null());
+    run_with_timeout(fly, "nebulon fly", 240);
+
+    let a = image::open(out("a.png")).expect("capture a").to_rgba8();
+    let b = image::open(out("b.png")).expect("capture b").to_rgba8();
+    let state = json(&out("a.json"));
+    let camera = &state["camera"];
+
+    // The same pose through `nebulon shot`.
+    let mut shot = Command::new(bin);
+    shot.args(["shot", "--goto", "M2-9", "--size", "240x160"])
+        .arg(format!("--camera={}", vec3(&camera["position_ly"])))
+        .arg(format!("--target={}", {
+            let p: Vec<f64> = camera["position_ly"]
+                .as_array()
+                .expect("a")
+                .iter()
+                .map(|v| v.as_f64().expect("n"))
+                .collect();
+            let f: Vec<f64> = camera["forward"]
+                .as_array()
+                .expect("a")
+                .iter()
+                .map(|v| v.as_f64().expect("n"))
+                .collect();
+            let t: Vec<String> = (0..3).map(|i| format!("{:.17e}", p[i] + f[i])).collect();
+            t.join(",")
+        }))
+        .arg(format!("--up={}", vec3(&camera["up"])))
+        .args(["--demo-size", "48", "--out"])
+        .arg(out("shot.png"))
+        .env("NEBULON_CACHE_DIR", out("cache"))
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null());
+    run_with_timeout(shot, "nebulon shot", 120);
+    let s = image::open(out("shot.png")).expect("shot").to_rgba8();
+    let d = diff(&a, &s);
+    assert!(mean_brightness(&a) > 0.2, "the window shows the nebula");
+    assert!(
+        d.max <= 2 && d.mean <= 0.5,
+        "window capture vs nebulon shot: max {} / 255, mean {:.3} / 255 (see {})",
+        d.max,
+        d.mean,
+        dir.display()
+    );
+
+    // Shift raised the intensity by 1.25 and the nebula got brighter.
+    assert!(
+        mean_brightness(&b) > mean_brightness(&a) * 1.1,
+        "Shift did not brighten the nebula: {:.3} → {:.3}",
+        mean_brightness(&a),
+        mean_brightness(&b)
+    );
+
+    // PageDown lowered the step, and the HUD says so.
+    let after = json(&out("c.json"));
+    let step_a = state["hud"]["step"].as_f64().expect("step");
+    let step_c = after["hud"]["step"].as_f64().expect("step");
+    assert!(
+        (step_c - step_a / 1.25).abs() < 1e-6 * step_a,
+        "step {step_a} → {step_c}"
+    );
+    let lines: Vec<String> = after["hud_lines"]
+        .as_array()
+        .expect("lines")
+        .iter()
+        .map(|l| l.as_str().expect("str").to_owned())
+        .collect();
+    let shown = format!("step {step_c:.3e}");
+    assert!(
+        lines.iter().any(|l| l.contains(&shown)),
+        "HUD lines {lines:?} lack {shown:?}"
+    );
+    assert!(after["intensity"].as_f64().expect("intensity") > 1.2);
+}
