@@ -3,12 +3,15 @@
 # Positions are J2000; distances and radii in light-years. The Mesh volumes are not
 # shipped: Nebulon generates each from the preset named by its file stem into the user's
 # cache folder on first use (`nebulon vol gen --preset NAME` makes one by hand).
+# `Intensity` is a Nebulon extension (Celestia ignores unknown keys): the emission
+# intensity each nebula starts with.
 
 # Calabash Nebula: a protoplanetary nebula, a long, lopsided bipolar outflow of gas knots.
 Nebula "Calabash Nebula:OH 231.8+04.2:Rotten Egg Nebula"
 {
 	Type      "Protoplanetary"
 	Mesh      "calabash.vol"
+	Intensity 5          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
 	RA        7.7047
 	Dec       -14.7139
 	Distance  5000
@@ -21,6 +24,7 @@ Nebula "Red Rectangle:HD 44179"
 {
 	Type      "Protoplanetary"
 	Mesh      "red-rectangle.vol"
+	Intensity 3          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
 	RA        6.3328
 	Dec       -10.6375
 	Distance  2300
@@ -33,6 +37,7 @@ Nebula "M2-9:Minkowski 2-9"
 {
 	Type      "Planetary"
 	Mesh      "m2-9.vol"
+	Intensity 5          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
 	RA        17.0938
 	Dec       -10.1423
 	Distance  2100
@@ -47,6 +52,7 @@ Nebula "Mz 3:Menzel 3:Ant Nebula"
 {
 	Type      "Planetary"
 	Mesh      "mz3.vol"
+	Intensity 4          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
 	RA        16.2871
 	Dec       -51.9861
 	Distance  8000
@@ -59,6 +65,7 @@ Nebula "NGC 6302:Bug Nebula"
 {
 	Type      "Planetary"
 	Mesh      "ngc6302.vol"
+	Intensity 3          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
 	RA        17.2289
 	Dec       -37.1044
 	Distance  3100
@@ -71,6 +78,7 @@ Nebula "Cat's Eye Nebula:NGC 6543"
 {
 	Type      "Planetary"
 	Mesh      "cats-eye.vol"
+	Intensity 4          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
 	RA        17.9759
 	Dec       66.6331
 	Distance  3300
@@ -83,6 +91,7 @@ Nebula "NGC 6826:Blinking Planetary"
 {
 	Type      "Planetary"
 	Mesh      "ngc6826.vol"
+	Intensity 3          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
 	RA        19.7467
 	Dec       50.5250
 	Distance  2000
@@ -95,6 +104,7 @@ Nebula "NGC 7009:Saturn Nebula"
 {
 	Type      "Planetary"
 	Mesh      "ngc7009.vol"
+	Intensity 4          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
 	RA        21.0697
 	Dec       -11.3633
 	Distance  3000

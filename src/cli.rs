@@ -15,11 +15,11 @@ use nebulon::render::target::OffscreenTarget;
 use nebulon::render::volume_texture::Upload;
 use nebulon::render::{
     AdapterPreference, Camera, Draw, FrameRenderer, GpuContext, GpuVolume, Method, NebulaPlacement,
-    NebulaView, PassMode, RenderSettings, Sprites,
+    NebulaView, PassMode, RenderSettings,
 };
 use nebulon::scene::{View, nebula_camera};
 use nebulon::universe::Universe;
-use nebulon::volume::residency::{Residency, ResidencySettings};
+use nebulon::volume::residency::ResidencySettings;
 use nebulon::volume::{Preset, VolumeFile, generate};
 
 #[derive(Parser, Debug)]
@@ -45,8 +45,31 @@ enum Command {
     /// Inspect and generate .vol volumes.
     #[command(subcommand)]
     Vol(VolCommand),
+    /// Render a tour headless into a numbered PNG sequence.
+    Tour(TourArgs),
     /// Measurements, side by side in one run.
     Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+struct TourArgs {
+    /// The tour file (see `nebulon::tour` for the format; tours/ has examples).
+    file: PathBuf,
+    /// The folder for frame-00000.png, frame-00001.png, …
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
+    #[arg(long, default_value = "640x360", value_parser = parse_size)]
+    size: [u32; 2],
+    #[arg(long = "catalog")]
+    catalogs: Vec<PathBuf>,
+    #[arg(long)]
+    demo_size: Option<u32>,
+    /// Render only every n-th frame (a quick preview; the frame numbers stay those of the
+    /// full movie).
+    #[arg(long, default_value_t = 1)]
+    every: usize,
 }
 
 #[derive(Args, Debug, Default)]
@@ -60,6 +83,9 @@ struct FlyArgs {
     /// Size (longest axis) of generated demo volumes.
     #[arg(long)]
     demo_size: Option<u32>,
+    /// Run a tour in the window (Space pauses, Esc aborts).
+    #[arg(long)]
+    tour: Option<PathBuf>,
     /// Drive the window from a script (see `nebulon::app::script`).
     #[arg(long)]
     script: Option<PathBuf>,
@@ -82,8 +108,9 @@ struct ShotArgs {
     fov: f64,
     #[arg(long)]
     step: Option<f32>,
-    #[arg(long, default_value_t = 1.0)]
-    intensity: f32,
+    /// Emission intensity (default: each nebula's catalog `Intensity`, 1 for --vol).
+    #[arg(long)]
+    intensity: Option<f32>,
     #[arg(long, default_value = "riemann")]
     method: Method,
     #[arg(long, default_value = "auto")]
@@ -198,6 +225,12 @@ struct BenchArgs {
     /// `render` demo scenes / `accuracy` presets: voxels on the longest axis.
     #[arg(long)]
     volume_size: Option<u32>,
+    /// `render`: time every frame of this tour (per-frame percentiles).
+    #[arg(long)]
+    tour: Option<PathBuf>,
+    /// `render --tour`: frames per second of tour time.
+    #[arg(long, default_value_t = 10.0)]
+    fps: f64,
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -238,6 +271,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }) => catalog_find(&name, &catalogs, json),
         Command::Vol(VolCommand::Info { file, json }) => vol_info(&file, json),
         Command::Vol(VolCommand::Gen { preset, size, out }) => vol_gen(&preset, size, &out),
+        Command::Tour(args) => tour(args),
         Command::Bench(args) => bench(args),
     }
 }
@@ -250,6 +284,7 @@ fn fly(args: FlyArgs) -> anyhow::Result<ExitCode> {
         script: args.script,
         size: args.size,
         settings_path: args.settings,
+        tour: args.tour,
     })?;
     Ok(ExitCode::SUCCESS)
 }
@@ -261,17 +296,18 @@ fn settings_of(args: &ShotArgs) -> anyhow::Result<RenderSettings> {
     {
         bail!("--step {step} is outside [1e-4, 1e-2]");
     }
-    if !(nebulon::render::raymarch::INTENSITY_MIN..=nebulon::render::raymarch::INTENSITY_MAX)
-        .contains(&args.intensity)
+    if let Some(i) = args.intensity
+        && !(nebulon::render::raymarch::INTENSITY_MIN..=nebulon::render::raymarch::INTENSITY_MAX)
+            .contains(&i)
     {
-        bail!("--intensity {} is outside [1e-3, 1e3]", args.intensity);
+        bail!("--intensity {i} is outside [1e-3, 1e3]");
     }
     if !(args.fov > 0.0 && args.fov < 180.0) {
         bail!("--fov {} must be between 0 and 180 degrees", args.fov);
     }
     Ok(RenderSettings {
         step: args.step,
-        intensity: args.intensity,
+        intensity: args.intensity.unwrap_or(1.0),
         method: args.method,
         pass: args.pass,
         skip_empty: !args.no_skip,
@@ -361,60 +397,86 @@ fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
         ),
         None => nebula_camera(&placement, dims, args.view, args.distance, fov),
     };
-    let img = render_universe_shot(&universe, &camera, args.size, &settings, args.cpu)?;
+    let ctx = gpu()?;
+    let intensity = args.intensity;
+    let img = universe.render_shot(
+        &ctx,
+        &camera,
+        args.size,
+        |id| RenderSettings {
+            intensity: intensity.unwrap_or_else(|| universe.catalog_intensity(id)),
+            ..settings
+        },
+        args.cpu,
+    )?;
     save_png(&img, &args.out)?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// One frame of the universe from `camera`, with volumes loaded through the residency
-/// manager exactly as the window loads them.
-pub fn render_universe_shot(
+/// Loads and compiles a tour, printing every located problem; `None` when it has errors.
+fn load_tour(
     universe: &Universe,
-    camera: &Camera,
-    size: [u32; 2],
-    settings: &RenderSettings,
-    cpu: bool,
-) -> anyhow::Result<image::RgbaImage> {
-    let ctx = gpu()?;
-    let renderer = std::sync::Arc::new(FrameRenderer::new(&ctx));
-    let mut residency = Residency::new(&ctx, renderer.clone(), ResidencySettings::default());
-    universe.update_residency(&mut residency, camera, size);
-    residency.wait_idle();
-    universe.update_residency(&mut residency, camera, size);
-    for s in residency.status().slots {
-        if let nebulon::volume::residency::SlotState::Failed { error } = s.state {
-            eprintln!("warning: {}: {error}", s.name);
-        }
-    }
-    let draws = universe.frame_draws(&residency, camera, size, |_| *settings);
-    if cpu {
-        // The CPU reference reads the same files the residency manager loaded. It draws
-        // the nebulae only: sprites are a GPU-side decoration.
-        let mut cpu_draws = Vec::new();
-        for (id, loc) in &universe.volumes {
-            if residency.volume(*id).is_none() {
-                continue;
+    path: &std::path::Path,
+    start: Camera,
+) -> Option<(nebulon::tour::Tour, nebulon::tour::Timeline)> {
+    match universe.compile_tour(path, start, nebulon::tour::TourSettings::default()) {
+        Ok((tour, timeline)) => {
+            for w in tour.warnings().iter().chain(timeline.warnings()) {
+                eprintln!("{w}");
             }
-            let file = VolumeFile::open(loc.path())?;
-            let placement = universe.placement(*id).expect("volume ids are catalog ids");
-            let view = NebulaView::new(camera, size, &placement, file.dims(), settings);
-            cpu_draws.push((view, CpuVolume::new(file.dims(), file.voxels().to_vec())));
+            Some((tour, timeline))
         }
-        let refs: Vec<_> = cpu_draws.iter().map(|(v, c)| (*v, c)).collect();
-        return Ok(render_rgba8(size, &refs));
+        Err(errors) => {
+            for e in errors {
+                eprintln!("{e}");
+            }
+            None
+        }
     }
-    let sprites = universe.frame_sprites(&residency, camera, size);
-    let target = OffscreenTarget::new(&ctx, size);
-    Ok(target.render_with_sprites(
-        &ctx,
-        &renderer,
-        &draws,
-        Some(Sprites {
-            camera,
-            size,
-            instances: &sprites,
-        }),
-    )?)
+}
+
+fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        bail!("--fps {} must be in (0, 1000]", args.fps);
+    }
+    let universe = Universe::load(&args.catalogs, args.demo_size)?;
+    let start = universe.start_camera(nebulon::universe::DEMO_START, 45f64.to_radians());
+    let Some((_, timeline)) = load_tour(&universe, &args.file, start) else {
+        return Ok(ExitCode::from(1));
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let ctx = gpu()?;
+    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size);
+    let frames = timeline.frame_count(args.fps);
+    let bar = indicatif::ProgressBar::new(frames as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames, {eta} left")
+            .expect("valid template"),
+    );
+    for i in (0..frames).step_by(args.every.max(1)) {
+        let f = timeline.at(i as f64 / args.fps);
+        let img = headless.render(
+            &f.camera,
+            |id| f.settings.render_settings(universe.catalog_intensity(id)),
+            false,
+        )?;
+        let path = args.out.join(format!("frame-{i:05}.png"));
+        img.save(&path)
+            .with_context(|| format!("writing {}", path.display()))?;
+        bar.set_position(i as u64 + 1);
+    }
+    bar.finish_and_clear();
+    let c = headless.residency().status().counters;
+    eprintln!(
+        "wrote {frames} frames ({:.1} s at {} fps) to {}; volumes loaded {} times, unloaded {}",
+        timeline.duration_secs(),
+        args.fps,
+        args.out.display(),
+        c.loads_completed,
+        c.unloads
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
@@ -601,6 +663,11 @@ fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             report.print_table();
             json_out(&report)?;
         }
+        "render" if args.tour.is_some() => {
+            let report = bench_tour(&args)?;
+            report.print_table();
+            json_out(&report)?;
+        }
         "render" => {
             let report = bench_render(&args)?;
             report.print_table();
@@ -662,7 +729,8 @@ fn upload_file(
 
 /// A preset volume of `size`, generated once into the bench cache.
 fn bench_volume(preset: Preset, size: u32) -> anyhow::Result<PathBuf> {
-    let dir = nebulon::volume::cache_dir().join(format!("bench-{size}"));
+    let dir =
+        nebulon::volume::cache_dir().join(format!("bench-v{}-{size}", generate::GENERATOR_VERSION));
     let path = dir.join(format!("{}.vol", preset.name()));
     if !path.exists() {
         std::fs::create_dir_all(&dir)?;
@@ -741,6 +809,78 @@ fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::Rend
         }
     }
     run(&ctx, &renderer, &scenes, size, &settings, args.frames)
+}
+
+/// Per-frame GPU times along a tour.
+#[derive(Debug, serde::Serialize)]
+struct TourBenchReport {
+    tour: String,
+    adapter: String,
+    size: [u32; 2],
+    frames: usize,
+    p50_ms: f64,
+    p90_ms: f64,
+    p99_ms: f64,
+    max_ms: f64,
+    loads: u64,
+    unloads: u64,
+}
+
+impl TourBenchReport {
+    fn print_table(&self) {
+        eprintln!(
+            "tour {} at {}x{} on {}: {} frames, p50 {:.2} ms, p90 {:.2} ms, p99 {:.2} ms, max {:.2} ms; {} loads, {} unloads",
+            self.tour,
+            self.size[0],
+            self.size[1],
+            self.adapter,
+            self.frames,
+            self.p50_ms,
+            self.p90_ms,
+            self.p99_ms,
+            self.max_ms,
+            self.loads,
+            self.unloads
+        );
+    }
+}
+
+fn bench_tour(args: &BenchArgs) -> anyhow::Result<TourBenchReport> {
+    let path = args.tour.as_ref().expect("called with --tour");
+    let size = image_size(&args.size, [640, 360])?;
+    let universe = Universe::load(&[], args.volume_size)?;
+    let start = universe.start_camera(nebulon::universe::DEMO_START, args.fov.to_radians());
+    let (_, timeline) =
+        load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
+    let ctx = gpu()?;
+    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, size);
+    let mut times = Vec::new();
+    for i in 0..timeline.frame_count(args.fps) {
+        let f = timeline.at(i as f64 / args.fps);
+        times.push(headless.time_frame(&f.camera, |id| {
+            f.settings.render_settings(universe.catalog_intensity(id))
+        })?);
+    }
+    times.sort_by(f64::total_cmp);
+    let pct = |p: f64| {
+        times
+            .get(((times.len() as f64 - 1.0) * p).round() as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
+    let c = headless.residency().status().counters;
+    Ok(TourBenchReport {
+        tour: path.display().to_string(),
+        adapter: ctx.adapter_info.name.clone(),
+        size,
+        frames: times.len(),
+        p50_ms: pct(0.5),
+        p90_ms: pct(0.9),
+        p99_ms: pct(0.99),
+        max_ms: pct(1.0),
+        loads: c.loads_completed,
+        unloads: c.unloads,
+    })
 }
 
 fn bench_accuracy(args: &BenchArgs) -> anyhow::Result<nebulon::bench::accuracy::AccuracyReport> {

@@ -19,5 +19,6 @@ pub mod flight;
 pub mod octree;
 pub mod render;
 pub mod scene;
+pub mod tour;
 pub mod universe;
 pub mod volume;

@@ -39,8 +39,8 @@ impl std::str::FromStr for View {
 }
 
 /// Camera distance from a nebula's centre for the far view, in radii: the nebula spans
-/// about a sixth of a 45° field.
-pub const FAR_RADII: f64 = 12.0;
+/// about a third of a 45° field.
+pub const FAR_RADII: f64 = 6.0;
 /// The near view fills most of the field.
 pub const NEAR_RADII: f64 = 2.6;
 /// The inside view sits this fraction of the shortest half-edge from the centre.

@@ -4,6 +4,7 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::Context as _;
 use glam::DVec3;
@@ -11,8 +12,15 @@ use glam::DVec3;
 use crate::catalog::{Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType};
 use crate::octree::{Frustum, Octree};
 use crate::render::points::{PointInstance, PointKind, sprite};
-use crate::render::{Camera, Draw, NebulaPlacement, NebulaView, RenderSettings};
+use crate::render::raymarch_cpu::{CpuVolume, render_rgba8};
+use crate::render::target::OffscreenTarget;
+use crate::render::volume_texture::reduce_rgb;
+use crate::render::{
+    Camera, Draw, FrameRenderer, GpuContext, NebulaPlacement, NebulaView, RenderSettings, Sprites,
+};
+use crate::tour::{Timeline, Tour, TourError, TourSettings, TourWorld};
 use crate::volume::residency::{Residency, VolumeSource};
+use crate::volume::residency::{ResidencySettings, SlotState};
 use crate::volume::{DEFAULT_DEMO_SIZE, VolumeFile, VolumeLocation};
 
 #[derive(Debug)]
@@ -82,6 +90,15 @@ impl Universe {
         Some(placement_of(o))
     }
 
+    /// The intensity nebula `id` starts with: its catalog `Intensity` (Nebulon's extension),
+    /// 1 for anything else.
+    pub fn catalog_intensity(&self, id: usize) -> f32 {
+        match self.catalog.get(id).map(|o| &o.kind) {
+            Some(ObjectKind::Nebula { intensity, .. }) => *intensity,
+            _ => 1.0,
+        }
+    }
+
     /// The dimensions of nebula `id`'s volume without loading it (the header only).
     pub fn volume_dims(&self, id: usize) -> Option<[u32; 3]> {
         match self.volumes.get(&id)? {
@@ -148,11 +165,11 @@ impl Universe {
             .resident()
             .filter_map(|(id, volume)| {
                 let o = self.catalog.get(id)?;
-                // The box's corners reach √3·Radius from the centre.
-                if !frustum.intersects_sphere(o.position_ly, o.radius_ly * 3f64.sqrt()) {
+                let placement = placement_of(o);
+                // The box's corners reach √3·Radius from its centre.
+                if !frustum.intersects_sphere(placement.center_ly, o.radius_ly * 3f64.sqrt()) {
                     return None;
                 }
-                let placement = placement_of(o);
                 Some(Draw {
                     volume,
                     view: NebulaView::new(camera, size, &placement, volume.dims, &settings(id)),
@@ -193,10 +210,198 @@ impl Universe {
     }
 }
 
+impl Universe {
+    /// One headless frame from `camera` (see [`Headless::render`]).
+    pub fn render_shot(
+        &self,
+        ctx: &GpuContext,
+        camera: &Camera,
+        size: [u32; 2],
+        settings: impl Fn(usize) -> RenderSettings,
+        cpu: bool,
+    ) -> anyhow::Result<image::RgbaImage> {
+        Headless::new(self, ctx, size).render(camera, settings, cpu)
+    }
+}
+
+/// Headless frames of a universe with a persistent residency manager: `nebulon shot` (one
+/// frame), `nebulon tour` (a movie) and the tour benchmark. Volumes load through the same
+/// residency as in the window; a headless caller waits for loads to finish before each
+/// frame, which the window never does.
+pub struct Headless<'u> {
+    universe: &'u Universe,
+    ctx: GpuContext,
+    renderer: Arc<FrameRenderer>,
+    residency: Residency,
+    target: OffscreenTarget,
+    size: [u32; 2],
+}
+
+impl std::fmt::Debug for Headless<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Headless")
+            .field("size", &self.size)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'u> Headless<'u> {
+    pub fn new(universe: &'u Universe, ctx: &GpuContext, size: [u32; 2]) -> Self {
+        let renderer = Arc::new(FrameRenderer::new(ctx));
+        let residency = Residency::new(ctx, renderer.clone(), ResidencySettings::default());
+        Self {
+            universe,
+            ctx: ctx.clone(),
+            renderer,
+            residency,
+            target: OffscreenTarget::new(ctx, size),
+            size,
+        }
+    }
+
+    pub fn residency(&self) -> &Residency {
+        &self.residency
+    }
+
+    /// Moves the camera: loads what came within range (waiting for it) and unloads what left.
+    pub fn move_to(&mut self, camera: &Camera) {
+        self.universe
+            .update_residency(&mut self.residency, camera, self.size);
+        self.residency.wait_idle();
+        self.universe
+            .update_residency(&mut self.residency, camera, self.size);
+        for s in self.residency.status().slots {
+            if let SlotState::Failed { error } = s.state {
+                log::warn!("{}: {error}", s.name);
+            }
+        }
+    }
+
+    /// The frame from `camera`. `cpu` renders the nebulae with the CPU reference instead
+    /// (no sprites).
+    pub fn render(
+        &mut self,
+        camera: &Camera,
+        settings: impl Fn(usize) -> RenderSettings,
+        cpu: bool,
+    ) -> anyhow::Result<image::RgbaImage> {
+        self.move_to(camera);
+        let size = self.size;
+        if cpu {
+            // The CPU reference reads the same files the residency manager loaded.
+            let mut cpu_draws = Vec::new();
+            for (id, volume) in self.residency.resident() {
+                let Some(loc) = self.universe.volumes.get(&id) else {
+                    continue;
+                };
+                let file = VolumeFile::open(loc.path())?;
+                let (dims, voxels) = reduce_rgb(file.dims(), file.voxels(), volume.reduction);
+                let placement = self
+                    .universe
+                    .placement(id)
+                    .expect("volume ids are catalog ids");
+                let view = NebulaView::new(camera, size, &placement, dims, &settings(id));
+                cpu_draws.push((view, CpuVolume::new(dims, voxels)));
+            }
+            let refs: Vec<_> = cpu_draws.iter().map(|(v, c)| (*v, c)).collect();
+            return Ok(render_rgba8(size, &refs));
+        }
+        let draws = self
+            .universe
+            .frame_draws(&self.residency, camera, size, settings);
+        let sprites = self.universe.frame_sprites(&self.residency, camera, size);
+        let sprites = Some(Sprites {
+            camera,
+            size,
+            instances: &sprites,
+        });
+        Ok(self
+            .target
+            .render_with_sprites(&self.ctx, &self.renderer, &draws, sprites)?)
+    }
+
+    /// The GPU time of the frame from `camera`, in ms, without reading it back (benchmarks;
+    /// residency is settled before the clock starts).
+    pub fn time_frame(
+        &mut self,
+        camera: &Camera,
+        settings: impl Fn(usize) -> RenderSettings,
+    ) -> anyhow::Result<f64> {
+        self.move_to(camera);
+        let size = self.size;
+        let draws = self
+            .universe
+            .frame_draws(&self.residency, camera, size, settings);
+        let sprites = self.universe.frame_sprites(&self.residency, camera, size);
+        let t = std::time::Instant::now();
+        self.target.render_no_readback_with_sprites(
+            &self.ctx,
+            &self.renderer,
+            &draws,
+            Some(Sprites {
+                camera,
+                size,
+                instances: &sprites,
+            }),
+        )?;
+        Ok(t.elapsed().as_secs_f64() * 1e3)
+    }
+}
+
+/// The nebula the demo opens on.
+pub const DEMO_START: &str = "M2-9";
+
+impl Universe {
+    /// Where a session starts without a saved pose: `name`'s near view (the demo's M2-9
+    /// from a few radii), or a plain view of the origin when there is no such object.
+    pub fn start_camera(&self, name: &str, fov_y_rad: f64) -> Camera {
+        let near = self.catalog.find(name).and_then(|id| {
+            let p = self.placement(id)?;
+            let dims = self.volume_dims(id).unwrap_or([1, 1, 1]);
+            Some(crate::scene::nebula_camera(
+                &p,
+                dims,
+                crate::scene::View::Near,
+                None,
+                fov_y_rad,
+            ))
+        });
+        near.unwrap_or_else(|| {
+            Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, fov_y_rad)
+        })
+    }
+
+    /// Compiles a tour file against this universe, starting from `start`.
+    pub fn compile_tour(
+        &self,
+        path: &Path,
+        start: Camera,
+        settings: TourSettings,
+    ) -> Result<(Tour, Timeline), Vec<TourError>> {
+        let tour = Tour::load(path)?;
+        let timeline = Timeline::compile(&tour, self, start, settings)?;
+        Ok((tour, timeline))
+    }
+}
+
+impl TourWorld for Universe {
+    fn lookup(&self, name: &str) -> Option<(DVec3, f64)> {
+        let o = self.catalog.get(self.catalog.find(name)?)?;
+        Some((o.position_ly, o.bounding_radius_ly()))
+    }
+}
+
+/// Where an object's volume box sits: centred on the object, or shifted so that its
+/// `CentralStar` lands on the object's position (which is the star's).
 pub fn placement_of(o: &DeepSkyObject) -> NebulaPlacement {
+    let star = match &o.kind {
+        ObjectKind::Nebula { central_star, .. } => *central_star,
+        _ => DVec3::ZERO,
+    };
+    let orientation = o.orientation();
     NebulaPlacement {
-        center_ly: o.position_ly,
-        orientation: o.orientation(),
+        center_ly: o.position_ly - orientation * (star * o.radius_ly),
+        orientation,
         radius_ly: o.radius_ly,
     }
 }

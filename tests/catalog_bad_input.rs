@@ -652,8 +652,25 @@ fn wrong_value_types_warn_and_use_the_default() {
         c.objects()[0].kind,
         ObjectKind::Nebula {
             nebula_type: NebulaType::NotDefined,
-            mesh: None
+            mesh: None,
+            ..
         }
+    ));
+    // Nebulon's Intensity extension: out of range is a located warning and clamped.
+    let (c, d) = only_warning("Nebula \"N\" { Intensity 5000 }");
+    assert!(d.message.contains("Intensity 5000 is outside"), "{d}");
+    assert!(matches!(
+        c.objects()[0].kind,
+        ObjectKind::Nebula {
+            intensity: 1000.0,
+            ..
+        }
+    ));
+    let (c, d) = only_warning("Nebula \"N\" { Intensity \"bright\" }");
+    assert!(d.message.contains("Intensity"), "{d}");
+    assert!(matches!(
+        c.objects()[0].kind,
+        ObjectKind::Nebula { intensity: 1.0, .. }
     ));
     let (c, _) = load("Nebula \"N\" { Type \"planetary\" }");
     assert!(matches!(

@@ -27,6 +27,7 @@ pub enum Action {
     NextMethod,
     Help,
     ToggleHud,
+    PauseTour,
 }
 
 impl Action {
@@ -93,6 +94,11 @@ pub const BINDINGS: &[(&str, &str, &[Action])] = &[
     ),
     ("M", "next integration method", &[Action::NextMethod]),
     ("V", "show / hide the HUD", &[Action::ToggleHud]),
+    (
+        "Space",
+        "pause / resume the tour (Esc aborts it)",
+        &[Action::PauseTour],
+    ),
     ("F1 or ?", "this help", &[Action::Help]),
 ];
 
@@ -119,6 +125,7 @@ pub fn action_for(key: &Key) -> Option<Action> {
             NamedKey::Control => Some(Action::IntensityDown),
             NamedKey::PageUp => Some(Action::StepUp),
             NamedKey::PageDown => Some(Action::StepDown),
+            NamedKey::Space => Some(Action::PauseTour),
             _ => None,
         },
         Key::Character(c) => match c.to_lowercase().as_str() {
@@ -153,6 +160,7 @@ pub fn key_from_name(name: &str) -> Option<Key> {
         "ctrl" | "control" => NamedKey::Control,
         "pageup" => NamedKey::PageUp,
         "pagedown" => NamedKey::PageDown,
+        "space" => NamedKey::Space,
         _ => {
             let mut chars = name.chars();
             return match (chars.next(), chars.next()) {
@@ -216,7 +224,7 @@ mod tests {
                 .chain(
                     [
                         "up", "down", "left", "right", "enter", "esc", "f10", "f1", "shift",
-                        "ctrl", "pageup", "pagedown",
+                        "ctrl", "pageup", "pagedown", "space",
                     ]
                     .iter()
                     .filter_map(|k| key_from_name(k)),

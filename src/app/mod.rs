@@ -16,7 +16,6 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context as _, anyhow};
-use glam::DVec3;
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
@@ -30,8 +29,8 @@ use crate::render::target::OffscreenTarget;
 use crate::render::{
     AdapterPreference, Camera, FrameRenderer, GpuContext, RenderSettings, Sprites,
 };
-use crate::scene::{View, nebula_camera};
-use crate::universe::Universe;
+use crate::tour::{Timeline, TourSettings};
+use crate::universe::{DEMO_START, Universe};
 use crate::volume::residency::{Residency, ResidencySettings, SlotState};
 use controller::{Controller, HeldKeys, Target};
 use hud::{HudModel, Search, SelectionInfo};
@@ -50,12 +49,21 @@ pub struct FlyOptions {
     pub size: Option<[u32; 2]>,
     /// Where settings live (default: the user's config folder).
     pub settings_path: Option<PathBuf>,
+    /// A tour to run (Space pauses, Esc aborts).
+    pub tour: Option<PathBuf>,
+}
+
+/// A tour running in the window.
+struct TourRun {
+    timeline: Timeline,
+    elapsed_secs: f64,
+    paused: bool,
+    /// The tour's settings this frame (its intensity is a factor on each nebula's own).
+    settings: TourSettings,
 }
 
 /// The tuning step factor of Shift/Ctrl and PageUp/PageDown.
 pub const TUNE_FACTOR: f32 = 1.25;
-/// The nebula the demo opens on.
-pub const DEMO_START: &str = "M2-9";
 
 pub fn run(options: FlyOptions) -> anyhow::Result<()> {
     let universe = Universe::load(&options.catalogs, options.demo_size)?;
@@ -118,6 +126,7 @@ struct Running {
     capture_supported: bool,
     pending_capture: Option<PathBuf>,
     last_hud: HudModel,
+    tour: Option<TourRun>,
 }
 
 impl ApplicationHandler for App {
@@ -317,13 +326,7 @@ impl App {
                 orientation,
                 fov_y_rad: fov,
             },
-            None => match selection.and_then(|id| Some((id, self.universe.placement(id)?))) {
-                Some((id, p)) => {
-                    let dims = self.universe.volume_dims(id).unwrap_or([1, 1, 1]);
-                    nebula_camera(&p, dims, View::Near, None, fov)
-                }
-                None => Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, fov),
-            },
+            None => self.universe.start_camera(&start_name, fov),
         };
         let mut controller = Controller::new(camera);
         if let Some(name) = &self.options.goto {
@@ -337,6 +340,32 @@ impl App {
                 controller.goto(&t);
             }
         }
+        let tour = match &self.options.tour {
+            None => None,
+            Some(path) => {
+                let start_settings = TourSettings {
+                    intensity: 1.0,
+                    step: self.settings.step,
+                    method: self.settings.method,
+                };
+                let (tour, timeline) = self
+                    .universe
+                    .compile_tour(path, controller.camera, start_settings)
+                    .map_err(|errors| {
+                        let text: Vec<String> = errors.iter().map(ToString::to_string).collect();
+                        anyhow!("the tour has errors:\n{}", text.join("\n"))
+                    })?;
+                for w in tour.warnings().iter().chain(timeline.warnings()) {
+                    log::warn!("{w}");
+                }
+                Some(TourRun {
+                    timeline,
+                    elapsed_secs: 0.0,
+                    paused: false,
+                    settings: start_settings,
+                })
+            }
+        };
         log::info!(
             "window {}x{} on {} ({format:?})",
             config.width,
@@ -368,6 +397,7 @@ impl App {
             capture_supported,
             pending_capture: None,
             last_hud: HudModel::default(),
+            tour,
         })
     }
 
@@ -399,14 +429,29 @@ impl App {
         Some(self.universe.catalog.get(r.selection?)?.name().to_owned())
     }
 
+    /// Shift / Ctrl: tune the selected nebula's intensity (and remember it).
     fn tune_intensity(&mut self, factor: f32) {
-        let name = self.selected_name().unwrap_or_default();
-        let v = (self.settings.intensity_for(&name) * factor).clamp(INTENSITY_MIN, INTENSITY_MAX);
-        if name.is_empty() {
-            self.settings.default_intensity = v;
-        } else {
-            self.settings.intensity.insert(name, v);
-        }
+        let Some(r) = self.running.as_mut() else {
+            return;
+        };
+        let Some(id) = r.selection else {
+            r.message = Some((
+                "select a nebula to tune its intensity".into(),
+                Instant::now(),
+            ));
+            return;
+        };
+        let name = self
+            .universe
+            .catalog
+            .get(id)
+            .map(|o| o.name().to_owned())
+            .unwrap_or_default();
+        let now = self
+            .settings
+            .intensity_for(&name, self.universe.catalog_intensity(id));
+        let v = (now * factor).clamp(INTENSITY_MIN, INTENSITY_MAX);
+        self.settings.intensity.insert(name, v);
     }
 
     /// The step now in effect for the selection's volume (its default when unset).
@@ -519,7 +564,15 @@ impl App {
             }
             Action::Cancel => {
                 r.show_help = false;
+                if r.tour.take().is_some() {
+                    r.message = Some(("tour aborted".into(), Instant::now()));
+                }
                 r.controller.cancel_motion();
+            }
+            Action::PauseTour => {
+                if let Some(t) = r.tour.as_mut() {
+                    t.paused = !t.paused;
+                }
             }
             Action::Screenshot => r.pending_capture = Some(screenshot_path()),
             Action::NextMethod => {
@@ -624,7 +677,25 @@ impl App {
             .running
             .as_mut()
             .expect("frame only runs with a window");
-        r.controller.update(dt, r.held);
+        match r.tour.as_mut() {
+            Some(tour) => {
+                if !tour.paused {
+                    tour.elapsed_secs += dt;
+                }
+                let f = tour.timeline.at(tour.elapsed_secs);
+                r.controller.camera = f.camera;
+                tour.settings = f.settings;
+                if let Some(name) = &f.selection {
+                    r.selection = self.universe.catalog.find(name).or(r.selection);
+                }
+                if tour.elapsed_secs >= tour.timeline.duration_secs() {
+                    r.tour = None;
+                    r.message = Some(("tour finished".into(), Instant::now()));
+                }
+            }
+            None => r.controller.update(dt, r.held),
+        }
+        let tour_settings = r.tour.as_ref().map(|t| t.settings);
         let size = [r.config.width, r.config.height];
         if size[0] == 0 || size[1] == 0 || r.window.is_minimized().unwrap_or(false) {
             if quit {
@@ -662,9 +733,13 @@ impl App {
                     .then(|| r.residency.volume(id).is_some()),
             })
         });
-        let intensity = self
-            .settings
-            .intensity_for(selection_name.as_deref().unwrap_or(""));
+        let intensity = match r.selection {
+            Some(id) => self.settings.intensity_for(
+                selection_name.as_deref().unwrap_or(""),
+                self.universe.catalog_intensity(id),
+            ),
+            None => 1.0,
+        };
         if r.message
             .as_ref()
             .is_some_and(|(_, t)| t.elapsed().as_secs_f64() > 4.0)
@@ -738,15 +813,19 @@ impl App {
                     .get(id)
                     .map(|o| o.name())
                     .unwrap_or_default();
-                (
-                    id,
-                    RenderSettings {
+                let own = self
+                    .settings
+                    .intensity_for(name, self.universe.catalog_intensity(id));
+                let settings = match tour_settings {
+                    Some(t) => t.render_settings(own),
+                    None => RenderSettings {
                         step: self.settings.step,
-                        intensity: self.settings.intensity_for(name),
+                        intensity: own,
                         method: self.settings.method,
                         ..RenderSettings::default()
                     },
-                )
+                };
+                (id, settings)
             })
             .collect();
         let draws = self

@@ -14,10 +14,9 @@ use crate::render::Method;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Settings {
-    /// Intensity per nebula, by display name.
+    /// Intensity per nebula, by display name, where the user tuned it (others start at
+    /// their catalog `Intensity`).
     pub intensity: BTreeMap<String, f32>,
-    /// The intensity of nebulae without their own entry.
-    pub default_intensity: f32,
     /// `None`: one sample per voxel (the default step of each volume).
     pub step: Option<f32>,
     pub method: Method,
@@ -32,7 +31,6 @@ impl Default for Settings {
     fn default() -> Self {
         Self {
             intensity: BTreeMap::new(),
-            default_intensity: 1.0,
             step: None,
             method: Method::default(),
             window_size: [1280, 720],
@@ -96,10 +94,6 @@ impl Settings {
         for v in self.intensity.values_mut() {
             *v = v.clamp(INTENSITY_MIN, INTENSITY_MAX);
         }
-        if !ok(self.default_intensity) {
-            self.default_intensity = 1.0;
-        }
-        self.default_intensity = self.default_intensity.clamp(INTENSITY_MIN, INTENSITY_MAX);
         self.step = self
             .step
             .filter(|s| ok(*s))
@@ -130,11 +124,9 @@ impl Settings {
         std::fs::rename(&tmp, path)
     }
 
-    pub fn intensity_for(&self, name: &str) -> f32 {
-        self.intensity
-            .get(name)
-            .copied()
-            .unwrap_or(self.default_intensity)
+    /// The tuned intensity of `name`, else `catalog_default`.
+    pub fn intensity_for(&self, name: &str, catalog_default: f32) -> f32 {
+        self.intensity.get(name).copied().unwrap_or(catalog_default)
     }
 
     pub fn last_pose(&self) -> Option<(DVec3, DQuat)> {
@@ -183,14 +175,10 @@ mod tests {
             assert_eq!(Settings::load(&p), Settings::default(), "{text:?}");
         }
         // Out of range values are clamped rather than rejected.
-        std::fs::write(
-            &p,
-            "step = 5.0\ndefault_intensity = -3.0\n[intensity]\n\"A\" = 1e9\n",
-        )
-        .expect("w");
+        std::fs::write(&p, "step = 5.0\n[intensity]\n\"A\" = 1e9\n\"B\" = -3.0\n").expect("w");
         let s = Settings::load(&p);
         assert_eq!(s.step, Some(crate::render::raymarch::STEP_MAX));
-        assert_eq!(s.default_intensity, 1.0);
+        assert!(!s.intensity.contains_key("B"));
         assert_eq!(s.intensity["A"], crate::render::raymarch::INTENSITY_MAX);
         // A folder where the file should be is unreadable: defaults again.
         let d = tmp("dir");

@@ -63,7 +63,11 @@ impl LoadBenchReport {
 /// Generates (once, into `dir`) a `size`³ volume, warms the page cache, then measures.
 pub fn run(ctx: &GpuContext, size: u32, dir: &Path) -> anyhow::Result<LoadBenchReport> {
     let preset = Preset::Ngc6302;
-    let path = dir.join(format!("bench-load-{}-{size}.vol", preset.name()));
+    let path = dir.join(format!(
+        "bench-load-v{}-{}-{size}.vol",
+        generate::GENERATOR_VERSION,
+        preset.name()
+    ));
     if !path.exists() {
         std::fs::create_dir_all(dir)?;
         log::info!("generating {} for the load benchmark", path.display());

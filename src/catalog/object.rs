@@ -217,6 +217,13 @@ pub enum ObjectKind {
         nebula_type: NebulaType,
         /// Resolved per SPEC §1.1; the file may not exist (see [`resolve_mesh`]).
         mesh: Option<PathBuf>,
+        /// Nebulon extension (Celestia ignores the key): the emission intensity the
+        /// raymarcher starts with for this nebula, default 1, within [1e-3, 1e3].
+        intensity: f32,
+        /// Nebulon extension `CentralStar [x y z]`: where the central star sits inside the
+        /// volume, in the box's local units (the longest half-edge is 1). The object's
+        /// position is the star's; the box is shifted so the star lands there. Default 0.
+        central_star: DVec3,
     },
     OpenCluster,
 }
@@ -393,9 +400,11 @@ enum Key {
     CoreRadius,
     KingConcentration,
     Mesh,
+    Intensity,
+    CentralStar,
 }
 
-const KEY_COUNT: usize = 18;
+const KEY_COUNT: usize = 20;
 
 impl Key {
     fn from_name(name: &str) -> Option<Key> {
@@ -418,6 +427,8 @@ impl Key {
             "CoreRadius" => Key::CoreRadius,
             "KingConcentration" => Key::KingConcentration,
             "Mesh" => Key::Mesh,
+            "Intensity" => Key::Intensity,
+            "CentralStar" => Key::CentralStar,
             _ => return None,
         })
     }
@@ -771,7 +782,49 @@ pub(crate) fn build_object(
                             None
                         }
                     });
-            ObjectKind::Nebula { nebula_type, mesh }
+            let intensity = b
+                .number(Key::Intensity, Dim::None, "the default (1)")
+                .map_or(1.0, |(v, _)| v);
+            let clamped = intensity.clamp(1e-3, 1e3);
+            if clamped != intensity || !intensity.is_finite() {
+                let pos = raw
+                    .body
+                    .iter()
+                    .find(|e| e.key == "Intensity")
+                    .map_or(raw.type_pos, |e| e.value_pos);
+                b.diags.warning(
+                    pos,
+                    format!("Intensity {intensity} is outside [1e-3, 1e3]; using {clamped}"),
+                );
+            }
+            let intensity = if clamped.is_finite() {
+                clamped as f32
+            } else {
+                1.0
+            };
+            let central_star = b
+                .vector(Key::CentralStar, Dim::None, "the box's centre")
+                .map_or(DVec3::ZERO, |(v, _)| v);
+            if central_star.abs().max_element() > 1.0 {
+                let pos = raw
+                    .body
+                    .iter()
+                    .find(|e| e.key == "CentralStar")
+                    .map_or(raw.type_pos, |e| e.value_pos);
+                b.diags.warning(
+                    pos,
+                    format!(
+                        "CentralStar {:?} lies outside the volume's box [-1, 1]³",
+                        central_star.to_array()
+                    ),
+                );
+            }
+            ObjectKind::Nebula {
+                nebula_type,
+                mesh,
+                intensity,
+                central_star,
+            }
         }
         ObjectType::OpenCluster => ObjectKind::OpenCluster,
     };

@@ -1,6 +1,13 @@
 //! The integration methods of the emission integral (SPEC §3), by name. Kept apart from
 //! the GPU code so that tours and settings can name a method without a device.
 
+/// Step limits (SPEC §3, the thesis's range).
+pub const STEP_MIN: f32 = 1e-4;
+pub const STEP_MAX: f32 = 1e-2;
+/// Intensity limits (SPEC §3).
+pub const INTENSITY_MIN: f32 = 1e-3;
+pub const INTENSITY_MAX: f32 = 1e3;
+
 /// Integration methods (SPEC §3), selectable by name with `--method`.
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,

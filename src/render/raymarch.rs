@@ -11,7 +11,7 @@ use std::sync::Mutex;
 use glam::{DMat4, DQuat, DVec3};
 
 use super::camera::Camera;
-pub use super::method::Method;
+pub use super::method::{INTENSITY_MAX, INTENSITY_MIN, Method, STEP_MAX, STEP_MIN};
 
 /// Which faces of the box to rasterize (SPEC §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -42,12 +42,6 @@ pub enum Pass {
     Back,
 }
 
-/// Step limits (SPEC §3, the thesis's range).
-pub const STEP_MIN: f32 = 1e-4;
-pub const STEP_MAX: f32 = 1e-2;
-/// Intensity limits (SPEC §3).
-pub const INTENSITY_MIN: f32 = 1e-3;
-pub const INTENSITY_MAX: f32 = 1e3;
 /// The default per-ray cap on loop iterations: steps for the fixed-step methods (skipped
 /// ones included), cells for `exact`. At the smallest step a ray along the unit cube's
 /// diagonal takes √3·10⁴ ≈ 17,321 steps, and the largest 3D texture (2048³) has at most

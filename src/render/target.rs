@@ -80,12 +80,23 @@ impl OffscreenTarget {
         renderer: &FrameRenderer,
         draws: &[Draw<'_>],
     ) -> Result<(), RenderError> {
+        self.render_no_readback_with_sprites(ctx, renderer, draws, None)
+    }
+
+    /// [`Self::render_no_readback`] with sprites.
+    pub fn render_no_readback_with_sprites(
+        &self,
+        ctx: &GpuContext,
+        renderer: &FrameRenderer,
+        draws: &[Draw<'_>],
+        sprites: Option<Sprites<'_>>,
+    ) -> Result<(), RenderError> {
         let mut encoder = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("OffscreenTarget::bench_encoder"),
             });
-        renderer.render(ctx, &mut encoder, &self.view, FRAME_FORMAT, draws, None);
+        renderer.render(ctx, &mut encoder, &self.view, FRAME_FORMAT, draws, sprites);
         ctx.queue.submit([encoder.finish()]);
         ctx.device
             .poll(wgpu::PollType::wait_indefinitely())

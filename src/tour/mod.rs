@@ -36,7 +36,7 @@
 //! | `rotate axis X Y Z angle A duration T` | turns the camera in place about an axis of its own frame | `T` |
 //! | `orbit axis X Y Z angle A duration T` | orbits the selection's centre about an axis of the camera frame; the view turns with it, so the selection stays put on screen | `T` |
 //! | `move velocity VX VY VZ duration T` | moves by `V·T` in the camera frame: `V` is the mean velocity, eased so the speed starts and ends at zero (peak 1.875 `V`) | `T` |
-//! | `set intensity I [over T]` | the emission intensity, clamped to [1e-3, 1e3] | 0 |
+//! | `set intensity I [over T]` | the emission intensity, a factor on each nebula's own (its catalog `Intensity` or the value tuned in the window), clamped to [1e-3, 1e3] | 0 |
 //! | `set step S [over T]` | the raymarch step in box units, clamped to [1e-4, 1e-2]; `set step auto` returns to each volume's own default | 0 |
 //! | `set method NAME` | the integration method: `riemann`, `riemann-last`, `midpoint` or `exact` | 0 |
 //! | `wait T` | holds the pose | `T` |
@@ -87,9 +87,15 @@ use crate::render::Method;
 pub use timeline::Timeline;
 
 /// Intensity range (SPEC §3).
-pub const INTENSITY_RANGE: [f32; 2] = [1e-3, 1e3];
+pub const INTENSITY_RANGE: [f32; 2] = [
+    crate::render::method::INTENSITY_MIN,
+    crate::render::method::INTENSITY_MAX,
+];
 /// Raymarch step range in box units (SPEC §3).
-pub const STEP_RANGE: [f32; 2] = [1e-4, 1e-2];
+pub const STEP_RANGE: [f32; 2] = [
+    crate::render::method::STEP_MIN,
+    crate::render::method::STEP_MAX,
+];
 
 /// What a tour needs to know about the universe.
 pub trait TourWorld {
@@ -97,7 +103,15 @@ pub trait TourWorld {
     fn lookup(&self, name: &str) -> Option<(DVec3, f64)>;
 }
 
-/// Everything that can be wrong with a tour. Each message starts `path:line:col:`.
+/// Any lookup function is a world: `&|name: &str| catalog.find(name).map(…)`.
+impl<F: Fn(&str) -> Option<(DVec3, f64)>> TourWorld for F {
+    fn lookup(&self, name: &str) -> Option<(DVec3, f64)> {
+        self(name)
+    }
+}
+
+/// Everything that can be wrong with a tour. Each message starts `path:line:col:`
+/// (a file that cannot be read: `path:`).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TourError {
     /// The text does not follow the format.
@@ -357,6 +371,20 @@ pub struct TourSettings {
     /// `None`: each volume's default step (SPEC §3).
     pub step: Option<f32>,
     pub method: Method,
+}
+
+impl TourSettings {
+    /// The raymarch settings of a nebula whose own intensity (catalog `Intensity` or the
+    /// value tuned in the window) is `own_intensity`: the tour's intensity is a factor on it.
+    pub fn render_settings(&self, own_intensity: f32) -> crate::render::RenderSettings {
+        crate::render::RenderSettings {
+            step: self.step,
+            intensity: (own_intensity * self.intensity)
+                .clamp(INTENSITY_RANGE[0], INTENSITY_RANGE[1]),
+            method: self.method,
+            ..crate::render::RenderSettings::default()
+        }
+    }
 }
 
 impl Default for TourSettings {

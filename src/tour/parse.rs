@@ -248,8 +248,8 @@ enum Quantity {
     Angle,
     Distance,
     Velocity,
-    /// Takes no unit: axis components, intensity, step.
-    Plain,
+    /// Takes no unit: axis components, intensity, step; named for messages.
+    Plain(&'static str),
 }
 
 const UNITS: [&str; 7] = ["s", "deg", "rad", "ly", "radii", "ly/s", "radii/s"];
@@ -261,7 +261,7 @@ impl Quantity {
             Quantity::Angle => &["deg", "rad"],
             Quantity::Distance => &["ly", "radii"],
             Quantity::Velocity => &["ly/s", "radii/s"],
-            Quantity::Plain => &[],
+            Quantity::Plain(_) => &[],
         }
     }
 
@@ -271,7 +271,7 @@ impl Quantity {
             Quantity::Angle => "an angle",
             Quantity::Distance => "a distance",
             Quantity::Velocity => "a velocity",
-            Quantity::Plain => "this number",
+            Quantity::Plain(name) => name,
         }
     }
 }
@@ -422,7 +422,7 @@ impl<'a> Cursor<'a> {
             *component = value;
             // Only the last component may carry a velocity's unit.
             if i < 2 {
-                self.unit(Quantity::Plain)?;
+                self.unit(Quantity::Plain("a vector component"))?;
             }
         }
         Ok((DVec3::from_array(v), first_col))
@@ -430,7 +430,7 @@ impl<'a> Cursor<'a> {
 
     fn axis(&mut self) -> Result<DVec3, Error> {
         let (axis, col) = self.vector("the axis")?;
-        self.unit(Quantity::Plain)?;
+        self.unit(Quantity::Plain("an axis"))?;
         if axis == DVec3::ZERO {
             return Err((col, "the axis must not be zero".to_owned()));
         }
@@ -673,7 +673,7 @@ impl<'a> Cursor<'a> {
             Some("intensity") => {
                 self.pos += 1;
                 let (value, col) = self.number("an intensity")?;
-                self.unit(Quantity::Plain)?;
+                self.unit(Quantity::Plain("an intensity"))?;
                 let intensity = self.clamped("intensity", value, col, INTENSITY_RANGE);
                 let over_secs = self.over()?;
                 Ok(Command::SetIntensity {
@@ -690,7 +690,7 @@ impl<'a> Cursor<'a> {
                     }
                     _ => {
                         let (value, col) = self.number("a step in box units, or `auto`")?;
-                        self.unit(Quantity::Plain)?;
+                        self.unit(Quantity::Plain("a step"))?;
                         Some(self.clamped("step", value, col, STEP_RANGE))
                     }
                 };

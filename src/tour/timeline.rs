@@ -190,8 +190,8 @@ impl Timeline {
         let mut selection = Selection::None;
         let mut camera = start;
         let mut t = 0.0;
+        let path = tour.path();
         for step in tour.steps() {
-            let path = tour.path().to_path_buf();
             let selected = |errors: &mut Vec<TourError>, selection: &Selection| match selection {
                 Selection::Known {
                     center_ly,
@@ -201,7 +201,7 @@ impl Timeline {
                 Selection::Unknown => None,
                 Selection::None => {
                     errors.push(TourError::NoSelection {
-                        path: path.clone(),
+                        path: path.to_path_buf(),
                         line: step.line,
                         col: step.col,
                         command: step.command.name().to_owned(),
@@ -220,7 +220,7 @@ impl Timeline {
                         },
                         None => {
                             errors.push(TourError::UnknownObject {
-                                path: path.clone(),
+                                path: path.to_path_buf(),
                                 line: step.line,
                                 col: *col,
                                 name: name.clone(),
@@ -313,7 +313,7 @@ impl Timeline {
                     let from = timeline.step_at(t);
                     if *over_secs > 0.0 && (from.is_none() || to.is_none()) {
                         timeline.warnings.push(TourWarning {
-                            path: path.clone(),
+                            path: path.to_path_buf(),
                             line: step.line,
                             col: step.col,
                             message: "the step jumps instead of changing `over` time: \
@@ -397,6 +397,18 @@ impl Timeline {
             },
             selection,
             step_index,
+        }
+    }
+
+    /// How many frames a movie of the tour at `fps` has: frame `i` is `at(i / fps)`, from
+    /// `t = 0` to the last frame at or before the end (at least one frame).
+    pub fn frame_count(&self, fps: f64) -> usize {
+        if fps.is_finite() && fps > 0.0 {
+            // The epsilon keeps a frame that lands on the end (10 s at 30 fps) from being
+            // lost to rounding in `duration · fps`.
+            (self.duration_secs * fps + 1e-9).floor() as usize + 1
+        } else {
+            1
         }
     }
 

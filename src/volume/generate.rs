@@ -63,6 +63,10 @@ mod noise;
 
 /// A generator preset: the eight nebulae of the thesis's chapter 6, named by the stems of
 /// their `Mesh` files, and the analytic test volumes.
+/// Bumped whenever a preset's bytes change, so caches of generated volumes (the demo's
+/// `demo-v{VERSION}-{size}/`) never serve an older shape.
+pub const GENERATOR_VERSION: u32 = 1;
+
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
 pub enum Preset {
     Calabash,

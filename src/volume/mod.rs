@@ -74,7 +74,7 @@ impl VolumeLocation {
                 preset,
                 size: demo_size,
                 path: cache_dir()
-                    .join(format!("demo-{demo_size}"))
+                    .join(format!("demo-v{}-{demo_size}", generate::GENERATOR_VERSION))
                     .join(format!("{}.vol", preset.name())),
             },
             _ => VolumeLocation::File(mesh.to_owned()),

@@ -173,3 +173,54 @@ pub fn render_both(
     let c = render_rgba8(size, &[(view, &cpu)]);
     (g, c)
 }
+
+/// Golden tolerance, project-wide: a golden is a reviewed image of this renderer on
+/// lavapipe, so any difference beyond rounding is a change to look at.
+pub const GOLDEN_MAX_DIFF: u8 = 2;
+pub const GOLDEN_MEAN_DIFF: f64 = 0.25;
+
+/// Compares `img` with `tests/goldens/{name}.png`. `NEBULON_UPDATE_GOLDENS=1` rewrites the
+/// golden instead; a missing golden fails. On failure `{name}.new.png` and
+/// `{name}.diff.png` (git-ignored) are written next to it. Returns the failure, if any, so
+/// a test can check every golden before failing.
+pub fn check_golden(name: &str, img: &image::RgbaImage) -> Result<(), String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/goldens");
+    let path = dir.join(format!("{name}.png"));
+    if std::env::var("NEBULON_UPDATE_GOLDENS").is_ok_and(|v| v == "1") {
+        std::fs::create_dir_all(&dir).expect("goldens folder");
+        img.save(&path).expect("writing golden");
+        return Ok(());
+    }
+    let Ok(golden) = image::open(&path) else {
+        let new = dir.join(format!("{name}.new.png"));
+        let _ = img.save(&new);
+        return Err(format!(
+            "{name}: no golden at {} (wrote {}; review it, then run with NEBULON_UPDATE_GOLDENS=1)",
+            path.display(),
+            new.display()
+        ));
+    };
+    let golden = golden.to_rgba8();
+    if golden.dimensions() != img.dimensions() {
+        return Err(format!(
+            "{name}: golden is {:?}, image is {:?}",
+            golden.dimensions(),
+            img.dimensions()
+        ));
+    }
+    let d = diff(img, &golden);
+    if d.max <= GOLDEN_MAX_DIFF && d.mean <= GOLDEN_MEAN_DIFF {
+        return Ok(());
+    }
+    let _ = img.save(dir.join(format!("{name}.new.png")));
+    let mut delta = image::RgbaImage::new(img.width(), img.height());
+    for ((a, b), o) in img.pixels().zip(golden.pixels()).zip(delta.pixels_mut()) {
+        let e = |c: usize| (a[c].abs_diff(b[c]) as u32 * 16).min(255) as u8;
+        *o = image::Rgba([e(0), e(1), e(2), 255]);
+    }
+    let _ = delta.save(dir.join(format!("{name}.diff.png")));
+    Err(format!(
+        "{name}: differs from its golden by max {} / 255, mean {:.3} / 255 (see {name}.new.png, {name}.diff.png)",
+        d.max, d.mean
+    ))
+}

@@ -1,0 +1,109 @@
+//! Issue 7: tours headless. Frame i of a movie equals `nebulon shot` at pose i, and a soak
+//! drives the grand tour several times: volumes stream in and out, no load ever starts
+//! twice at once, resident bytes return to zero, and memory does not grow.
+
+mod common;
+
+use std::path::Path;
+
+use glam::DVec3;
+use nebulon::render::Camera;
+use nebulon::tour::TourSettings;
+use nebulon::universe::{DEMO_START, Headless, Universe};
+
+use common::{gpu, mean_brightness};
+
+const SIZE: [u32; 2] = [64, 36];
+
+fn tour(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tours")
+        .join(name)
+}
+
+#[test]
+fn issue_7_a_movie_frame_equals_a_shot_at_its_pose() {
+    let universe = Universe::load(&[], Some(24)).expect("demo");
+    let start = universe.start_camera(DEMO_START, 45f64.to_radians());
+    let (_, timeline) = universe
+        .compile_tour(&tour("thesis-views.tour"), start, TourSettings::default())
+        .expect("bundled tour compiles");
+    let fps = 4.0;
+    let mut movie = Headless::new(&universe, gpu(), SIZE);
+    let mut checked = 0;
+    for i in 0..timeline.frame_count(fps) {
+        let f = timeline.at(i as f64 / fps);
+        let settings = |id| f.settings.render_settings(universe.catalog_intensity(id));
+        let frame = movie
+            .render(&f.camera, settings, false)
+            .expect("movie frame");
+        // Every 25th frame, and only where something is to be seen, against a fresh shot.
+        if i % 25 == 0 && mean_brightness(&frame) > 0.5 {
+            let shot = universe
+                .render_shot(gpu(), &f.camera, SIZE, settings, false)
+                .expect("shot");
+            assert_eq!(
+                frame, shot,
+                "frame {i} differs from a shot at the same pose"
+            );
+            checked += 1;
+        }
+    }
+    assert!(
+        checked >= 5,
+        "only {checked} frames had something to compare"
+    );
+}
+
+#[test]
+fn issue_7_soak_the_grand_tour() {
+    let universe = Universe::load(&[], Some(16)).expect("demo");
+    let start = universe.start_camera(DEMO_START, 45f64.to_radians());
+    let (_, timeline) = universe
+        .compile_tour(&tour("grand.tour"), start, TourSettings::default())
+        .expect("bundled tour compiles");
+    let mut headless = Headless::new(&universe, gpu(), SIZE);
+    let fps = 1.0;
+    let mut rss = Vec::new();
+    let mut max_resident = 0;
+    for _lap in 0..4 {
+        for i in 0..timeline.frame_count(fps) {
+            let f = timeline.at(i as f64 / fps);
+            let settings = |id| f.settings.render_settings(universe.catalog_intensity(id));
+            headless.render(&f.camera, settings, false).expect("frame");
+            max_resident = max_resident.max(headless.residency().status().resident_count());
+        }
+        // Leave the galaxy: everything must unload.
+        let away = Camera::look_at(DVec3::splat(1e6), DVec3::ZERO, DVec3::Y, 1.0);
+        headless
+            .render(&away, |_| Default::default(), false)
+            .expect("away");
+        assert_eq!(
+            headless.residency().status().resident_bytes,
+            0,
+            "resident bytes back at zero"
+        );
+        rss.push(nebulon::bench::rss_anon_kib());
+    }
+    let c = headless.residency().status().counters;
+    assert_eq!(c.duplicate_loads, 0);
+    assert!(
+        c.loads_completed >= 4 * 7,
+        "volumes streamed in and out: {c:?}"
+    );
+    assert_eq!(
+        c.loads_completed,
+        c.unloads + c.evictions,
+        "every load was unloaded: {c:?}"
+    );
+    assert!(
+        max_resident <= 2,
+        "at most two nebulae near each other: {max_resident}"
+    );
+    if let (Some(Some(second)), Some(Some(last))) = (rss.get(1), rss.last()) {
+        assert!(
+            *last < second + 16 * 1024,
+            "RssAnon grew from {second} KiB after lap 2 to {last} KiB after lap 4"
+        );
+    }
+}
