@@ -86,6 +86,9 @@ struct FlyArgs {
     /// Run a tour in the window (Space pauses, Esc aborts).
     #[arg(long)]
     tour: Option<PathBuf>,
+    /// Generate the demo volumes again instead of using the cached ones.
+    #[arg(long)]
+    regenerate: bool,
     /// Drive the window from a script (see `nebulon::app::script`).
     #[arg(long)]
     script: Option<PathBuf>,
@@ -147,6 +150,9 @@ struct ShotArgs {
     view: View,
     #[arg(long)]
     demo_size: Option<u32>,
+    /// Generate the demo volumes again instead of using the cached ones.
+    #[arg(long)]
+    regenerate: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -277,6 +283,9 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 }
 
 fn fly(args: FlyArgs) -> anyhow::Result<ExitCode> {
+    if args.regenerate {
+        Universe::load(&args.catalogs, args.demo_size)?.forget_generated_volumes();
+    }
     nebulon::app::run(nebulon::app::FlyOptions {
         catalogs: args.catalogs,
         goto: args.goto,
@@ -380,6 +389,9 @@ fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
         .as_deref()
         .expect("clap requires --goto without --vol");
     let universe = Universe::load(&args.catalogs, args.demo_size)?;
+    if args.regenerate {
+        universe.forget_generated_volumes();
+    }
     let id = universe
         .catalog
         .find(name)

@@ -84,6 +84,21 @@ impl Universe {
         }
     }
 
+    /// Deletes the cached demo volumes of this universe, so they are generated afresh on
+    /// their next load (`--regenerate`).
+    pub fn forget_generated_volumes(&self) {
+        for loc in self.volumes.values() {
+            if let VolumeLocation::Generated { path, .. } = loc
+                && path.exists()
+            {
+                match std::fs::remove_file(path) {
+                    Ok(()) => log::info!("removed {} to regenerate it", path.display()),
+                    Err(e) => log::warn!("cannot remove {} ({e})", path.display()),
+                }
+            }
+        }
+    }
+
     /// Where object `id` sits, as the raymarcher places its box.
     pub fn placement(&self, id: usize) -> Option<NebulaPlacement> {
         let o = self.catalog.get(id)?;

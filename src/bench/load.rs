@@ -29,6 +29,9 @@ pub struct LoadBenchReport {
     pub peak_rss_anon_mib: f64,
     /// RssAnon just before the load.
     pub baseline_rss_anon_mib: f64,
+    /// Host memory the load needed beyond the baseline and (on a CPU adapter, whose
+    /// "GPU" memory is host memory) the texture itself: the staging the upload adds.
+    pub extra_rss_anon_mib: f64,
     /// The texture's own bytes; on a CPU adapter (lavapipe) they live in host memory and
     /// show up in RssAnon.
     pub texture_mib: f64,
@@ -38,7 +41,7 @@ pub struct LoadBenchReport {
 impl LoadBenchReport {
     pub fn print_table(&self) {
         eprintln!(
-            "load {}x{}x{} ({:.0} MiB) on {}\n  load   {:8.3} GB/s ({:.2} s)\n  memcpy {:8.3} GB/s\n  ratio  {:8.3}\n  RssAnon baseline {:.0} MiB, peak {:.0} MiB (texture {:.0} MiB{})",
+            "load {}x{}x{} ({:.0} MiB) on {}\n  load   {:8.3} GB/s ({:.2} s)\n  memcpy {:8.3} GB/s\n  ratio  {:8.3}\n  RssAnon baseline {:.0} MiB, peak {:.0} MiB, extra {:.0} MiB (texture {:.0} MiB{})",
             self.dims[0],
             self.dims[1],
             self.dims[2],
@@ -50,6 +53,7 @@ impl LoadBenchReport {
             self.ratio,
             self.baseline_rss_anon_mib,
             self.peak_rss_anon_mib,
+            self.extra_rss_anon_mib,
             self.texture_mib,
             if self.cpu_adapter {
                 ", in host memory on this CPU adapter"
@@ -62,7 +66,8 @@ impl LoadBenchReport {
 
 /// Generates (once, into `dir`) a `size`³ volume, warms the page cache, then measures.
 pub fn run(ctx: &GpuContext, size: u32, dir: &Path) -> anyhow::Result<LoadBenchReport> {
-    let preset = Preset::Ngc6302;
+    // A cubic preset, so `--size 512` is the thesis's 512³ (≈400 MB).
+    let preset = Preset::CatsEye;
     let path = dir.join(format!(
         "bench-load-v{}-{}-{size}.vol",
         generate::GENERATOR_VERSION,
@@ -130,6 +135,7 @@ pub fn run(ctx: &GpuContext, size: u32, dir: &Path) -> anyhow::Result<LoadBenchR
     }
     let memcpy_secs = super::median(&mut memcpy);
     let gb = file.file_bytes() as f64 / 1e9;
+    let cpu_adapter = ctx.adapter_info.device_type == wgpu::DeviceType::Cpu;
     Ok(LoadBenchReport {
         adapter: ctx.adapter_info.name.clone(),
         dims: file.dims(),
@@ -140,7 +146,9 @@ pub fn run(ctx: &GpuContext, size: u32, dir: &Path) -> anyhow::Result<LoadBenchR
         ratio: (gb / load_secs) / (gb / memcpy_secs),
         peak_rss_anon_mib: peak_kib as f64 / 1024.0,
         baseline_rss_anon_mib: baseline as f64 / 1024.0,
+        extra_rss_anon_mib: (peak_kib as f64 - baseline as f64) / 1024.0
+            - if cpu_adapter { texture_mib } else { 0.0 },
         texture_mib,
-        cpu_adapter: ctx.adapter_info.device_type == wgpu::DeviceType::Cpu,
+        cpu_adapter,
     })
 }

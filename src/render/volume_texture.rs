@@ -7,6 +7,8 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use rayon::prelude::*;
+
 use super::RenderError;
 use super::context::GpuContext;
 use super::raymarch::{GpuVolume, NebulaUniforms, VolumeRenderer};
@@ -128,27 +130,43 @@ impl GpuVolume {
 
         let slice_rgba = w as usize * h as usize * 4;
         let slices_per_slab = (SLAB_BYTES / slice_rgba.max(1)).clamp(1, d as usize) as u32;
-        let mut slab = Vec::with_capacity(slices_per_slab as usize * slice_rgba);
+        let mut slab: Vec<u8> = Vec::with_capacity(slices_per_slab as usize * slice_rgba);
         let mut occupancy = OccupancyBuilder::new(out_dims);
-        let mut reducer = (factor > 1).then(|| BoxReducer::new(dims, factor));
+        let reducer = (factor > 1).then(|| BoxReducer::new(dims, factor));
         let mut z0 = 0u32;
         while z0 < d {
             if cancel.load(Ordering::Relaxed) {
                 return Ok(None);
             }
             let z1 = (z0 + slices_per_slab).min(d);
-            slab.clear();
-            for z in z0..z1 {
-                let start = slab.len();
-                match reducer.as_mut() {
-                    None => {
-                        let n = w as usize * h as usize * 3;
-                        let src = &voxels[z as usize * n..(z as usize + 1) * n];
-                        slab.extend(src.chunks_exact(3).flat_map(|c| [c[0], c[1], c[2], 255]));
-                    }
-                    Some(r) => r.reduce_slice(voxels, z, &mut slab),
+            slab.resize((z1 - z0) as usize * slice_rgba, 0);
+            // Each slice of the slab is expanded to RGBA (or box-filtered) and reduced to its
+            // occupancy plane on its own, in parallel; the planes are folded in order.
+            let planes: Vec<Vec<u8>> = match reducer.as_ref() {
+                None => {
+                    let n = w as usize * h as usize * 3;
+                    slab.par_chunks_mut(slice_rgba)
+                        .zip(z0..z1)
+                        .map(|(dst, z)| {
+                            let src = &voxels[z as usize * n..(z as usize + 1) * n];
+                            for (d, s) in dst.chunks_exact_mut(4).zip(src.chunks_exact(3)) {
+                                d.copy_from_slice(&[s[0], s[1], s[2], 255]);
+                            }
+                            occupancy.plane(dst, 4)
+                        })
+                        .collect()
                 }
-                occupancy.add_slice(z, &slab[start..], 4);
+                Some(r) => slab
+                    .par_chunks_mut(slice_rgba)
+                    .zip(z0..z1)
+                    .map(|(dst, z)| {
+                        r.reduce_slice(voxels, z, dst);
+                        occupancy.plane(dst, 4)
+                    })
+                    .collect(),
+            };
+            for (z, plane) in (z0..z1).zip(&planes) {
+                occupancy.add_plane(z, plane);
             }
             ctx.queue.write_texture(
                 wgpu::TexelCopyTextureInfo {
@@ -262,29 +280,24 @@ struct BoxReducer {
     dims: [u32; 3],
     factor: u32,
     out: [u32; 3],
-    sums: Vec<u32>,
-    counts: Vec<u32>,
 }
 
 impl BoxReducer {
     fn new(dims: [u32; 3], factor: u32) -> Self {
-        let out = dims.map(|d| d.div_ceil(factor));
-        let n = (out[0] * out[1]) as usize;
         Self {
             dims,
             factor,
-            out,
-            sums: vec![0; n * 3],
-            counts: vec![0; n],
+            out: dims.map(|d| d.div_ceil(factor)),
         }
     }
 
-    /// Appends output slice `z` (RGBA) to `dst`.
-    fn reduce_slice(&mut self, voxels: &[u8], z: u32, dst: &mut Vec<u8>) {
+    /// Writes output slice `z` as RGBA into `dst` (out W·H·4 bytes).
+    fn reduce_slice(&self, voxels: &[u8], z: u32, dst: &mut [u8]) {
         let [w, h, d] = self.dims;
         let f = self.factor;
-        self.sums.fill(0);
-        self.counts.fill(0);
+        let n = (self.out[0] * self.out[1]) as usize;
+        let mut sums = vec![0u32; n * 3];
+        let mut counts = vec![0u32; n];
         for sz in z * f..((z + 1) * f).min(d) {
             for sy in 0..h {
                 let row = 3 * (w as usize * (sy as usize + h as usize * sz as usize));
@@ -292,16 +305,20 @@ impl BoxReducer {
                 for sx in 0..w {
                     let o = oy * self.out[0] as usize + (sx / f) as usize;
                     let v = &voxels[row + 3 * sx as usize..row + 3 * sx as usize + 3];
-                    self.sums[3 * o] += v[0] as u32;
-                    self.sums[3 * o + 1] += v[1] as u32;
-                    self.sums[3 * o + 2] += v[2] as u32;
-                    self.counts[o] += 1;
+                    sums[3 * o] += v[0] as u32;
+                    sums[3 * o + 1] += v[1] as u32;
+                    sums[3 * o + 2] += v[2] as u32;
+                    counts[o] += 1;
                 }
             }
         }
-        for (s, &n) in self.sums.chunks_exact(3).zip(&self.counts) {
-            let avg = |x: u32| ((x + n / 2) / n.max(1)) as u8;
-            dst.extend([avg(s[0]), avg(s[1]), avg(s[2]), 255]);
+        for ((s, &c), px) in sums
+            .chunks_exact(3)
+            .zip(&counts)
+            .zip(dst.chunks_exact_mut(4))
+        {
+            let avg = |x: u32| ((x + c / 2) / c.max(1)) as u8;
+            px.copy_from_slice(&[avg(s[0]), avg(s[1]), avg(s[2]), 255]);
         }
     }
 }
@@ -311,11 +328,12 @@ pub fn reduce_rgb(dims: [u32; 3], voxels: &[u8], factor: u32) -> ([u32; 3], Vec<
     if factor <= 1 {
         return (dims, voxels.to_vec());
     }
-    let mut r = BoxReducer::new(dims, factor);
+    let r = BoxReducer::new(dims, factor);
     let out = r.out;
-    let mut rgba = Vec::new();
-    for z in 0..out[2] {
-        r.reduce_slice(voxels, z, &mut rgba);
+    let slice = (out[0] * out[1]) as usize * 4;
+    let mut rgba = vec![0u8; slice * out[2] as usize];
+    for (z, dst) in rgba.chunks_exact_mut(slice).enumerate() {
+        r.reduce_slice(voxels, z as u32, dst);
     }
     let rgb = rgba
         .chunks_exact(4)

@@ -45,13 +45,12 @@ fn bricks_touching(i: u32, bricks: u32) -> impl Iterator<Item = u32> {
     below.into_iter().chain(std::iter::once(b)).chain(above)
 }
 
-/// Accumulates z-slices in any order.
+/// Accumulates z-slices in any order. [`OccupancyBuilder::plane`] is pure, so slices can be
+/// reduced in parallel and folded in with [`OccupancyBuilder::add_plane`].
 #[derive(Debug)]
 pub struct OccupancyBuilder {
     dims: [u32; 3],
     occupancy: Occupancy,
-    /// Per-slice scratch: max per (x, y) brick column with apron.
-    plane: Vec<u8>,
 }
 
 impl OccupancyBuilder {
@@ -63,38 +62,49 @@ impl OccupancyBuilder {
                 bricks,
                 data: vec![0; (bricks[0] * bricks[1] * bricks[2]) as usize],
             },
-            plane: vec![0; (bricks[0] * bricks[1]) as usize],
         }
     }
 
-    /// Adds slice `z`; `data` holds W·H voxels of `stride` bytes whose first three are RGB.
-    pub fn add_slice(&mut self, z: u32, data: &[u8], stride: usize) {
+    /// One slice's contribution: the max channel per (x, y) brick column, apron included.
+    /// `data` holds W·H voxels of `stride` bytes whose first three are RGB.
+    pub fn plane(&self, data: &[u8], stride: usize) -> Vec<u8> {
         let [w, h, _] = self.dims;
         let [bx, by, _] = self.occupancy.bricks;
-        self.plane.fill(0);
+        let mut plane = vec![0u8; (bx * by) as usize];
         for y in 0..h {
             let row = &data[(y * w) as usize * stride..((y + 1) * w) as usize * stride];
-            for x in 0..w {
-                let v = &row[x as usize * stride..x as usize * stride + 3];
+            for (x, v) in row.chunks_exact(stride).enumerate() {
                 let m = v[0].max(v[1]).max(v[2]);
                 if m == 0 {
                     continue;
                 }
                 for cy in bricks_touching(y, by) {
-                    for cx in bricks_touching(x, bx) {
-                        let p = &mut self.plane[(cx + bx * cy) as usize];
+                    for cx in bricks_touching(x as u32, bx) {
+                        let p = &mut plane[(cx + bx * cy) as usize];
                         *p = (*p).max(m);
                     }
                 }
             }
         }
+        plane
+    }
+
+    /// Folds slice `z`'s [`Self::plane`] into the bricks it touches.
+    pub fn add_plane(&mut self, z: u32, plane: &[u8]) {
+        let [bx, by, bz] = self.occupancy.bricks;
         let layer = (bx * by) as usize;
-        for bz in bricks_touching(z, self.occupancy.bricks[2]) {
-            let dst = &mut self.occupancy.data[bz as usize * layer..(bz as usize + 1) * layer];
-            for (d, &p) in dst.iter_mut().zip(&self.plane) {
+        for b in bricks_touching(z, bz) {
+            let dst = &mut self.occupancy.data[b as usize * layer..(b as usize + 1) * layer];
+            for (d, &p) in dst.iter_mut().zip(plane) {
                 *d = (*d).max(p);
             }
         }
+    }
+
+    /// Adds slice `z` (see [`Self::plane`] for `data` and `stride`).
+    pub fn add_slice(&mut self, z: u32, data: &[u8], stride: usize) {
+        let plane = self.plane(data, stride);
+        self.add_plane(z, &plane);
     }
 
     pub fn finish(self) -> Occupancy {
