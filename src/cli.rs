@@ -100,15 +100,59 @@ struct FlyArgs {
     settings: Option<PathBuf>,
 }
 
+/// An explicit camera, shared by `shot` and `bench render`.
+#[derive(Args, Debug)]
+struct PoseArgs {
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = 45.0)]
+    fov: f64,
+    /// Radius of a --vol box (its longest half-edge).
+    #[arg(long, default_value_t = 1.0)]
+    radius: f64,
+    /// Camera position (for --vol in the box's units, default 0,0,3R; else in ly).
+    #[arg(long, value_parser = parse_vec3)]
+    camera: Option<DVec3>,
+    #[arg(long, value_parser = parse_vec3)]
+    target: Option<DVec3>,
+    #[arg(long, value_parser = parse_vec3)]
+    up: Option<DVec3>,
+}
+
+impl PoseArgs {
+    /// The camera of a --vol scene: the volume at the origin, default eye on +z at 3 radii.
+    fn vol_camera(&self) -> anyhow::Result<Camera> {
+        let r = self.radius;
+        if !(r.is_finite() && r > 0.0) {
+            bail!("--radius {r} must be a positive number");
+        }
+        if !(self.fov > 0.0 && self.fov < 180.0) {
+            bail!("--fov {} must be between 0 and 180 degrees", self.fov);
+        }
+        Ok(Camera::look_at(
+            self.camera.unwrap_or(DVec3::new(0.0, 0.0, 3.0 * r)),
+            self.target.unwrap_or(DVec3::ZERO),
+            self.up.unwrap_or(DVec3::Y),
+            self.fov.to_radians(),
+        ))
+    }
+
+    fn vol_placement(&self) -> NebulaPlacement {
+        NebulaPlacement {
+            center_ly: DVec3::ZERO,
+            orientation: DQuat::IDENTITY,
+            radius_ly: self.radius,
+        }
+    }
+}
+
 #[derive(Args, Debug)]
 struct ShotArgs {
     #[arg(long)]
     out: PathBuf,
     #[arg(long, default_value = "640x360", value_parser = parse_size)]
     size: [u32; 2],
-    /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = 45.0)]
-    fov: f64,
+    #[command(flatten)]
+    pose: PoseArgs,
     #[arg(long)]
     step: Option<f32>,
     /// Emission intensity (default: each nebula's catalog `Intensity`, 1 for --vol).
@@ -130,15 +174,6 @@ struct ShotArgs {
     /// A .vol file, centred at the origin, axis-aligned.
     #[arg(long, conflicts_with_all = ["goto", "catalogs"])]
     vol: Option<PathBuf>,
-    /// Radius of the --vol box (its longest half-edge).
-    #[arg(long, default_value_t = 1.0)]
-    radius: f64,
-    #[arg(long, value_parser = parse_vec3)]
-    camera: Option<DVec3>,
-    #[arg(long, value_parser = parse_vec3)]
-    target: Option<DVec3>,
-    #[arg(long, value_parser = parse_vec3)]
-    up: Option<DVec3>,
     #[arg(long = "catalog")]
     catalogs: Vec<PathBuf>,
     #[arg(long, required_unless_present = "vol")]
@@ -212,16 +247,8 @@ struct BenchArgs {
     /// `render`: time this volume instead of the demo scenes (camera flags as for `shot`).
     #[arg(long)]
     vol: Option<PathBuf>,
-    #[arg(long, default_value_t = 1.0)]
-    radius: f64,
-    #[arg(long, value_parser = parse_vec3)]
-    camera: Option<DVec3>,
-    #[arg(long, value_parser = parse_vec3)]
-    target: Option<DVec3>,
-    #[arg(long, value_parser = parse_vec3)]
-    up: Option<DVec3>,
-    #[arg(long, default_value_t = 45.0)]
-    fov: f64,
+    #[command(flatten)]
+    pose: PoseArgs,
     #[arg(long, default_value = "riemann")]
     method: Method,
     #[arg(long)]
@@ -311,8 +338,8 @@ fn settings_of(args: &ShotArgs) -> anyhow::Result<RenderSettings> {
     {
         bail!("--intensity {i} is outside [1e-3, 1e3]");
     }
-    if !(args.fov > 0.0 && args.fov < 180.0) {
-        bail!("--fov {} must be between 0 and 180 degrees", args.fov);
+    if !(args.pose.fov > 0.0 && args.pose.fov < 180.0) {
+        bail!("--fov {} must be between 0 and 180 degrees", args.pose.fov);
     }
     Ok(RenderSettings {
         step: args.step,
@@ -340,21 +367,11 @@ fn save_png(img: &image::RgbaImage, out: &std::path::Path) -> anyhow::Result<()>
 
 fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     let settings = settings_of(&args)?;
-    let fov = args.fov.to_radians();
+    let fov = args.pose.fov.to_radians();
     if let Some(vol_path) = &args.vol {
         let file = VolumeFile::open(vol_path)?;
-        let r = args.radius;
-        if !(r.is_finite() && r > 0.0) {
-            bail!("--radius {r} must be a positive number");
-        }
-        let eye = args.camera.unwrap_or(DVec3::new(0.0, 0.0, 3.0 * r));
-        let target = args.target.unwrap_or(DVec3::ZERO);
-        let camera = Camera::look_at(eye, target, args.up.unwrap_or(DVec3::Y), fov);
-        let placement = NebulaPlacement {
-            center_ly: DVec3::ZERO,
-            orientation: DQuat::IDENTITY,
-            radius_ly: r,
-        };
+        let camera = args.pose.vol_camera()?;
+        let placement = args.pose.vol_placement();
         let view = NebulaView::new(&camera, args.size, &placement, file.dims(), &settings);
         let img = if args.cpu {
             let vol = CpuVolume::new(file.dims(), file.voxels().to_vec());
@@ -400,11 +417,11 @@ fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     let dims = universe.volume_dims(id).unwrap_or([1, 1, 1]);
     // An explicit pose (universe frame, ly) wins over --view and --distance; the target
     // defaults to the object's centre.
-    let camera = match args.camera {
+    let camera = match args.pose.camera {
         Some(eye) => Camera::look_at(
             eye,
-            args.target.unwrap_or(placement.center_ly),
-            args.up.unwrap_or(DVec3::Y),
+            args.pose.target.unwrap_or(placement.center_ly),
+            args.pose.up.unwrap_or(DVec3::Y),
             fov,
         ),
         None => nebula_camera(&placement, dims, args.view, args.distance, fov),
@@ -763,25 +780,14 @@ fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::Rend
     };
     let ctx = gpu()?;
     let renderer = FrameRenderer::new(&ctx);
-    let fov = args.fov.to_radians();
+    let fov = args.pose.fov.to_radians();
     if let Some(path) = &args.vol {
         let (_, volume) = upload_file(&ctx, &renderer, path)?;
-        let r = args.radius;
-        let camera = Camera::look_at(
-            args.camera.unwrap_or(DVec3::new(0.0, 0.0, 3.0 * r)),
-            args.target.unwrap_or(DVec3::ZERO),
-            args.up.unwrap_or(DVec3::Y),
-            fov,
-        );
         let scene = BenchScene {
             name: path.display().to_string(),
             volume: &volume,
-            placement: NebulaPlacement {
-                center_ly: DVec3::ZERO,
-                orientation: DQuat::IDENTITY,
-                radius_ly: r,
-            },
-            camera,
+            placement: args.pose.vol_placement(),
+            camera: args.pose.vol_camera()?,
         };
         return run(&ctx, &renderer, &[scene], size, &settings, args.frames);
     }
@@ -861,7 +867,7 @@ fn bench_tour(args: &BenchArgs) -> anyhow::Result<TourBenchReport> {
     let path = args.tour.as_ref().expect("called with --tour");
     let size = image_size(&args.size, [640, 360])?;
     let universe = Universe::load(&[], args.volume_size)?;
-    let start = universe.start_camera(nebulon::universe::DEMO_START, args.fov.to_radians());
+    let start = universe.start_camera(nebulon::universe::DEMO_START, args.pose.fov.to_radians());
     let (_, timeline) =
         load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
     let ctx = gpu()?;
@@ -931,7 +937,7 @@ fn bench_accuracy(args: &BenchArgs) -> anyhow::Result<nebulon::bench::accuracy::
                 gpu: g,
                 cpu: c,
                 placement,
-                camera: nebula_camera(&placement, c.dims, view, None, args.fov.to_radians()),
+                camera: nebula_camera(&placement, c.dims, view, None, args.pose.fov.to_radians()),
             });
         }
     }

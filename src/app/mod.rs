@@ -25,7 +25,7 @@ use winit::window::{Window, WindowId};
 
 use crate::catalog::ObjectType;
 use crate::render::raymarch::{INTENSITY_MAX, INTENSITY_MIN, STEP_MAX, STEP_MIN, default_step};
-use crate::render::target::OffscreenTarget;
+use crate::render::target::{OffscreenTarget, Readback};
 use crate::render::{
     AdapterPreference, Camera, FrameRenderer, GpuContext, RenderSettings, Sprites,
 };
@@ -892,10 +892,11 @@ impl App {
 
         // F10 and script captures.
         let capture = r.pending_capture.take();
-        let readback = capture
-            .as_ref()
-            .filter(|_| r.capture_supported)
-            .map(|_| SurfaceReadback::record(&r.ctx, &mut encoder, &frame.texture, size));
+        let readback = capture.as_ref().filter(|_| r.capture_supported).map(|_| {
+            let rb = Readback::new(&r.ctx, size);
+            rb.record(&mut encoder, &frame.texture);
+            rb
+        });
         r.ctx
             .queue
             .submit(extra.into_iter().chain([encoder.finish()]));
@@ -1019,85 +1020,4 @@ fn screenshot_path() -> PathBuf {
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
     PathBuf::from(format!("nebulon-{stamp}.png"))
-}
-
-/// A copy of the presented surface texture into a mappable buffer.
-struct SurfaceReadback {
-    buffer: wgpu::Buffer,
-    padded_row: u32,
-    size: [u32; 2],
-}
-
-impl SurfaceReadback {
-    fn record(
-        ctx: &GpuContext,
-        encoder: &mut wgpu::CommandEncoder,
-        texture: &wgpu::Texture,
-        size: [u32; 2],
-    ) -> Self {
-        let padded_row = (size[0] * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("Window::capture"),
-            size: padded_row as u64 * size[1] as u64,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        encoder.copy_texture_to_buffer(
-            texture.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded_row),
-                    rows_per_image: Some(size[1]),
-                },
-            },
-            wgpu::Extent3d {
-                width: size[0],
-                height: size[1],
-                depth_or_array_layers: 1,
-            },
-        );
-        Self {
-            buffer,
-            padded_row,
-            size,
-        }
-    }
-
-    fn finish(
-        self,
-        ctx: &GpuContext,
-        format: wgpu::TextureFormat,
-    ) -> anyhow::Result<image::RgbaImage> {
-        let slice = self.buffer.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| anyhow!("{e}"))?;
-        rx.recv()?.map_err(|e| anyhow!("{e}"))?;
-        let data = slice.get_mapped_range().map_err(|e| anyhow!("{e:?}"))?;
-        let [w, h] = self.size;
-        let bgra = matches!(format, wgpu::TextureFormat::Bgra8Unorm);
-        let mut img = image::RgbaImage::new(w, h);
-        for (row, dst) in data
-            .chunks_exact(self.padded_row as usize)
-            .zip(img.chunks_exact_mut(w as usize * 4))
-        {
-            for (s, d) in row[..w as usize * 4]
-                .chunks_exact(4)
-                .zip(dst.chunks_exact_mut(4))
-            {
-                if bgra {
-                    d.copy_from_slice(&[s[2], s[1], s[0], 255]);
-                } else {
-                    d.copy_from_slice(&[s[0], s[1], s[2], 255]);
-                }
-            }
-        }
-        Ok(img)
-    }
 }

@@ -38,6 +38,55 @@ pub enum RenderError {
     Readback(String),
 }
 
+/// What differs between Nebulon's render pipelines; everything else is shared: `vs_main` /
+/// `fs_main` of one module, no depth, and additive blending (emission adds up, SPEC §3).
+pub(crate) struct AdditivePipeline<'a> {
+    pub label: &'a str,
+    pub layout: &'a wgpu::PipelineLayout,
+    pub shader: &'a wgpu::ShaderModule,
+    pub format: wgpu::TextureFormat,
+    pub primitive: wgpu::PrimitiveState,
+    pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+}
+
+impl AdditivePipeline<'_> {
+    pub fn create(&self, device: &wgpu::Device) -> wgpu::RenderPipeline {
+        let additive = wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        };
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(self.label),
+            layout: Some(self.layout),
+            vertex: wgpu::VertexState {
+                module: self.shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: self.buffers,
+            },
+            primitive: self.primitive,
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: self.shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: self.format,
+                    blend: Some(wgpu::BlendState {
+                        color: additive,
+                        alpha: wgpu::BlendComponent::REPLACE,
+                    }),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    }
+}
+
 /// The pixel format of every frame: linear 8-bit, no sRGB transfer (SPEC §3).
 pub const FRAME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 

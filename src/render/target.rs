@@ -1,4 +1,5 @@
-//! Headless frames: an offscreen `Rgba8Unorm` target and its readback into an image.
+//! Headless frames: an offscreen `Rgba8Unorm` target, and [`Readback`], which copies any
+//! 4-byte colour texture (this target, or the window's surface) into an image.
 
 use super::{Draw, FRAME_FORMAT, FrameRenderer, GpuContext, RenderError, Sprites};
 
@@ -8,8 +9,7 @@ pub struct OffscreenTarget {
     pub size: [u32; 2],
     texture: wgpu::Texture,
     view: wgpu::TextureView,
-    readback: wgpu::Buffer,
-    padded_row: u32,
+    readback: Readback,
 }
 
 impl OffscreenTarget {
@@ -30,19 +30,11 @@ impl OffscreenTarget {
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
-        let padded_row = (w * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("OffscreenTarget::readback"),
-            size: padded_row as u64 * h as u64,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
         Self {
             size: [w, h],
             texture,
             view,
-            readback,
-            padded_row,
+            readback: Readback::new(ctx, [w, h]),
         }
     }
 
@@ -110,11 +102,43 @@ impl OffscreenTarget {
         ctx: &GpuContext,
         mut encoder: wgpu::CommandEncoder,
     ) -> Result<image::RgbaImage, RenderError> {
+        self.readback.record(&mut encoder, &self.texture);
+        ctx.queue.submit([encoder.finish()]);
+        self.readback.finish(ctx, FRAME_FORMAT)
+    }
+}
+
+/// A mappable copy of a 4-byte colour texture of one size.
+#[derive(Debug)]
+pub struct Readback {
+    buffer: wgpu::Buffer,
+    padded_row: u32,
+    size: [u32; 2],
+}
+
+impl Readback {
+    pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Self {
+        let padded_row = (size[0] * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("Readback::buffer"),
+            size: padded_row as u64 * size[1] as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Self {
+            buffer,
+            padded_row,
+            size,
+        }
+    }
+
+    /// Records the copy of `texture` (which needs `COPY_SRC`) into `encoder`.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture) {
         let [w, h] = self.size;
         encoder.copy_texture_to_buffer(
-            self.texture.as_image_copy(),
+            texture.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
+                buffer: &self.buffer,
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(self.padded_row),
@@ -127,31 +151,50 @@ impl OffscreenTarget {
                 depth_or_array_layers: 1,
             },
         );
-        ctx.queue.submit([encoder.finish()]);
-        let slice = self.readback.slice(..);
+    }
+
+    /// Waits for the recorded copy (already submitted) and returns it as RGBA, swizzling a
+    /// BGRA `format`.
+    pub fn finish(
+        &self,
+        ctx: &GpuContext,
+        format: wgpu::TextureFormat,
+    ) -> Result<image::RgbaImage, RenderError> {
+        let err = |e: String| RenderError::Readback(e);
+        let slice = self.buffer.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
         ctx.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+            .map_err(|e| err(e.to_string()))?;
         rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+            .map_err(|e| err(e.to_string()))?
+            .map_err(|e| err(e.to_string()))?;
+        let [w, h] = self.size;
+        let bgra = matches!(
+            format,
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+        );
         let mut img = image::RgbaImage::new(w, h);
         {
             let data = slice
                 .get_mapped_range()
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
+                .map_err(|e| err(format!("{e:?}")))?;
             for (row, dst) in data
                 .chunks_exact(self.padded_row as usize)
                 .zip(img.chunks_exact_mut(w as usize * 4))
             {
                 dst.copy_from_slice(&row[..w as usize * 4]);
+                if bgra {
+                    for px in dst.chunks_exact_mut(4) {
+                        px.swap(0, 2);
+                    }
+                }
             }
         }
-        self.readback.unmap();
+        self.buffer.unmap();
         Ok(img)
     }
 }
