@@ -132,17 +132,16 @@ fn field(g: vec3<f32>) -> vec3<f32> {
     return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
 }
 
-// How far along the ray from lattice position g the ray stays inside g's occupancy brick,
-// or a negative value when the brick holds emission. The outermost bricks extend to
-// infinity because the clamped field is constant beyond the outer voxel centres.
-fn empty_brick_exit(g: vec3<f32>, dg: vec3<f32>) -> f32 {
+// g's occupancy brick: x = how far along the ray from lattice position g the ray stays
+// inside it, y = 1 when it holds emission, 0 when the field is zero throughout. The
+// outermost bricks extend to infinity because the clamped field is constant beyond the
+// outer voxel centres.
+fn brick_exit(g: vec3<f32>, dg: vec3<f32>) -> vec2<f32> {
     let brick_size = f32(nebula.config.z);
     let hi = vec3<f32>(nebula.dims.xyz - vec3<u32>(1u));
     let gc = clamp(g, vec3<f32>(0.0), hi);
     let brick = floor(gc / brick_size);
-    if textureLoad(occupancy, vec3<i32>(brick), 0).r != 0u {
-        return -1.0;
-    }
+    let occupied = textureLoad(occupancy, vec3<i32>(brick), 0).r != 0u;
     let last = floor(hi / brick_size);
     let lo = select(brick * brick_size, vec3<f32>(-BIG), brick <= vec3<f32>(0.0));
     let up = select((brick + 1.0) * brick_size, vec3<f32>(BIG), brick >= last);
@@ -153,7 +152,7 @@ fn empty_brick_exit(g: vec3<f32>, dg: vec3<f32>) -> f32 {
     if dg.y < -PARALLEL_EPS { exit = min(exit, (lo.y - g.y) / dg.y); }
     if dg.z > PARALLEL_EPS { exit = min(exit, (up.z - g.z) / dg.z); }
     if dg.z < -PARALLEL_EPS { exit = min(exit, (lo.z - g.z) / dg.z); }
-    return max(exit, 0.0);
+    return vec2<f32>(max(exit, 0.0), select(0.0, 1.0, occupied));
 }
 
 fn saturated(sum: vec3<f32>) -> bool {
@@ -172,6 +171,9 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, method: u32) 
     var sum = vec3<f32>(0.0);
     var k = 0u;
     var samples = 0u;
+    // Samples before this (relative) position lie in a brick already known to hold
+    // emission, so they need no occupancy lookup.
+    var occupied_until = -1.0;
     loop {
         let a = f32(k) * step;
         if a >= length || samples >= cap {
@@ -187,16 +189,18 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, method: u32) 
             weight = b - a;
         }
         let g = g0 + (s0 + s) * dg;
-        if (flags & FLAG_SKIP_EMPTY) != 0u {
-            let exit = empty_brick_exit(g, dg);
-            if exit >= 0.0 {
-                // Every lattice sample before the brick exit reads zero: jump to the last
+        if (flags & FLAG_SKIP_EMPTY) != 0u && s >= occupied_until {
+            let brick = brick_exit(g, dg);
+            if brick.y == 0.0 {
+                // Every lattice sample up to the brick exit reads zero: jump past the last
                 // one at or before it, so the lattice itself is unchanged.
-                let k_exit = u32(min(floor((s + exit - select(0.0, 0.5 * step, method == METHOD_MIDPOINT)) / step), 4.0e9));
-                k = max(k + 1u, k_exit);
+                let offset = select(0.0, 0.5 * step, method == METHOD_MIDPOINT);
+                let k_exit = u32(clamp(floor((s + brick.x - offset) / step), 0.0, 4.0e9));
+                k = max(k + 1u, k_exit + 1u);
                 samples += 1u;
                 continue;
             }
+            occupied_until = s + brick.x;
         }
         sum += field(g) * weight;
         samples += 1u;
@@ -241,7 +245,18 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> 
         if s_end > s {
             var skip = false;
             if (flags & FLAG_SKIP_EMPTY) != 0u {
-                skip = empty_brick_exit(g0 + (0.5 * (s + s_end)) * dg, dg) >= 0.0;
+                let mid = 0.5 * (s + s_end);
+                let brick = brick_exit(g0 + mid * dg, dg);
+                skip = brick.y == 0.0;
+                let s_exit = mid + brick.x;
+                if skip && s_exit > s_end {
+                    // The empty brick goes on past this cell: restart the walk at its exit.
+                    s = min(s_exit, s1);
+                    cell = floor(g0 + s * dg);
+                    t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
+                    have_f_s = false;
+                    continue;
+                }
             }
             if skip {
                 have_f_s = false;

@@ -99,15 +99,13 @@ impl Uniforms<'_> {
         mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z)
     }
 
-    // fn empty_brick_exit
-    fn empty_brick_exit(&self, g: Vec3, dg: Vec3) -> f32 {
+    // fn brick_exit
+    fn brick_exit(&self, g: Vec3, dg: Vec3) -> [f32; 2] {
         let brick_size = self.u.config[2] as f32;
         let hi = (self.dims - UVec3::ONE).as_vec3();
         let gc = g.clamp(Vec3::ZERO, hi);
         let brick = (gc / brick_size).floor();
-        if self.vol.occupancy.get(brick.as_uvec3().to_array()) != 0 {
-            return -1.0;
-        }
+        let occupied = self.vol.occupancy.get(brick.as_uvec3().to_array()) != 0;
         let last = (hi / brick_size).floor();
         let lo = Vec3::select(
             brick.cmple(Vec3::ZERO),
@@ -128,7 +126,7 @@ impl Uniforms<'_> {
                 exit = exit.min((lo[a] - g[a]) / dg[a]);
             }
         }
-        exit.max(0.0)
+        [exit.max(0.0), if occupied { 1.0 } else { 0.0 }]
     }
 
     fn saturated(&self, sum: Vec3) -> bool {
@@ -144,6 +142,7 @@ impl Uniforms<'_> {
         let mut sum = Vec3::ZERO;
         let mut k = 0u32;
         let mut samples = 0u32;
+        let mut occupied_until = -1.0f32;
         loop {
             let a = k as f32 * step;
             if a >= length || samples >= cap {
@@ -159,19 +158,20 @@ impl Uniforms<'_> {
                 weight = b - a;
             }
             let g = g0 + (s0 + s) * dg;
-            if flags & FLAG_SKIP_EMPTY != 0 {
-                let exit = self.empty_brick_exit(g, dg);
-                if exit >= 0.0 {
+            if flags & FLAG_SKIP_EMPTY != 0 && s >= occupied_until {
+                let brick = self.brick_exit(g, dg);
+                if brick[1] == 0.0 {
                     let offset = if method == METHOD_MIDPOINT {
                         0.5 * step
                     } else {
                         0.0
                     };
-                    let k_exit = ((s + exit - offset) / step).floor().clamp(0.0, 4.0e9) as u32;
+                    let k_exit = ((s + brick[0] - offset) / step).floor().clamp(0.0, 4.0e9) as u32;
                     k = (k + 1).max(k_exit.saturating_add(1));
                     samples += 1;
                     continue;
                 }
+                occupied_until = s + brick[0];
             }
             sum += self.field(g) * weight;
             samples += 1;
@@ -219,8 +219,25 @@ impl Uniforms<'_> {
             }
             let s_end = s_next.min(s1);
             if s_end > s {
-                let skip = flags & FLAG_SKIP_EMPTY != 0
-                    && self.empty_brick_exit(g0 + (0.5 * (s + s_end)) * dg, dg) >= 0.0;
+                let mut skip = false;
+                if flags & FLAG_SKIP_EMPTY != 0 {
+                    let mid = 0.5 * (s + s_end);
+                    let brick = self.brick_exit(g0 + mid * dg, dg);
+                    skip = brick[1] == 0.0;
+                    let s_exit = mid + brick[0];
+                    if skip && s_exit > s_end {
+                        // The empty brick goes on past this cell: restart the walk at its exit.
+                        s = s_exit.min(s1);
+                        cell = (g0 + s * dg).floor();
+                        t_max = Vec3::select(
+                            parallel,
+                            Vec3::splat(BIG),
+                            (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
+                        );
+                        have_f_s = false;
+                        continue;
+                    }
+                }
                 if skip {
                     have_f_s = false;
                 } else {
