@@ -109,7 +109,7 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
     let script = out("script.txt");
     std::fs::write(
         &script,
-        "wait-loaded\nwait 3\nhud off\ncapture a.png\ndump a.json\nkey Shift\nwait 2\ncapture b.png\nkey PageDown\nhud on\nwait 3\ndump c.json\nquit\n",
+        "wait-loaded\nwait 3\nhud off\ncapture a.png\ndump a.json\nkey Shift\nwait 2\ncapture b.png\nkey PageDown\nhud on\nwait 3\ndump c.json\nkey Enter\ntype cat's eye\nwait 2\nkey Enter\nwait 2\ndump d.json\nquit\n",
     )
     .expect("script");
     let xvfb = Xvfb::start();
@@ -196,4 +196,8 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
         "HUD lines {lines:?} lack {shown:?}"
     );
     assert!(after["intensity"].as_f64().expect("intensity") > 1.2);
+
+    // Enter, a name prefix in any case, Enter: the completion is selected.
+    let found = json(&out("d.json"));
+    assert_eq!(found["selection"], "Cat's Eye Nebula", "{found}");
 }

@@ -96,6 +96,8 @@ pub struct Search {
     pub text: String,
     pub completions: Vec<String>,
     pub cursor: usize,
+    /// The text `completions` were computed for (recomputed only when it changes).
+    pub completed_for: Option<String>,
 }
 
 /// Draws the HUD; `show` hides everything but the search and help.

@@ -708,13 +708,11 @@ impl App {
         self.universe
             .update_residency(&mut r.residency, &camera, size);
 
-        // Search completions follow the text.
-        if r.search.open {
+        // Search completions follow the text (a scan over every name: only when it changes).
+        if r.search.open && r.search.completed_for.as_deref() != Some(r.search.text.as_str()) {
             r.search.completions = self.universe.catalog.completions(&r.search.text, 8);
-            r.search.cursor = r
-                .search
-                .cursor
-                .min(r.search.completions.len().saturating_sub(1));
+            r.search.cursor = 0;
+            r.search.completed_for = Some(r.search.text.clone());
         }
 
         // The HUD model.

@@ -695,11 +695,7 @@ pub(crate) fn build_object(
     let info_url = b.string(Key::InfoURL, "no URL").and_then(|url| {
         let built = build_info_url(ctx.dir, &url);
         if built.is_none() {
-            let pos = raw
-                .body
-                .iter()
-                .find(|e| e.key == "InfoURL")
-                .map_or(raw.type_pos, |e| e.value_pos);
+            let pos = raw.value_pos("InfoURL");
             b.diags.warning(
                 pos,
                 format!(
@@ -716,7 +712,7 @@ pub(crate) fn build_object(
             let galaxy_type = match b.string(Key::Type, "the default (Irr)") {
                 None => GalaxyType::Irr,
                 Some(t) => GalaxyType::parse(&t).unwrap_or_else(|| {
-                    let pos = raw.body.iter().find(|e| e.key == "Type").map_or(raw.type_pos, |e| e.value_pos);
+                    let pos = raw.value_pos("Type");
                     b.diags.warning(
                         pos,
                         format!("unknown galaxy type \"{t}\" (expected Irr S0 Sa Sb Sc SBa SBb SBc E0…E7); using Irr"),
@@ -754,7 +750,7 @@ pub(crate) fn build_object(
             let nebula_type = match b.string(Key::Type, "NotDefined") {
                 None => NebulaType::NotDefined,
                 Some(t) => NebulaType::parse(&t).unwrap_or_else(|| {
-                    let pos = raw.body.iter().find(|e| e.key == "Type").map_or(raw.type_pos, |e| e.value_pos);
+                    let pos = raw.value_pos("Type");
                     b.diags.warning(
                         pos,
                         format!(
@@ -770,11 +766,7 @@ pub(crate) fn build_object(
                     .and_then(|m| match resolve_mesh(ctx.dir, &m) {
                         Ok(p) => Some(p),
                         Err(why) => {
-                            let pos = raw
-                                .body
-                                .iter()
-                                .find(|e| e.key == "Mesh")
-                                .map_or(raw.type_pos, |e| e.value_pos);
+                            let pos = raw.value_pos("Mesh");
                             b.diags.warning(
                                 pos,
                                 format!("Mesh \"{m}\" {why}; the nebula is loaded without a mesh"),
@@ -787,11 +779,7 @@ pub(crate) fn build_object(
                 .map_or(1.0, |(v, _)| v);
             let clamped = intensity.clamp(1e-3, 1e3);
             if clamped != intensity || !intensity.is_finite() {
-                let pos = raw
-                    .body
-                    .iter()
-                    .find(|e| e.key == "Intensity")
-                    .map_or(raw.type_pos, |e| e.value_pos);
+                let pos = raw.value_pos("Intensity");
                 b.diags.warning(
                     pos,
                     format!("Intensity {intensity} is outside [1e-3, 1e3]; using {clamped}"),
@@ -806,11 +794,7 @@ pub(crate) fn build_object(
                 .vector(Key::CentralStar, Dim::None, "the box's centre")
                 .map_or(DVec3::ZERO, |(v, _)| v);
             if central_star.abs().max_element() > 1.0 {
-                let pos = raw
-                    .body
-                    .iter()
-                    .find(|e| e.key == "CentralStar")
-                    .map_or(raw.type_pos, |e| e.value_pos);
+                let pos = raw.value_pos("CentralStar");
                 b.diags.warning(
                     pos,
                     format!(

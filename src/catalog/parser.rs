@@ -73,6 +73,16 @@ pub struct RawObject<'a> {
     pub body: Vec<Entry<'a>>,
 }
 
+impl RawObject<'_> {
+    /// Where `key`'s value is, for a warning about it (the header when the key is absent).
+    pub fn value_pos(&self, key: &str) -> Pos {
+        self.body
+            .iter()
+            .find(|e| e.key == key)
+            .map_or(self.type_pos, |e| e.value_pos)
+    }
+}
+
 /// A syntax error that ends the current object.
 struct Fail {
     at: Pos,
