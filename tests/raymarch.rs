@@ -340,3 +340,56 @@ fn issue_4_several_nebulae_add_up() {
         "both nebulae contribute: {centre:?}"
     );
 }
+
+#[test]
+fn issue_3_a_volume_over_the_budget_is_halved_and_renders_like_its_halved_reference() {
+    use nebulon::render::volume_texture::{Upload, gpu_bytes, reduce_rgb};
+    let dims = [32, 24, 16];
+    let voxels = volume_from(dims, |i, j, k| {
+        [(i * 7) as u8, (j * 10) as u8, (k * 15) as u8]
+    });
+    // Room for the halved volume only.
+    let budget = gpu_bytes([16, 12, 8]);
+    let upload = Upload {
+        budget_bytes: budget,
+        ..Upload::new("over budget", dims, &voxels)
+    };
+    let vol = nebulon::render::GpuVolume::upload(gpu(), &renderer().volumes, upload)
+        .expect("upload")
+        .expect("not cancelled");
+    assert_eq!(
+        (vol.dims, vol.reduction, vol.source_dims),
+        ([16, 12, 8], 2, dims)
+    );
+    assert!(vol.bytes <= budget);
+    let camera = cam([0.8, 0.5, 2.5]);
+    let view = NebulaView::new(
+        &camera,
+        SIZE,
+        &unit_box(),
+        vol.dims,
+        &RenderSettings::default(),
+    );
+    let g = nebulon::render::target::OffscreenTarget::new(gpu(), SIZE)
+        .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
+        .expect("render");
+    // The reference halves on its own: every output voxel the mean of a 2×2×2 block.
+    let (rdims, rvox) = reduce_rgb(dims, &voxels, 2);
+    let i = |x: usize, y: usize, z: usize| 3 * (x + 32 * (y + 24 * z));
+    let mean: u32 = [
+        (0, 0, 0),
+        (1, 0, 0),
+        (0, 1, 0),
+        (1, 1, 0),
+        (0, 0, 1),
+        (1, 0, 1),
+        (0, 1, 1),
+        (1, 1, 1),
+    ]
+    .iter()
+    .map(|&(x, y, z)| voxels[i(2 + x, 4 + y, 6 + z)] as u32)
+    .sum();
+    assert_eq!(rvox[3 * (1 + 16 * (2 + 12 * 3))] as u32, (mean + 4) / 8);
+    let c = render_rgba8(SIZE, &[(view, &CpuVolume::new(rdims, rvox))]);
+    assert_close("halved", &g, &c);
+}

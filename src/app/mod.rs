@@ -31,7 +31,7 @@ use crate::render::{
 };
 use crate::tour::{Timeline, TourSettings};
 use crate::universe::{DEMO_START, Universe};
-use crate::volume::residency::{Residency, ResidencySettings, SlotState};
+use crate::volume::residency::{Residency, SlotState};
 use controller::{Controller, HeldKeys, Target};
 use hud::{HudModel, Search, SelectionInfo};
 use input::{Action, Repeater, action_for};
@@ -298,7 +298,7 @@ impl App {
         surface.configure(&ctx.device, &config);
 
         let renderer = Arc::new(FrameRenderer::new(&ctx));
-        let residency = Residency::new(&ctx, renderer.clone(), ResidencySettings::default());
+        let residency = Residency::new(&ctx, renderer.clone(), self.settings.residency);
         let egui_ctx = egui::Context::default();
         egui_ctx.set_fonts(hud::fonts());
         let egui_state = egui_winit::State::new(
@@ -616,6 +616,12 @@ impl App {
     }
 
     fn frame(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+        if let Some(why) = self.running.as_ref().and_then(|r| r.ctx.lost_reason()) {
+            self.save_settings();
+            return Err(anyhow!(
+                "the GPU device was lost ({why}); Nebulon cannot draw any more, please restart it"
+            ));
+        }
         // Script commands for this frame.
         let loads_idle = self.running.as_ref().is_some_and(|r| {
             let s = r.residency.status();

@@ -10,6 +10,7 @@ use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::render::Method;
+use crate::volume::residency::ResidencySettings;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -25,6 +26,8 @@ pub struct Settings {
     /// world_from_view as (x, y, z, w).
     pub last_orientation: Option<[f64; 4]>,
     pub last_selection: Option<String>,
+    /// Load radius, hysteresis and GPU byte budget (SPEC §5).
+    pub residency: ResidencySettings,
 }
 
 impl Default for Settings {
@@ -37,6 +40,7 @@ impl Default for Settings {
             last_position_ly: None,
             last_orientation: None,
             last_selection: None,
+            residency: ResidencySettings::default(),
         }
     }
 }
@@ -99,6 +103,15 @@ impl Settings {
             .filter(|s| ok(*s))
             .map(|s| s.clamp(STEP_MIN, STEP_MAX));
         self.window_size = self.window_size.map(|d| d.clamp(160, 16384));
+        let r = &mut self.residency;
+        let defaults = ResidencySettings::default();
+        if !(r.load_radius_ly.is_finite() && r.load_radius_ly > 0.0) {
+            r.load_radius_ly = defaults.load_radius_ly;
+        }
+        if !(r.hysteresis.is_finite() && r.hysteresis >= 0.0) {
+            r.hysteresis = defaults.hysteresis;
+        }
+        r.budget_bytes = r.budget_bytes.max(1 << 20);
         if self
             .last_position_ly
             .is_some_and(|p| !p.iter().all(|c| c.is_finite()))

@@ -25,6 +25,8 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub adapter_info: Arc<wgpu::AdapterInfo>,
+    /// Set when the device is lost: why, as the driver said.
+    lost: Arc<std::sync::Mutex<Option<String>>>,
 }
 
 impl GpuContext {
@@ -78,8 +80,13 @@ impl GpuContext {
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| RenderError::Device(e.to_string()))?;
-        device.set_device_lost_callback(|reason, message| {
+        let lost = Arc::new(std::sync::Mutex::new(None));
+        let lost_in_callback = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
             log::error!("GPU device lost ({reason:?}): {message}");
+            if let Ok(mut l) = lost_in_callback.lock() {
+                *l = Some(format!("{reason:?}: {message}"));
+            }
         });
         Ok(Self {
             instance,
@@ -87,7 +94,13 @@ impl GpuContext {
             device,
             queue,
             adapter_info: Arc::new(info),
+            lost,
         })
+    }
+
+    /// Why the device was lost, once it has been (nothing drawn with it will appear).
+    pub fn lost_reason(&self) -> Option<String> {
+        self.lost.lock().ok().and_then(|l| l.clone())
     }
 
     /// The largest 3D texture edge this device accepts.

@@ -22,6 +22,7 @@ use crate::render::{FrameRenderer, GpuContext, GpuVolume};
 
 /// Residency tuning (all settings).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct ResidencySettings {
     pub load_radius_ly: f64,
     pub hysteresis: f64,
