@@ -100,6 +100,25 @@ fn vec3(v: &serde_json::Value) -> String {
     a.join(",")
 }
 
+/// `--camera`, `--target` and `--up` for `nebulon shot` from a window state dump's camera.
+fn pose_args(camera: &serde_json::Value) -> [String; 3] {
+    let v = |key: &str| -> Vec<f64> {
+        camera[key]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect()
+    };
+    let (p, f) = (v("position_ly"), v("forward"));
+    let target: Vec<String> = (0..3).map(|i| format!("{:.17e}", p[i] + f[i])).collect();
+    [
+        format!("--camera={}", vec3(&camera["position_ly"])),
+        format!("--target={}", target.join(",")),
+        format!("--up={}", vec3(&camera["up"])),
+    ]
+}
+
 #[test]
 fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
     let dir = std::env::temp_dir().join(format!("nebulon-window-{}", std::process::id()));
@@ -109,7 +128,7 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
     let script = out("script.txt");
     std::fs::write(
         &script,
-        "wait-loaded\nwait 3\nhud off\ncapture a.png\ndump a.json\nkey Shift\nwait 2\ncapture b.png\nkey PageDown\nhud on\nwait 3\ndump c.json\nkey Enter\ntype cat's eye\nwait 2\nkey Enter\nwait 2\ndump d.json\nquit\n",
+        "wait-loaded\nwait 3\nhud off\ncapture a.png\ndump a.json\nkey Shift\nwait 2\ncapture b.png\nkey PageDown\nhud on\nwait 3\ndump c.json\nkey F10\nwait 2\nkey Enter\ntype cat's eye\nwait 2\nkey Enter\nwait 2\ndump d.json\nquit\n",
     )
     .expect("script");
     let xvfb = Xvfb::start();
@@ -122,6 +141,7 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
         .env("DISPLAY", &xvfb.display)
         .env("NEBULON_CACHE_DIR", out("cache"))
         .env("RUST_LOG", "warn")
+        .current_dir(&dir)
         .stdout(Stdio::null());
     run_with_timeout(fly, "nebulon fly", 240);
 
@@ -133,24 +153,7 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
     // The same pose through `nebulon shot`.
     let mut shot = Command::new(bin);
     shot.args(["shot", "--goto", "M2-9", "--size", "240x160"])
-        .arg(format!("--camera={}", vec3(&camera["position_ly"])))
-        .arg(format!("--target={}", {
-            let p: Vec<f64> = camera["position_ly"]
-                .as_array()
-                .expect("a")
-                .iter()
-                .map(|v| v.as_f64().expect("n"))
-                .collect();
-            let f: Vec<f64> = camera["forward"]
-                .as_array()
-                .expect("a")
-                .iter()
-                .map(|v| v.as_f64().expect("n"))
-                .collect();
-            let t: Vec<String> = (0..3).map(|i| format!("{:.17e}", p[i] + f[i])).collect();
-            t.join(",")
-        }))
-        .arg(format!("--up={}", vec3(&camera["up"])))
+        .args(pose_args(camera))
         .args(["--demo-size", "48", "--out"])
         .arg(out("shot.png"))
         .env("NEBULON_CACHE_DIR", out("cache"))
@@ -196,6 +199,44 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
         "HUD lines {lines:?} lack {shown:?}"
     );
     assert!(after["intensity"].as_f64().expect("intensity") > 1.2);
+
+    // F10 (pressed with the HUD on) wrote the scene alone: the same bytes as `nebulon shot`
+    // at that pose, intensity and step.
+    let f10 = std::fs::read_dir(&dir)
+        .expect("dir")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("nebulon-") && n.ends_with(".png"))
+        })
+        .expect("F10 wrote nebulon-*.png into the working folder");
+    let mut shot2 = Command::new(bin);
+    shot2
+        .args(["shot", "--goto", "M2-9", "--size", "240x160"])
+        .args(pose_args(camera))
+        .arg(format!(
+            "--intensity={}",
+            after["intensity"].as_f64().expect("intensity")
+        ))
+        .arg(format!(
+            "--step={}",
+            after["step"].as_f64().expect("step set by PageDown")
+        ))
+        .args(["--demo-size", "48", "--out"])
+        .arg(out("shot2.png"))
+        .env("NEBULON_CACHE_DIR", out("cache"))
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null());
+    run_with_timeout(shot2, "nebulon shot (F10 pose)", 120);
+    let f10_img = image::open(&f10).expect("F10 png").to_rgba8();
+    let s2 = image::open(out("shot2.png")).expect("shot2").to_rgba8();
+    let d = diff(&f10_img, &s2);
+    assert!(
+        d.max <= 1,
+        "F10 screenshot vs nebulon shot: max {} / 255",
+        d.max
+    );
 
     // Enter, a name prefix in any case, Enter: the completion is selected.
     let found = json(&out("d.json"));

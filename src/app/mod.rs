@@ -53,6 +53,15 @@ pub struct FlyOptions {
     pub tour: Option<PathBuf>,
 }
 
+/// A screenshot asked for this frame.
+enum Capture {
+    /// F10: the scene alone, rendered offscreen through the same renderer, so the file is
+    /// byte for byte what `nebulon shot` writes at this pose (no HUD).
+    Scene(PathBuf),
+    /// A script's `capture`: the window's own presented pixels, HUD included if shown.
+    Window(PathBuf),
+}
+
 /// A tour running in the window.
 struct TourRun {
     timeline: Timeline,
@@ -124,7 +133,7 @@ struct Running {
     cursor: [f64; 2],
     drag: Option<(MouseButton, [f64; 2], f64)>,
     capture_supported: bool,
-    pending_capture: Option<PathBuf>,
+    pending_capture: Option<Capture>,
     last_hud: HudModel,
     tour: Option<TourRun>,
 }
@@ -574,7 +583,7 @@ impl App {
                     t.paused = !t.paused;
                 }
             }
-            Action::Screenshot => r.pending_capture = Some(screenshot_path()),
+            Action::Screenshot => r.pending_capture = Some(Capture::Scene(screenshot_path())),
             Action::NextMethod => {
                 self.settings.method = self.settings.method.next();
             }
@@ -655,7 +664,7 @@ impl App {
                 }
                 Command::Capture(path) => {
                     if let Some(r) = self.running.as_mut() {
-                        r.pending_capture = Some(path);
+                        r.pending_capture = Some(Capture::Window(path));
                     }
                 }
                 Command::Dump(path) => dumps.push(path),
@@ -896,21 +905,24 @@ impl App {
 
         // F10 and script captures.
         let capture = r.pending_capture.take();
-        let readback = capture.as_ref().filter(|_| r.capture_supported).map(|_| {
-            let rb = Readback::new(&r.ctx, size);
-            rb.record(&mut encoder, &frame.texture);
-            rb
-        });
+        let readback = match &capture {
+            Some(Capture::Window(_)) if r.capture_supported => {
+                let rb = Readback::new(&r.ctx, size);
+                rb.record(&mut encoder, &frame.texture);
+                Some(rb)
+            }
+            _ => None,
+        };
         r.ctx
             .queue
             .submit(extra.into_iter().chain([encoder.finish()]));
-        if let Some(path) = capture {
-            let img = match readback {
-                Some(rb) => rb.finish(&r.ctx, r.config.format)?,
-                None => {
-                    // The surface cannot be copied from: render the same frame offscreen.
+        if let Some(capture) = capture {
+            let (img, path) = match (readback, capture) {
+                (Some(rb), Capture::Window(path)) => (rb.finish(&r.ctx, r.config.format)?, path),
+                // F10, or a surface that cannot be copied from: the scene offscreen.
+                (_, Capture::Scene(path) | Capture::Window(path)) => {
                     let target = OffscreenTarget::new(&r.ctx, size);
-                    target.render_with_sprites(
+                    let img = target.render_with_sprites(
                         &r.ctx,
                         &r.renderer,
                         &draws,
@@ -919,7 +931,8 @@ impl App {
                             size,
                             instances: &sprites,
                         }),
-                    )?
+                    )?;
+                    (img, path)
                 }
             };
             if let Some(dir) = path.parent() {
