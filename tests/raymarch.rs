@@ -10,6 +10,9 @@ use nebulon::render::{
     Camera, Draw, Method, NebulaPlacement, NebulaView, PassMode, RenderSettings,
 };
 
+use nebulon::volume::Preset;
+use nebulon::volume::generate::generate;
+
 use common::{assert_close, diff, gpu, mean_brightness, renderer, unit_box, upload, volume_from};
 
 const SIZE: [u32; 2] = [96, 64];
@@ -179,7 +182,7 @@ fn slab_span(o: DVec3, d: DVec3, h: f64) -> Option<(f64, f64)> {
 }
 
 #[test]
-fn issue_4_exact_matches_the_closed_form_integral_of_ramp_and_const() {
+fn issue_4_exact_matches_the_closed_form_integrals_of_the_analytic_presets() {
     // ramp: R = 17·i on 16³, so the trilinear field is R(g) = 17/255 · clamp(g_x, 0, 15)
     // with g = b·16 + 7.5 (box coordinate b ∈ [-½, ½]). const: c·L.
     let dims = [16, 16, 16];
@@ -219,19 +222,65 @@ fn issue_4_exact_matches_the_closed_form_integral_of_ramp_and_const() {
         "the test image is not blank"
     );
 
+    // The generator's analytic presets are exactly these volumes (their documented
+    // definitions), so the closed forms hold for them too.
+    assert_eq!(
+        generate(Preset::Ramp, 16),
+        ramp,
+        "the ramp preset at 16³ is 17·i"
+    );
+
+    // const and full: c·L, with L the path length through the box.
     let cvol = volume_from(dims, |_, _, _| [64, 128, 192]);
-    let (g, _) = render_both(dims, &cvol, &cam(eye.to_array()), &settings);
-    for (i, j, px) in g.enumerate_pixels() {
-        let (o, d) = box_ray(eye, i, j);
-        let l = slab_span(o, d, 0.5).map_or(0.0, |(a, b)| b - a);
-        for (ch, v) in [64.0, 128.0, 192.0].iter().enumerate() {
-            let want = (0.8 * v / 255.0 * l).clamp(0.0, 1.0) * 255.0;
-            assert!(
-                (px[ch] as f64 - want).abs() <= 1.0,
-                "const exact at ({i},{j}) channel {ch}: {} vs {want:.2}",
-                px[ch]
-            );
+    assert_eq!(generate(Preset::Const, 16), cvol);
+    let full = volume_from(dims, |_, _, _| [255, 255, 255]);
+    assert_eq!(generate(Preset::Full, 16), full);
+    for (name, vol, rgb) in [
+        ("const", &cvol, [64.0, 128.0, 192.0]),
+        ("full", &full, [255.0; 3]),
+    ] {
+        let (g, _) = render_both(dims, vol, &cam(eye.to_array()), &settings);
+        for (i, j, px) in g.enumerate_pixels() {
+            let (o, d) = box_ray(eye, i, j);
+            let l = slab_span(o, d, 0.5).map_or(0.0, |(a, b)| b - a);
+            for (ch, v) in rgb.iter().enumerate() {
+                let want = (0.8 * v / 255.0 * l).clamp(0.0, 1.0) * 255.0;
+                assert!(
+                    (px[ch] as f64 - want).abs() <= 1.0,
+                    "{name} exact at ({i},{j}) channel {ch}: {} vs {want:.2}",
+                    px[ch]
+                );
+            }
         }
+    }
+
+    // spike: one lit voxel. Its trilinear field is the tent Π max(0, 1 − |g − c|) per axis;
+    // along the ray through the voxel centre parallel to z that is ∫ max(0, 1 − |t|) dt
+    // over lattice units = 1 voxel = 1/9 path units, so C = 0.8 · 1/9.
+    let sdims = [9, 9, 9];
+    let spike = volume_from(sdims, |i, j, k| {
+        if [i, j, k] == [4, 4, 4] {
+            [255; 3]
+        } else {
+            [0; 3]
+        }
+    });
+    assert_eq!(generate(Preset::Spike, 9), spike);
+    let camera = Camera::look_at(
+        DVec3::new(0.0, 0.0, 3.0),
+        DVec3::ZERO,
+        DVec3::Y,
+        45f64.to_radians(),
+    );
+    let odd = [33, 21];
+    let (g, c) = common::render_both(odd, sdims, &spike, &camera, &unit_box(), &settings);
+    let want = (0.8f64 / 9.0 * 255.0).round();
+    for img in [&g, &c] {
+        let centre = img.get_pixel(16, 10)[0] as f64;
+        assert!(
+            (centre - want).abs() <= 1.0,
+            "spike centre {centre} vs {want}"
+        );
     }
 }
 
