@@ -544,7 +544,17 @@ fn run_job(ctx: &GpuContext, renderer: &FrameRenderer, job: Job) -> JobResult {
         }
     };
     let control = job.control.clone();
-    let progress = move |p: f32| control.progress.store(p.to_bits(), Ordering::Relaxed);
+    // The HUD reads the fraction; headless runs see a log line per quarter of a large load.
+    let large = file.file_bytes() > 64 << 20;
+    let name = job.source.name.clone();
+    let quarter = AtomicU32::new(0);
+    let progress = move |p: f32| {
+        control.progress.store(p.to_bits(), Ordering::Relaxed);
+        let q = (p * 4.0) as u32;
+        if large && q > quarter.fetch_max(q, Ordering::Relaxed) && q < 4 {
+            log::info!("loading the volume of {name}: {} %", q * 25);
+        }
+    };
     let upload = Upload {
         label: &job.source.name,
         dims: file.dims(),
