@@ -119,20 +119,26 @@ struct PoseArgs {
 }
 
 impl PoseArgs {
+    /// The vertical field of view in radians, if it is a usable one.
+    fn fov_rad(&self) -> anyhow::Result<f64> {
+        if !(self.fov > 0.0 && self.fov < 180.0) {
+            bail!("--fov {} must be between 0 and 180 degrees", self.fov);
+        }
+        Ok(self.fov.to_radians())
+    }
+
     /// The camera of a --vol scene: the volume at the origin, default eye on +z at 3 radii.
     fn vol_camera(&self) -> anyhow::Result<Camera> {
         let r = self.radius;
         if !(r.is_finite() && r > 0.0) {
             bail!("--radius {r} must be a positive number");
         }
-        if !(self.fov > 0.0 && self.fov < 180.0) {
-            bail!("--fov {} must be between 0 and 180 degrees", self.fov);
-        }
+        let fov = self.fov_rad()?;
         Ok(Camera::look_at(
             self.camera.unwrap_or(DVec3::new(0.0, 0.0, 3.0 * r)),
             self.target.unwrap_or(DVec3::ZERO),
             self.up.unwrap_or(DVec3::Y),
-            self.fov.to_radians(),
+            fov,
         ))
     }
 
@@ -338,9 +344,6 @@ fn settings_of(args: &ShotArgs) -> anyhow::Result<RenderSettings> {
     {
         bail!("--intensity {i} is outside [1e-3, 1e3]");
     }
-    if !(args.pose.fov > 0.0 && args.pose.fov < 180.0) {
-        bail!("--fov {} must be between 0 and 180 degrees", args.pose.fov);
-    }
     Ok(RenderSettings {
         step: args.step,
         intensity: args.intensity.unwrap_or(1.0),
@@ -367,7 +370,7 @@ fn save_png(img: &image::RgbaImage, out: &std::path::Path) -> anyhow::Result<()>
 
 fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     let settings = settings_of(&args)?;
-    let fov = args.pose.fov.to_radians();
+    let fov = args.pose.fov_rad()?;
     if let Some(vol_path) = &args.vol {
         let file = VolumeFile::open(vol_path)?;
         let camera = args.pose.vol_camera()?;
@@ -687,8 +690,7 @@ fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 None => 512,
             };
             let ctx = gpu()?;
-            let dir = nebulon::volume::cache_dir().join("bench");
-            let report = nebulon::bench::load::run(&ctx, size, &dir)?;
+            let report = nebulon::bench::load::run(&ctx, size)?;
             report.print_table();
             json_out(&report)?;
         }
@@ -756,19 +758,6 @@ fn upload_file(
     Ok((file, volume))
 }
 
-/// A preset volume of `size`, generated once into the bench cache.
-fn bench_volume(preset: Preset, size: u32) -> anyhow::Result<PathBuf> {
-    let dir =
-        nebulon::volume::cache_dir().join(format!("bench-v{}-{size}", generate::GENERATOR_VERSION));
-    let path = dir.join(format!("{}.vol", preset.name()));
-    if !path.exists() {
-        std::fs::create_dir_all(&dir)?;
-        eprintln!("generating {} at {size} voxels", preset.name());
-        generate::generate_to_file(preset, size, &path, true)?;
-    }
-    Ok(path)
-}
-
 fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::RenderBenchReport> {
     use nebulon::bench::render::{BenchScene, run};
     let size = image_size(&args.size, [640, 360])?;
@@ -780,7 +769,7 @@ fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::Rend
     };
     let ctx = gpu()?;
     let renderer = FrameRenderer::new(&ctx);
-    let fov = args.pose.fov.to_radians();
+    let fov = args.pose.fov_rad()?;
     if let Some(path) = &args.vol {
         let (_, volume) = upload_file(&ctx, &renderer, path)?;
         let scene = BenchScene {
@@ -808,7 +797,11 @@ fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::Rend
             .and_then(|s| s.to_str())
             .and_then(Preset::from_name)
             .ok_or_else(|| anyhow!("{} has no preset volume", o.name()))?;
-        let (_, volume) = upload_file(&ctx, &renderer, &bench_volume(preset, voxels)?)?;
+        let (_, volume) = upload_file(
+            &ctx,
+            &renderer,
+            &nebulon::bench::preset_volume(preset, voxels)?,
+        )?;
         loaded.push((
             o.name().to_owned(),
             universe.placement(id).expect("valid id"),
@@ -867,7 +860,7 @@ fn bench_tour(args: &BenchArgs) -> anyhow::Result<TourBenchReport> {
     let path = args.tour.as_ref().expect("called with --tour");
     let size = image_size(&args.size, [640, 360])?;
     let universe = Universe::load(&[], args.volume_size)?;
-    let start = universe.start_camera(nebulon::universe::DEMO_START, args.pose.fov.to_radians());
+    let start = universe.start_camera(nebulon::universe::DEMO_START, args.pose.fov_rad()?);
     let (_, timeline) =
         load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
     let ctx = gpu()?;
@@ -904,6 +897,7 @@ fn bench_tour(args: &BenchArgs) -> anyhow::Result<TourBenchReport> {
 fn bench_accuracy(args: &BenchArgs) -> anyhow::Result<nebulon::bench::accuracy::AccuracyReport> {
     use nebulon::bench::accuracy::{AccuracyCase, run};
     let size = image_size(&args.size, [128, 72])?;
+    let fov = args.pose.fov_rad()?;
     let voxels = args.volume_size.unwrap_or(64);
     let ctx = gpu()?;
     let renderer = FrameRenderer::new(&ctx);
@@ -919,7 +913,8 @@ fn bench_accuracy(args: &BenchArgs) -> anyhow::Result<nebulon::bench::accuracy::
     ];
     let mut volumes = Vec::new();
     for p in presets {
-        let (file, gpu_volume) = upload_file(&ctx, &renderer, &bench_volume(p, voxels)?)?;
+        let (file, gpu_volume) =
+            upload_file(&ctx, &renderer, &nebulon::bench::preset_volume(p, voxels)?)?;
         let cpu = CpuVolume::new(file.dims(), file.voxels().to_vec());
         volumes.push((p, gpu_volume, cpu));
     }
@@ -937,7 +932,7 @@ fn bench_accuracy(args: &BenchArgs) -> anyhow::Result<nebulon::bench::accuracy::
                 gpu: g,
                 cpu: c,
                 placement,
-                camera: nebula_camera(&placement, c.dims, view, None, args.pose.fov.to_radians()),
+                camera: nebula_camera(&placement, c.dims, view, None, fov),
             });
         }
     }

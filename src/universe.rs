@@ -195,19 +195,27 @@ impl Universe {
 }
 
 impl Universe {
-    /// This frame's sprites: every visible object in the frustum that has no resident
-    /// volume (open clusters excepted: Celestia gives them only a label).
+    /// Every object whose bounding sphere is in the view (the octree's frustum query); a
+    /// frame asks once and hands the list to the sprites and the labels.
+    pub fn in_view(&self, camera: &Camera, size: [u32; 2]) -> Vec<u32> {
+        let mut hits = Vec::new();
+        self.octree
+            .in_frustum(&Self::frustum(camera, size), &mut hits);
+        hits
+    }
+
+    /// This frame's sprites: every visible object of `in_view` that has no resident volume
+    /// (open clusters excepted: Celestia gives them only a label).
     pub fn frame_sprites(
         &self,
         residency: &Residency,
         camera: &Camera,
         size: [u32; 2],
+        in_view: &[u32],
     ) -> Vec<PointInstance> {
-        let frustum = Self::frustum(camera, size);
-        let mut hits = Vec::new();
-        self.octree.in_frustum(&frustum, &mut hits);
-        hits.into_iter()
-            .filter_map(|i| {
+        in_view
+            .iter()
+            .filter_map(|&i| {
                 let id = i as usize;
                 let o = self.catalog.get(id)?;
                 let kind = match o.object_type() {
@@ -324,7 +332,10 @@ impl<'u> Headless<'u> {
         let draws = self
             .universe
             .frame_draws(&self.residency, camera, size, settings);
-        let sprites = self.universe.frame_sprites(&self.residency, camera, size);
+        let in_view = self.universe.in_view(camera, size);
+        let sprites = self
+            .universe
+            .frame_sprites(&self.residency, camera, size, &in_view);
         let sprites = Some(Sprites {
             camera,
             size,
@@ -347,7 +358,10 @@ impl<'u> Headless<'u> {
         let draws = self
             .universe
             .frame_draws(&self.residency, camera, size, settings);
-        let sprites = self.universe.frame_sprites(&self.residency, camera, size);
+        let in_view = self.universe.in_view(camera, size);
+        let sprites = self
+            .universe
+            .frame_sprites(&self.residency, camera, size, &in_view);
         let t = std::time::Instant::now();
         self.target.render_no_readback_with_sprites(
             &self.ctx,

@@ -15,19 +15,23 @@ use common::{gpu, mean_brightness};
 
 const SIZE: [u32; 2] = [64, 36];
 
-fn tour(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+/// The demo universe with volumes of `demo_size`, and a bundled tour compiled against it
+/// from the demo's start pose.
+fn demo_tour(name: &str, demo_size: u32) -> (Universe, nebulon::tour::Timeline) {
+    let universe = Universe::load(&[], Some(demo_size)).expect("demo");
+    let start = universe.start_camera(DEMO_START, 45f64.to_radians());
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tours")
-        .join(name)
+        .join(name);
+    let (_, timeline) = universe
+        .compile_tour(&path, start, TourSettings::default())
+        .expect("bundled tour compiles");
+    (universe, timeline)
 }
 
 #[test]
 fn issue_7_a_movie_frame_equals_a_shot_at_its_pose() {
-    let universe = Universe::load(&[], Some(24)).expect("demo");
-    let start = universe.start_camera(DEMO_START, 45f64.to_radians());
-    let (_, timeline) = universe
-        .compile_tour(&tour("thesis-views.tour"), start, TourSettings::default())
-        .expect("bundled tour compiles");
+    let (universe, timeline) = demo_tour("thesis-views.tour", 24);
     let fps = 4.0;
     let mut movie = Headless::new(&universe, gpu(), SIZE);
     let mut checked = 0;
@@ -57,11 +61,7 @@ fn issue_7_a_movie_frame_equals_a_shot_at_its_pose() {
 
 #[test]
 fn issue_7_soak_the_grand_tour() {
-    let universe = Universe::load(&[], Some(16)).expect("demo");
-    let start = universe.start_camera(DEMO_START, 45f64.to_radians());
-    let (_, timeline) = universe
-        .compile_tour(&tour("grand.tour"), start, TourSettings::default())
-        .expect("bundled tour compiles");
+    let (universe, timeline) = demo_tour("grand.tour", 16);
     let mut headless = Headless::new(&universe, gpu(), SIZE);
     let fps = 1.0;
     let mut rss = Vec::new();

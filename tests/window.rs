@@ -151,16 +151,28 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
     let camera = &state["camera"];
 
     // The same pose through `nebulon shot`.
-    let mut shot = Command::new(bin);
-    shot.args(["shot", "--goto", "M2-9", "--size", "240x160"])
+    let shot = |extra: &[String], name: &str| -> image::RgbaImage {
+        let mut cmd = Command::new(bin);
+        cmd.args([
+            "shot",
+            "--goto",
+            "M2-9",
+            "--size",
+            "240x160",
+            "--demo-size",
+            "48",
+        ])
         .args(pose_args(camera))
-        .args(["--demo-size", "48", "--out"])
-        .arg(out("shot.png"))
+        .args(extra)
+        .arg("--out")
+        .arg(out(name))
         .env("NEBULON_CACHE_DIR", out("cache"))
         .env("RUST_LOG", "warn")
         .stdout(Stdio::null());
-    run_with_timeout(shot, "nebulon shot", 120);
-    let s = image::open(out("shot.png")).expect("shot").to_rgba8();
+        run_with_timeout(cmd, "nebulon shot", 120);
+        image::open(out(name)).expect("shot").to_rgba8()
+    };
+    let s = shot(&[], "shot.png");
     let d = diff(&a, &s);
     assert!(mean_brightness(&a) > 0.2, "the window shows the nebula");
     assert!(
@@ -211,26 +223,20 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
                 .is_some_and(|n| n.starts_with("nebulon-") && n.ends_with(".png"))
         })
         .expect("F10 wrote nebulon-*.png into the working folder");
-    let mut shot2 = Command::new(bin);
-    shot2
-        .args(["shot", "--goto", "M2-9", "--size", "240x160"])
-        .args(pose_args(camera))
-        .arg(format!(
-            "--intensity={}",
-            after["intensity"].as_f64().expect("intensity")
-        ))
-        .arg(format!(
-            "--step={}",
-            after["step"].as_f64().expect("step set by PageDown")
-        ))
-        .args(["--demo-size", "48", "--out"])
-        .arg(out("shot2.png"))
-        .env("NEBULON_CACHE_DIR", out("cache"))
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::null());
-    run_with_timeout(shot2, "nebulon shot (F10 pose)", 120);
+    let s2 = shot(
+        &[
+            format!(
+                "--intensity={}",
+                after["intensity"].as_f64().expect("intensity")
+            ),
+            format!(
+                "--step={}",
+                after["step"].as_f64().expect("step set by PageDown")
+            ),
+        ],
+        "shot2.png",
+    );
     let f10_img = image::open(&f10).expect("F10 png").to_rgba8();
-    let s2 = image::open(out("shot2.png")).expect("shot2").to_rgba8();
     let d = diff(&f10_img, &s2);
     assert!(
         d.max <= 1,

@@ -450,16 +450,11 @@ impl App {
             ));
             return;
         };
-        let name = self
-            .universe
-            .catalog
-            .get(id)
-            .map(|o| o.name().to_owned())
-            .unwrap_or_default();
-        let now = self
-            .settings
-            .intensity_for(&name, self.universe.catalog_intensity(id));
-        let v = (now * factor).clamp(INTENSITY_MIN, INTENSITY_MAX);
+        let Some(name) = self.universe.catalog.get(id).map(|o| o.name().to_owned()) else {
+            return;
+        };
+        let v = (own_intensity(&self.settings, &self.universe, id) * factor)
+            .clamp(INTENSITY_MIN, INTENSITY_MAX);
         self.settings.intensity.insert(name, v);
     }
 
@@ -730,6 +725,9 @@ impl App {
             r.search.completed_for = Some(r.search.text.clone());
         }
 
+        // One frustum query for the sprites and the labels.
+        let in_view = self.universe.in_view(&camera, size);
+
         // The HUD model.
         let status = r.residency.status();
         let selection = r.selection.and_then(|id| {
@@ -746,13 +744,9 @@ impl App {
                     .then(|| r.residency.volume(id).is_some()),
             })
         });
-        let intensity = match r.selection {
-            Some(id) => self.settings.intensity_for(
-                selection_name.as_deref().unwrap_or(""),
-                self.universe.catalog_intensity(id),
-            ),
-            None => 1.0,
-        };
+        let intensity = r
+            .selection
+            .map_or(1.0, |id| own_intensity(&self.settings, &self.universe, id));
         if r.message
             .as_ref()
             .is_some_and(|(_, t)| t.elapsed().as_secs_f64() > 4.0)
@@ -778,7 +772,13 @@ impl App {
             step_is_default: self.settings.step.is_none(),
             intensity,
             method: self.settings.method.to_string(),
-            labels: labels(&self.universe, &camera, size, r.window.scale_factor()),
+            labels: labels(
+                &self.universe,
+                &camera,
+                size,
+                r.window.scale_factor(),
+                &in_view,
+            ),
             message: r.message.as_ref().map(|(m, _)| m.clone()),
             adapter: r.ctx.adapter_info.name.clone(),
         };
@@ -816,29 +816,18 @@ impl App {
         };
         let view = frame.texture.create_view(&Default::default());
 
-        let ids: Vec<usize> = r.residency.resident().map(|(id, _)| id).collect();
-        let per_nebula: HashMap<usize, RenderSettings> = ids
-            .iter()
-            .map(|&id| {
-                let name = self
-                    .universe
-                    .catalog
-                    .get(id)
-                    .map(|o| o.name())
-                    .unwrap_or_default();
-                let own = self
-                    .settings
-                    .intensity_for(name, self.universe.catalog_intensity(id));
-                let settings = match tour_settings {
-                    Some(t) => t.render_settings(own),
-                    None => RenderSettings {
-                        step: self.settings.step,
-                        intensity: own,
-                        method: self.settings.method,
-                        ..RenderSettings::default()
-                    },
-                };
-                (id, settings)
+        // A tour sets step, method and an intensity factor; otherwise the saved settings do.
+        let session = tour_settings.unwrap_or(TourSettings {
+            intensity: 1.0,
+            step: self.settings.step,
+            method: self.settings.method,
+        });
+        let per_nebula: HashMap<usize, RenderSettings> = r
+            .residency
+            .resident()
+            .map(|(id, _)| {
+                let own = own_intensity(&self.settings, &self.universe, id);
+                (id, session.render_settings(own))
             })
             .collect();
         let draws = self
@@ -846,7 +835,9 @@ impl App {
             .frame_draws(&r.residency, &camera, size, |id| {
                 per_nebula.get(&id).copied().unwrap_or_default()
             });
-        let sprites = self.universe.frame_sprites(&r.residency, &camera, size);
+        let sprites = self
+            .universe
+            .frame_sprites(&r.residency, &camera, size, &in_view);
         let mut encoder = r
             .ctx
             .device
@@ -991,19 +982,23 @@ impl App {
     }
 }
 
+/// Nebula `id`'s own intensity: as tuned in the window (saved per name), else its catalog's.
+fn own_intensity(settings: &Settings, universe: &Universe, id: usize) -> f32 {
+    let name = universe.catalog.get(id).map_or("", |o| o.name());
+    settings.intensity_for(name, universe.catalog_intensity(id))
+}
+
 /// Labels for the objects that look largest from here (up to 24), in points.
 fn labels(
     universe: &Universe,
     camera: &Camera,
     size: [u32; 2],
     scale: f64,
+    in_view: &[u32],
 ) -> Vec<([f32; 2], String)> {
-    let frustum = Universe::frustum(camera, size);
-    let mut hits = Vec::new();
-    universe.octree.in_frustum(&frustum, &mut hits);
-    let mut scored: Vec<(f64, usize)> = hits
-        .into_iter()
-        .filter_map(|i| {
+    let mut scored: Vec<(f64, usize)> = in_view
+        .iter()
+        .filter_map(|&i| {
             let o = universe.catalog.get(i as usize)?;
             let d = o.position_ly.distance(camera.position_ly).max(1e-9);
             Some((o.radius_ly / d, i as usize))

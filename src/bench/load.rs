@@ -2,7 +2,6 @@
 //! plain memcpy of the same bytes in the same run, and the peak anonymous memory while the
 //! load streams.
 
-use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -12,7 +11,7 @@ use serde::Serialize;
 use super::rss_anon_kib;
 use crate::render::volume_texture::Upload;
 use crate::render::{FrameRenderer, GpuContext, GpuVolume};
-use crate::volume::{Preset, VolumeFile, generate};
+use crate::volume::{Preset, VolumeFile};
 
 #[derive(Clone, Debug, Serialize)]
 pub struct LoadBenchReport {
@@ -64,20 +63,10 @@ impl LoadBenchReport {
     }
 }
 
-/// Generates (once, into `dir`) a `size`³ volume, warms the page cache, then measures.
-pub fn run(ctx: &GpuContext, size: u32, dir: &Path) -> anyhow::Result<LoadBenchReport> {
+/// Generates (once, into the cache) a `size`³ volume, warms the page cache, then measures.
+pub fn run(ctx: &GpuContext, size: u32) -> anyhow::Result<LoadBenchReport> {
     // A cubic preset, so `--size 512` is the thesis's 512³ (≈400 MB).
-    let preset = Preset::CatsEye;
-    let path = dir.join(format!(
-        "bench-load-v{}-{}-{size}.vol",
-        generate::GENERATOR_VERSION,
-        preset.name()
-    ));
-    if !path.exists() {
-        std::fs::create_dir_all(dir)?;
-        log::info!("generating {} for the load benchmark", path.display());
-        generate::generate_to_file(preset, size, &path, true)?;
-    }
+    let path = super::preset_volume(Preset::CatsEye, size)?;
     let file = VolumeFile::open(&path)?;
     let bytes = file.voxels();
     // Warm the page cache: the benchmark measures cache → texture, not the disk.

@@ -126,12 +126,8 @@ pub const FLAG_EARLY_EXIT: u32 = 2;
 pub struct NebulaView {
     pub uniforms: NebulaUniforms,
     pub pass: Pass,
-    /// The camera is inside the closed box.
-    pub camera_inside: bool,
     /// The camera is inside the rasterized (slightly inflated) box.
     pub camera_in_raster_box: bool,
-    /// Euclidean distance from the camera to the box, in path units (0 inside).
-    pub distance_box: f64,
 }
 
 /// Below this distance to the box (path units) the camera counts as touching it, and the
@@ -163,9 +159,6 @@ impl NebulaView {
         let box_from_world_rot = placement.orientation.inverse();
         let camera_box = box_from_world_rot * (-rel_ly) / box_scale;
 
-        let outside = (camera_box.abs() - half_extent).max(DVec3::ZERO);
-        let distance_box = outside.length();
-        let camera_inside = outside == DVec3::ZERO;
         // Passes and near planes follow the rasterized box.
         let raster_extent = half_extent * RASTER_INFLATE;
         let raster_outside = (camera_box.abs() - raster_extent).max(DVec3::ZERO);
@@ -224,9 +217,7 @@ impl NebulaView {
         Self {
             uniforms,
             pass,
-            camera_inside,
             camera_in_raster_box,
-            distance_box,
         }
     }
 }

@@ -56,13 +56,25 @@ impl OffscreenTarget {
         draws: &[Draw<'_>],
         sprites: Option<Sprites<'_>>,
     ) -> Result<image::RgbaImage, RenderError> {
+        let encoder = self.record(ctx, renderer, draws, sprites);
+        self.read(ctx, encoder)
+    }
+
+    /// A new encoder with the frame recorded into it.
+    fn record(
+        &self,
+        ctx: &GpuContext,
+        renderer: &FrameRenderer,
+        draws: &[Draw<'_>],
+        sprites: Option<Sprites<'_>>,
+    ) -> wgpu::CommandEncoder {
         let mut encoder = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("OffscreenTarget::encoder"),
             });
         renderer.render(ctx, &mut encoder, &self.view, FRAME_FORMAT, draws, sprites);
-        self.read(ctx, encoder)
+        encoder
     }
 
     /// Renders `draws` and waits for the GPU, without reading the frame back (benchmarks).
@@ -83,12 +95,7 @@ impl OffscreenTarget {
         draws: &[Draw<'_>],
         sprites: Option<Sprites<'_>>,
     ) -> Result<(), RenderError> {
-        let mut encoder = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("OffscreenTarget::bench_encoder"),
-            });
-        renderer.render(ctx, &mut encoder, &self.view, FRAME_FORMAT, draws, sprites);
+        let encoder = self.record(ctx, renderer, draws, sprites);
         ctx.queue.submit([encoder.finish()]);
         ctx.device
             .poll(wgpu::PollType::wait_indefinitely())
