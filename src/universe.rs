@@ -329,13 +329,7 @@ impl<'u> Headless<'u> {
             let refs: Vec<_> = cpu_draws.iter().map(|(v, c)| (*v, c)).collect();
             return Ok(render_rgba8(size, &refs));
         }
-        let draws = self
-            .universe
-            .frame_draws(&self.residency, camera, size, settings);
-        let in_view = self.universe.in_view(camera, size);
-        let sprites = self
-            .universe
-            .frame_sprites(&self.residency, camera, size, &in_view);
+        let (draws, sprites) = self.scene(camera, settings);
         let sprites = Some(Sprites {
             camera,
             size,
@@ -344,6 +338,23 @@ impl<'u> Headless<'u> {
         Ok(self
             .target
             .render_with_sprites(&self.ctx, &self.renderer, &draws, sprites)?)
+    }
+
+    /// What the GPU draws from `camera` now: the raymarch draws and the sprites.
+    fn scene(
+        &self,
+        camera: &Camera,
+        settings: impl Fn(usize) -> RenderSettings,
+    ) -> (Vec<Draw<'_>>, Vec<PointInstance>) {
+        let size = self.size;
+        let draws = self
+            .universe
+            .frame_draws(&self.residency, camera, size, settings);
+        let in_view = self.universe.in_view(camera, size);
+        let sprites = self
+            .universe
+            .frame_sprites(&self.residency, camera, size, &in_view);
+        (draws, sprites)
     }
 
     /// The GPU time of the frame from `camera`, in ms, without reading it back (benchmarks;
@@ -355,13 +366,7 @@ impl<'u> Headless<'u> {
     ) -> anyhow::Result<f64> {
         self.move_to(camera);
         let size = self.size;
-        let draws = self
-            .universe
-            .frame_draws(&self.residency, camera, size, settings);
-        let in_view = self.universe.in_view(camera, size);
-        let sprites = self
-            .universe
-            .frame_sprites(&self.residency, camera, size, &in_view);
+        let (draws, sprites) = self.scene(camera, settings);
         let t = std::time::Instant::now();
         self.target.render_no_readback_with_sprites(
             &self.ctx,
