@@ -9,25 +9,37 @@
 // scaled so that a distance of 1 is the path-length unit of SPEC §3 (the longest box edge
 // has length 1). The CPU turns f64 universe positions into this camera-relative f32 frame.
 //
-// Keep in sync with `NebulaUniforms` in src/render/raymarch.rs and with the CPU port in
-// src/render/raymarch_cpu.rs, which follows this file function by function.
+// Keep in sync with `NebulaUniforms` in src/raymarch/gpu_data.rs and with the CPU port in
+// src/raymarch/cpu.rs, which follows this file function by function.
 
 struct Nebula {
     clip_from_box: mat4x4<f32>,
     // Rotation only: view-space directions to box-space directions.
     box_from_view: mat4x4<f32>,
-    // xyz: the camera in box space.
-    camera_box: vec4<f32>,
-    // xyz: half extent of the box (path units); w: voxels per path unit (= max dimension).
-    half_extent: vec4<f32>,
-    // width, height (pixels), tan(fov_y / 2), width / height.
-    viewport: vec4<f32>,
-    // x: step Δ (path units), y: intensity.
-    params: vec4<f32>,
-    // xyz: volume dimensions W, H, D; w: per-ray cap on loop iterations (steps or cells).
-    dims: vec4<u32>,
-    // x: method, y: flags, z: occupancy bricks per axis edge (voxels), w: unused.
-    config: vec4<u32>,
+    // The camera in box space.
+    camera_box: vec3<f32>,
+    // Voxels per path unit (= the largest dimension).
+    voxels_per_unit: f32,
+    // Half extent of the box (path units).
+    half_extent: vec3<f32>,
+    // Step Δ (path units).
+    step: f32,
+    // Width and height in pixels.
+    viewport_px: vec2<f32>,
+    tan_half_fov: f32,
+    // Width / height.
+    aspect: f32,
+    // Volume dimensions W, H, D.
+    dims: vec3<u32>,
+    // Per-ray cap on loop iterations (steps or cells).
+    max_samples: u32,
+    intensity: f32,
+    // One of the METHOD_* constants.
+    method: u32,
+    // FLAG_* bits.
+    flags: u32,
+    // Edge of an occupancy brick, in voxels.
+    brick: u32,
 }
 
 @group(0) @binding(0) var<uniform> nebula: Nebula;
@@ -59,7 +71,8 @@ struct VertexOutput {
 
 // The 12 triangles of the box, counter-clockwise seen from outside. A corner index holds
 // the box's x, y, z sign in bits 0, 1, 2.
-const CUBE: array<u32, 36> = array<u32, 36>(
+const BOX_VERTICES: u32 = 36u;
+const CUBE: array<u32, BOX_VERTICES> = array<u32, BOX_VERTICES>(
     1u, 3u, 7u, 1u, 7u, 5u, // +x
     0u, 4u, 6u, 0u, 6u, 2u, // -x
     2u, 6u, 7u, 2u, 7u, 3u, // +y
@@ -77,14 +90,14 @@ fn vs_main(@builtin(vertex_index) index: u32) -> VertexOutput {
         select(-1.0, 1.0, (corner & 4u) != 0u),
     );
     var out: VertexOutput;
-    out.position = nebula.clip_from_box * vec4<f32>(sign * nebula.half_extent.xyz * RASTER_INFLATE, 1.0);
+    out.position = nebula.clip_from_box * vec4<f32>(sign * nebula.half_extent * RASTER_INFLATE, 1.0);
     return out;
 }
 
 // The ray through a pixel centre (SPEC §6), in view space (looking down -z).
 fn view_dir(pixel: vec2<f32>) -> vec3<f32> {
-    let x = (2.0 * pixel.x / nebula.viewport.x - 1.0) * nebula.viewport.z * nebula.viewport.w;
-    let y = (1.0 - 2.0 * pixel.y / nebula.viewport.y) * nebula.viewport.z;
+    let x = (2.0 * pixel.x / nebula.viewport_px.x - 1.0) * nebula.tan_half_fov * nebula.aspect;
+    let y = (1.0 - 2.0 * pixel.y / nebula.viewport_px.y) * nebula.tan_half_fov;
     return normalize(vec3<f32>(x, y, -1.0));
 }
 
@@ -119,12 +132,12 @@ fn voxel(i: vec3<i32>) -> vec3<f32> {
 // The trilinear field with clamp-to-edge at lattice position g (voxel centres at integers),
 // interpolated in f32: hardware filtering weights can have as few as 8 fractional bits.
 fn field(g: vec3<f32>) -> vec3<f32> {
-    let hi = vec3<f32>(nebula.dims.xyz - vec3<u32>(1u));
+    let hi = vec3<f32>(nebula.dims - vec3<u32>(1u));
     let gc = clamp(g, vec3<f32>(0.0), hi);
     let base = floor(gc);
     let f = gc - base;
     let i0 = vec3<i32>(base);
-    let i1 = min(i0 + vec3<i32>(1), vec3<i32>(nebula.dims.xyz) - vec3<i32>(1));
+    let i1 = min(i0 + vec3<i32>(1), vec3<i32>(nebula.dims) - vec3<i32>(1));
     let c00 = mix(voxel(vec3<i32>(i0.x, i0.y, i0.z)), voxel(vec3<i32>(i1.x, i0.y, i0.z)), f.x);
     let c10 = mix(voxel(vec3<i32>(i0.x, i1.y, i0.z)), voxel(vec3<i32>(i1.x, i1.y, i0.z)), f.x);
     let c01 = mix(voxel(vec3<i32>(i0.x, i0.y, i1.z)), voxel(vec3<i32>(i1.x, i0.y, i1.z)), f.x);
@@ -137,8 +150,8 @@ fn field(g: vec3<f32>) -> vec3<f32> {
 // outermost bricks extend to infinity because the clamped field is constant beyond the
 // outer voxel centres.
 fn brick_exit(g: vec3<f32>, dg: vec3<f32>) -> vec2<f32> {
-    let brick_size = f32(nebula.config.z);
-    let hi = vec3<f32>(nebula.dims.xyz - vec3<u32>(1u));
+    let brick_size = f32(nebula.brick);
+    let hi = vec3<f32>(nebula.dims - vec3<u32>(1u));
     let gc = clamp(g, vec3<f32>(0.0), hi);
     let brick = floor(gc / brick_size);
     let occupied = textureLoad(occupancy, vec3<i32>(brick), 0).r != 0u;
@@ -156,7 +169,7 @@ fn brick_exit(g: vec3<f32>, dg: vec3<f32>) -> vec2<f32> {
 }
 
 fn saturated(sum: vec3<f32>) -> bool {
-    return all(sum * nebula.params.y >= vec3<f32>(1.0));
+    return all(sum * nebula.intensity >= vec3<f32>(1.0));
 }
 
 // Fixed-step quadrature over [s0, s1] on the lattice s0 + kΔ (SPEC §3, thesis Listing 5.3).
@@ -164,10 +177,10 @@ fn saturated(sum: vec3<f32>) -> bool {
 // over-weighted). riemann-last: the same samples, the last weighted by its true length.
 // midpoint: sample at the middle of each step (the last at the middle of its partial step).
 fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, method: u32) -> vec3<f32> {
-    let step = nebula.params.x;
+    let step = nebula.step;
     let length = s1 - s0;
-    let cap = nebula.dims.w;
-    let flags = nebula.config.y;
+    let cap = nebula.max_samples;
+    let flags = nebula.flags;
     var sum = vec3<f32>(0.0);
     var k = 0u;
     var samples = 0u;
@@ -217,8 +230,8 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, method: u32) 
 // Simpson's rule integrates exactly. The field is continuous, so cell ends can be
 // evaluated from either side.
 fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
-    let cap = nebula.dims.w;
-    let flags = nebula.config.y;
+    let cap = nebula.max_samples;
+    let flags = nebula.flags;
     let g_start = g0 + s0 * dg;
     var cell = floor(g_start);
     let step = sign(dg);
@@ -293,28 +306,28 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> 
 
 // C = intensity · ∫ c(u(s)) ds for the ray from `origin` along unit `dir` (box space).
 fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
-    let span = intersect_box(origin, dir, nebula.half_extent.xyz);
+    let span = intersect_box(origin, dir, nebula.half_extent);
     if span.y <= span.x {
         return vec3<f32>(0.0);
     }
     // Lattice coordinates: g = u·N − ½ with u = b / (2h) + ½, i.e. g = b·max(N) + (N − 1)/2.
-    let vpu = nebula.half_extent.w;
-    let g0 = origin * vpu + 0.5 * (vec3<f32>(nebula.dims.xyz) - vec3<f32>(1.0));
+    let vpu = nebula.voxels_per_unit;
+    let g0 = origin * vpu + 0.5 * (vec3<f32>(nebula.dims) - vec3<f32>(1.0));
     let dg = dir * vpu;
-    let method = nebula.config.x;
+    let method = nebula.method;
     var sum: vec3<f32>;
     if method == METHOD_EXACT {
         sum = integrate_exact(g0, dg, span.x, span.y);
     } else {
         sum = integrate_steps(g0, dg, span.x, span.y, method);
     }
-    return sum * nebula.params.y;
+    return sum * nebula.intensity;
 }
 
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let dir = normalize((nebula.box_from_view * vec4<f32>(view_dir(frag.xy), 0.0)).xyz);
-    let c = integrate(nebula.camera_box.xyz, dir);
+    let c = integrate(nebula.camera_box, dir);
     // Emission only: nebulae add up (blend One + One) and the target clamps to [0, 1].
     return vec4<f32>(min(c, vec3<f32>(1.0)), 1.0);
 }

@@ -15,7 +15,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-use crate::render::Camera;
+use crate::view::Camera;
 
 /// Celestia's `G` flight time, in seconds.
 pub const GOTO_DURATION_SECS: f64 = 5.0;
@@ -282,7 +282,12 @@ mod tests {
     use super::*;
 
     fn camera_at(position_ly: DVec3, target_ly: DVec3) -> Camera {
-        Camera::look_at(position_ly, target_ly, DVec3::Y, 45f64.to_radians())
+        Camera::look_at(
+            position_ly,
+            target_ly,
+            DVec3::Y,
+            crate::view::DEFAULT_FOV_Y_DEG.to_radians(),
+        )
     }
 
     #[test]

@@ -1,24 +1,33 @@
 //! Nebulon: a small Celestia-like universe browser that flies through real deep-sky
 //! catalogs and into raymarched, emission-only planetary nebulae.
 //!
-//! The folders are the architecture:
-//! - [`app`]: the desktop fly-through (window, controls, HUD, settings);
+//! The folders are the architecture, and dependencies run one way, from data and maths
+//! that need no device, through the GPU, to the window and the command line:
+//! - [`view`]: the camera and its one projection, nebula placement, the tunable settings
+//!   (method, intensity and step with their ranges), named poses;
 //! - [`catalog`]: the Celestia `.dsc` lexer and parser, deep-sky objects, universe positions;
 //! - [`octree`]: the spatial index over deep-sky objects (distance, frustum, pick);
-//! - [`volume`]: the `.vol` format, the nebula generator, and GPU residency;
-//! - [`render`]: the GPU context, the raycaster (with its CPU reference), screenshots;
-//! - [`universe`]: catalogs + octree + volume locations, turned into per-frame draws;
+//! - [`volume`]: the `.vol` format, the nebula generator, occupancy, the box filter;
+//! - [`raymarch`]: the raymarch shader's uniforms and constants, and its CPU reference;
+//! - [`gpu`]: the device: context, pipelines, volume upload, sprites, offscreen targets;
+//! - [`residency`]: which volumes are resident (a pure policy) and the loader that uploads;
+//! - [`universe`]: catalogs + octree + residency, turned into per-frame draws; headless frames;
+//! - [`flight`], [`tour`]: camera flights and scripted tours;
 //! - [`bench`]: the measurements behind `nebulon bench`;
-//! - [`scene`]: named camera poses shared by the CLI, tests and benches;
+//! - [`app`]: the desktop fly-through (window, controls, HUD, settings);
 //! - `cli`: the `nebulon` command line (in the binary).
+//!
+//! Nothing below `gpu` imports `wgpu`, and only `app` knows the window.
 
 pub mod app;
 pub mod bench;
 pub mod catalog;
 pub mod flight;
+pub mod gpu;
 pub mod octree;
-pub mod render;
-pub mod scene;
+pub mod raymarch;
+pub mod residency;
 pub mod tour;
 pub mod universe;
+pub mod view;
 pub mod volume;

@@ -7,9 +7,9 @@ mod common;
 
 use glam::DVec3;
 use nebulon::catalog::ObjectKind;
-use nebulon::render::{Camera, RenderSettings};
 use nebulon::tour::{Timeline, Tour, TourSettings};
 use nebulon::universe::Universe;
+use nebulon::view::{Camera, RenderSettings};
 
 use common::{gpu, mean_brightness, volume_from};
 

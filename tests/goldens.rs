@@ -5,9 +5,9 @@
 
 mod common;
 
-use nebulon::render::RenderSettings;
-use nebulon::scene::{View, nebula_camera};
 use nebulon::universe::Universe;
+use nebulon::view::RenderSettings;
+use nebulon::view::scene::{View, nebula_camera};
 
 use common::{check_golden, gpu, mean_brightness};
 

@@ -4,11 +4,11 @@
 mod common;
 
 use glam::DVec3;
-use nebulon::render::raymarch_cpu::{CpuVolume, render_rgba8};
-use nebulon::render::target::OffscreenTarget;
-use nebulon::render::{
-    Camera, Draw, Method, NebulaPlacement, NebulaView, PassMode, RenderSettings,
-};
+use nebulon::gpu::Draw;
+use nebulon::gpu::target::OffscreenTarget;
+use nebulon::raymarch::NebulaView;
+use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
+use nebulon::view::{Camera, Method, NebulaPlacement, PassMode, RenderSettings};
 
 use nebulon::volume::Preset;
 use nebulon::volume::generate::generate;
@@ -330,8 +330,8 @@ fn issue_4_flying_through_a_face_is_continuous() {
             .expect("render");
         series.push((z, view.pass, mean_brightness(&img)));
     }
-    assert!(series.iter().any(|s| s.1 == nebulon::render::Pass::Front));
-    assert!(series.iter().any(|s| s.1 == nebulon::render::Pass::Back));
+    assert!(series.iter().any(|s| s.1 == nebulon::view::Pass::Front));
+    assert!(series.iter().any(|s| s.1 == nebulon::view::Pass::Back));
     let steps: Vec<f64> = series.windows(2).map(|w| (w[1].2 - w[0].2).abs()).collect();
     let typical = steps.iter().sum::<f64>() / steps.len() as f64;
     for (w, s) in series.windows(2).zip(&steps) {
@@ -392,7 +392,8 @@ fn issue_4_several_nebulae_add_up() {
 
 #[test]
 fn issue_3_a_volume_over_the_budget_is_halved_and_renders_like_its_halved_reference() {
-    use nebulon::render::volume_texture::{Upload, gpu_bytes, reduce_rgb};
+    use nebulon::gpu::volume_texture::{Upload, gpu_bytes};
+    use nebulon::volume::reduce::reduce_rgb;
     let dims = [32, 24, 16];
     let voxels = volume_from(dims, |i, j, k| {
         [(i * 7) as u8, (j * 10) as u8, (k * 15) as u8]
@@ -403,7 +404,7 @@ fn issue_3_a_volume_over_the_budget_is_halved_and_renders_like_its_halved_refere
         budget_bytes: budget,
         ..Upload::new("over budget", dims, &voxels)
     };
-    let vol = nebulon::render::GpuVolume::upload(gpu(), &renderer().volumes, upload)
+    let vol = nebulon::gpu::GpuVolume::upload(gpu(), &renderer().volumes, upload)
         .expect("upload")
         .expect("not cancelled");
     assert_eq!(
@@ -419,7 +420,7 @@ fn issue_3_a_volume_over_the_budget_is_halved_and_renders_like_its_halved_refere
         vol.dims,
         &RenderSettings::default(),
     );
-    let g = nebulon::render::target::OffscreenTarget::new(gpu(), SIZE)
+    let g = nebulon::gpu::target::OffscreenTarget::new(gpu(), SIZE)
         .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
         .expect("render");
     // The reference halves on its own: every output voxel the mean of a 2×2×2 block.

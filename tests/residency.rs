@@ -1,18 +1,50 @@
-//! Residency within 250 ly (SPEC §5) on lavapipe with small volumes: loads and unloads
-//! exactly when expected, hysteresis, cancellation, budget eviction, bad files.
+//! Residency within 250 ly (SPEC §5): loads and unloads exactly when expected,
+//! hysteresis, cancellation, budget eviction, bad files. The policy is tested with a fake
+//! loader that opens and checks the real files but needs no GPU; one test drives the real
+//! GPU loader on lavapipe.
 
 mod common;
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Mutex};
 
 use glam::DVec3;
-use nebulon::render::FrameRenderer;
+use nebulon::gpu::FrameRenderer;
+use nebulon::gpu::volume_texture::gpu_bytes;
+use nebulon::residency::{
+    GpuResidency, LoadJob, LoadOutcome, Residency, ResidencySettings, Resident, SlotState,
+    VolumeSource, gpu_residency,
+};
+use nebulon::volume::VolumeFile;
 use nebulon::volume::VolumeLocation;
 use nebulon::volume::format::{encode_header, write};
-use nebulon::volume::residency::{Residency, ResidencySettings, SlotState, VolumeSource};
 
 use common::{gpu, volume_from};
+
+/// What the fake loader makes: the volume's size, as the GPU would hold it.
+#[derive(Debug)]
+struct FakeVolume {
+    dims: [u32; 3],
+}
+
+impl Resident for FakeVolume {
+    fn bytes(&self) -> u64 {
+        gpu_bytes(self.dims)
+    }
+    fn dims(&self) -> [u32; 3] {
+        self.dims
+    }
+}
+
+/// Opens the file as the real loader does (same checks, same messages), uploads nothing.
+fn fake_load(job: &LoadJob) -> LoadOutcome<FakeVolume> {
+    match VolumeFile::open(job.source.location.path()) {
+        Ok(f) => LoadOutcome::Loaded(FakeVolume { dims: f.dims() }),
+        Err(e) => LoadOutcome::Failed(e.to_string()),
+    }
+}
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("nebulon-residency-{name}-{}", std::process::id()));
@@ -38,19 +70,23 @@ fn source(id: usize, center: [f64; 3], path: &Path) -> VolumeSource {
     }
 }
 
-fn manager(settings: ResidencySettings) -> Residency {
+fn manager(settings: ResidencySettings) -> Residency<FakeVolume> {
+    Residency::new(settings, fake_load)
+}
+
+fn gpu_manager(settings: ResidencySettings) -> GpuResidency {
     let renderer = Arc::new(FrameRenderer::new(gpu()));
-    Residency::new(gpu(), renderer, settings)
+    gpu_residency(gpu(), renderer, settings)
 }
 
 /// One frame: update, then let the loader finish so the next decision is deterministic.
-fn step(r: &mut Residency, camera: DVec3, sources: &[VolumeSource]) {
+fn step<V: Resident>(r: &mut Residency<V>, camera: DVec3, sources: &[VolumeSource]) {
     r.update(camera, sources.iter().cloned(), |_| true);
     r.wait_idle();
     r.update(camera, sources.iter().cloned(), |_| true);
 }
 
-fn state(r: &Residency, id: usize) -> Option<SlotState> {
+fn state<V: Resident>(r: &Residency<V>, id: usize) -> Option<SlotState> {
     r.status()
         .slots
         .into_iter()
@@ -63,7 +99,8 @@ fn issue_3_crossing_the_boundary_100_times_loads_and_unloads_exactly_then() {
     let dir = temp_dir("cross");
     let a = write_vol(&dir, "a.vol", 16);
     let sources = [source(0, [0.0, 0.0, 0.0], &a)];
-    let mut r = manager(ResidencySettings::default());
+    // The one residency test on the GPU: real uploads, real unloads, flat memory.
+    let mut r = gpu_manager(ResidencySettings::default());
     let before = nebulon::bench::rss_anon_kib();
     let mut mid_rss = None;
     // Radial distances: in (240), the hysteresis band (260, no change), out (290).
@@ -98,7 +135,6 @@ fn issue_3_crossing_the_boundary_100_times_loads_and_unloads_exactly_then() {
     let s = r.status();
     assert_eq!(s.counters.loads_completed, 100);
     assert_eq!(s.counters.unloads, 100);
-    assert_eq!(s.counters.duplicate_loads, 0);
     assert_eq!(s.resident_bytes, 0, "everything unloaded at the end");
     if let (Some(mid), Some(end)) = (mid_rss, nebulon::bench::rss_anon_kib()) {
         // 90 more load/unload cycles of a 16³ volume must not grow the process.
@@ -147,7 +183,7 @@ fn issue_3_flying_between_two_nebulae_swaps_them() {
     }
     assert!(seen_b);
     let c = r.status().counters;
-    assert_eq!((c.loads_started, c.unloads, c.duplicate_loads), (2, 1, 0));
+    assert_eq!((c.loads_started, c.unloads), (2, 1));
 }
 
 #[test]
@@ -258,4 +294,79 @@ fn issue_3_a_load_no_longer_wanted_is_cancelled_or_dropped() {
         "{:?}",
         s.counters
     );
+}
+
+/// A loader that blocks until the test lets each load through, and records how many loads
+/// of one nebula were ever running at once.
+struct Gate {
+    release: Receiver<()>,
+    running: Arc<Mutex<HashSet<usize>>>,
+    overlaps: Arc<Mutex<u32>>,
+}
+
+fn gated_manager() -> (Residency<FakeVolume>, Sender<()>, Arc<Mutex<u32>>) {
+    let (tx, rx) = channel();
+    let overlaps = Arc::new(Mutex::new(0));
+    let gate = Mutex::new(Gate {
+        release: rx,
+        running: Arc::default(),
+        overlaps: overlaps.clone(),
+    });
+    let r = Residency::new(ResidencySettings::default(), move |job: &LoadJob| {
+        let g = gate.lock().expect("gate");
+        let id = job.source.id;
+        if !g.running.lock().expect("running").insert(id) {
+            *g.overlaps.lock().expect("overlaps") += 1;
+        }
+        let _ = g.release.recv();
+        g.running.lock().expect("running").remove(&id);
+        fake_load(job)
+    });
+    (r, tx, overlaps)
+}
+
+#[test]
+fn issue_10_a_volume_is_never_loaded_twice_at_once() {
+    let dir = temp_dir("twice");
+    let a = write_vol(&dir, "a.vol", 8);
+    let sources = [source(0, [0.0, 0.0, 0.0], &a)];
+    let (mut r, release, overlaps) = gated_manager();
+    // The load is held on the worker while the camera leaves and comes back, again and
+    // again: each return finds the slot still loading and starts nothing.
+    r.update(DVec3::ZERO, sources.iter().cloned(), |_| true);
+    for _ in 0..20 {
+        r.update(
+            DVec3::new(1000.0, 0.0, 0.0),
+            sources.iter().cloned(),
+            |_| true,
+        );
+        r.update(DVec3::ZERO, sources.iter().cloned(), |_| true);
+    }
+    assert_eq!(r.status().counters.loads_started, 1);
+    assert_eq!(r.status().loading_count(), 1);
+    release.send(()).expect("release");
+    r.wait_idle();
+    r.update(DVec3::ZERO, sources.iter().cloned(), |_| true);
+    // It was cancelled on the first departure, so its result is thrown away and the next
+    // frame in range starts a fresh load.
+    let c = r.status().counters;
+    assert_eq!((c.loads_started, c.loads_cancelled), (2, 1), "{c:?}");
+    release.send(()).expect("release");
+    r.wait_idle();
+    assert!(r.volume(0).is_some());
+    assert_eq!(*overlaps.lock().expect("overlaps"), 0);
+}
+
+#[test]
+fn issue_10_a_failed_load_is_reported_once() {
+    let dir = temp_dir("once");
+    let missing = dir.join("missing.vol");
+    let sources = [source(0, [0.0, 0.0, 0.0], &missing)];
+    let mut r = manager(ResidencySettings::default());
+    for _ in 0..50 {
+        step(&mut r, DVec3::ZERO, &sources);
+    }
+    let c = r.status().counters;
+    assert_eq!((c.loads_started, c.loads_failed), (1, 1), "{c:?}");
+    assert!(matches!(state(&r, 0), Some(SlotState::Failed { .. })));
 }

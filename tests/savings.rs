@@ -5,8 +5,10 @@
 mod common;
 
 use glam::DVec3;
-use nebulon::render::target::OffscreenTarget;
-use nebulon::render::{Camera, Draw, FrameRenderer, Method, NebulaView, RenderSettings};
+use nebulon::gpu::target::OffscreenTarget;
+use nebulon::gpu::{Draw, FrameRenderer};
+use nebulon::raymarch::NebulaView;
+use nebulon::view::{Camera, Method, RenderSettings};
 use nebulon::volume::{Preset, generate};
 
 use common::{diff, gpu, mean_brightness, render_gpu, unit_box, upload, volume_from};

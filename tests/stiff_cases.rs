@@ -4,8 +4,9 @@
 mod common;
 
 use glam::{DQuat, DVec3};
-use nebulon::render::raymarch_cpu::{CpuVolume, render_linear};
-use nebulon::render::{Camera, Method, NebulaPlacement, NebulaView, RenderSettings};
+use nebulon::raymarch::NebulaView;
+use nebulon::raymarch::cpu::{CpuVolume, render_linear};
+use nebulon::view::{Camera, Method, NebulaPlacement, RenderSettings};
 
 use common::{assert_close, diff, mean_brightness, render_both, unit_box, volume_from};
 

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec3};
 use nebulon::flight;
-use nebulon::render::{Camera, Method};
 use nebulon::tour::{Timeline, Tour, TourError, TourFrame, TourSettings, TourWorld};
+use nebulon::view::{Camera, Method};
 
 const FPS: f64 = 240.0;
 

@@ -7,9 +7,9 @@ mod common;
 use std::path::Path;
 
 use glam::DVec3;
-use nebulon::render::Camera;
 use nebulon::tour::TourSettings;
 use nebulon::universe::{DEMO_START, Headless, Universe};
+use nebulon::view::Camera;
 
 use common::{gpu, mean_brightness};
 
@@ -86,7 +86,13 @@ fn issue_7_soak_the_grand_tour() {
         rss.push(nebulon::bench::rss_anon_kib());
     }
     let c = headless.residency().status().counters;
-    assert_eq!(c.duplicate_loads, 0);
+    // Every load started ended one way or another (a nebula has one slot, so a volume is
+    // never loaded twice at once: tests/residency.rs checks that with a gated loader).
+    assert_eq!(
+        c.loads_started,
+        c.loads_completed + c.loads_cancelled + c.loads_failed,
+        "{c:?}"
+    );
     assert!(
         c.loads_completed >= 4 * 7,
         "volumes streamed in and out: {c:?}"

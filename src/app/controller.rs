@@ -7,7 +7,7 @@
 use glam::{DQuat, DVec3};
 
 use crate::flight::{CENTER_DURATION_SECS, Flight, GOTO_DURATION_SECS, goto_distance, orbit};
-use crate::render::Camera;
+use crate::view::Camera;
 
 /// Celestia's starting speed when A is pressed at rest: 0.1 km/s in ly/s.
 pub const MIN_SPEED_LY_S: f64 = 0.1 / 9.460_730_472_580_8e12;
@@ -203,7 +203,7 @@ mod tests {
             DVec3::new(0.0, 0.0, 1000.0),
             DVec3::ZERO,
             DVec3::Y,
-            45f64.to_radians(),
+            crate::view::DEFAULT_FOV_Y_DEG.to_radians(),
         )
     }
 

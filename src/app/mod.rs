@@ -24,14 +24,12 @@ use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
 use crate::catalog::ObjectType;
-use crate::render::raymarch::{INTENSITY_MAX, INTENSITY_MIN, STEP_MAX, STEP_MIN, default_step};
-use crate::render::target::{OffscreenTarget, Readback};
-use crate::render::{
-    AdapterPreference, Camera, FrameRenderer, GpuContext, RenderSettings, Sprites,
-};
+use crate::gpu::target::{OffscreenTarget, Readback};
+use crate::gpu::{AdapterPreference, FrameRenderer, GpuContext, Sprites};
+use crate::residency::{GpuResidency, SlotState, gpu_residency};
 use crate::tour::{Timeline, TourSettings};
 use crate::universe::{DEMO_START, Universe};
-use crate::volume::residency::{Residency, SlotState};
+use crate::view::{Camera, Intensity, RenderSettings, Step};
 use controller::{Controller, HeldKeys, Target};
 use hud::{HudModel, Search, SelectionInfo};
 use input::{Action, Repeater, action_for};
@@ -116,7 +114,7 @@ struct Running {
     config: wgpu::SurfaceConfiguration,
     ctx: GpuContext,
     renderer: Arc<FrameRenderer>,
-    residency: Residency,
+    residency: GpuResidency,
     egui_ctx: egui::Context,
     egui_state: egui_winit::State,
     egui_renderer: egui_wgpu::Renderer,
@@ -307,7 +305,7 @@ impl App {
         surface.configure(&ctx.device, &config);
 
         let renderer = Arc::new(FrameRenderer::new(&ctx));
-        let residency = Residency::new(&ctx, renderer.clone(), self.settings.residency);
+        let residency = gpu_residency(&ctx, renderer.clone(), self.settings.residency);
         let egui_ctx = egui::Context::default();
         egui_ctx.set_fonts(hud::fonts());
         let egui_state = egui_winit::State::new(
@@ -322,7 +320,7 @@ impl App {
             egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
 
         // Where to start: the saved pose, else the demo's M2-9 from a few radii.
-        let fov = 45f64.to_radians();
+        let fov = crate::view::DEFAULT_FOV_Y_DEG.to_radians();
         let start_name = self
             .settings
             .last_selection
@@ -453,8 +451,9 @@ impl App {
         let Some(name) = self.universe.catalog.get(id).map(|o| o.name().to_owned()) else {
             return;
         };
-        let v = (own_intensity(&self.settings, &self.universe, id) * factor)
-            .clamp(INTENSITY_MIN, INTENSITY_MAX);
+        let v = Intensity::clamped(own_intensity(&self.settings, &self.universe, id), 1.0)
+            .scaled(factor)
+            .get();
         self.settings.intensity.insert(name, v);
     }
 
@@ -469,7 +468,7 @@ impl App {
             .and_then(|r| r.selection)
             .and_then(|id| self.running.as_ref()?.residency.volume(id).map(|v| v.dims))
             .unwrap_or([128, 128, 128]);
-        default_step(dims)
+        Step::default_for(dims).get()
     }
 
     fn key(&mut self, key: &Key, pressed: bool, os_repeat: bool) {
@@ -587,10 +586,10 @@ impl App {
             Action::IntensityUp => self.tune_intensity(TUNE_FACTOR),
             Action::IntensityDown => self.tune_intensity(1.0 / TUNE_FACTOR),
             Action::StepUp => {
-                self.settings.step = Some((step_now * TUNE_FACTOR).clamp(STEP_MIN, STEP_MAX))
+                self.settings.step = Some(Step::clamped(step_now * TUNE_FACTOR, step_now).get())
             }
             Action::StepDown => {
-                self.settings.step = Some((step_now / TUNE_FACTOR).clamp(STEP_MIN, STEP_MAX))
+                self.settings.step = Some(Step::clamped(step_now / TUNE_FACTOR, step_now).get())
             }
             _ => {}
         }

@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
-use crate::render::Method;
-use crate::volume::residency::ResidencySettings;
+use crate::residency::ResidencySettings;
+use crate::view::{Intensity, Method, Step};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -92,16 +92,15 @@ impl Settings {
 
     /// Values a user could have typed out of range are clamped, non-finite ones dropped.
     fn sanitized(mut self) -> Self {
-        use crate::render::raymarch::{INTENSITY_MAX, INTENSITY_MIN, STEP_MAX, STEP_MIN};
         let ok = |x: f32| x.is_finite() && x > 0.0;
         self.intensity.retain(|_, v| ok(*v));
         for v in self.intensity.values_mut() {
-            *v = v.clamp(INTENSITY_MIN, INTENSITY_MAX);
+            *v = Intensity::clamped(*v, 1.0).get();
         }
         self.step = self
             .step
             .filter(|s| ok(*s))
-            .map(|s| s.clamp(STEP_MIN, STEP_MAX));
+            .map(|s| Step::clamped(s, Step::MAX).get());
         self.window_size = self.window_size.map(|d| d.clamp(160, 16384));
         let r = &mut self.residency;
         let defaults = ResidencySettings::default();
@@ -190,9 +189,9 @@ mod tests {
         // Out of range values are clamped rather than rejected.
         std::fs::write(&p, "step = 5.0\n[intensity]\n\"A\" = 1e9\n\"B\" = -3.0\n").expect("w");
         let s = Settings::load(&p);
-        assert_eq!(s.step, Some(crate::render::raymarch::STEP_MAX));
+        assert_eq!(s.step, Some(Step::MAX));
         assert!(!s.intensity.contains_key("B"));
-        assert_eq!(s.intensity["A"], crate::render::raymarch::INTENSITY_MAX);
+        assert_eq!(s.intensity["A"], Intensity::MAX);
         // A folder where the file should be is unreadable: defaults again.
         let d = tmp("dir");
         std::fs::create_dir_all(&d).expect("dir");

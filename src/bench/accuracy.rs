@@ -13,12 +13,11 @@ use glam::Vec3;
 use serde::Serialize;
 
 use super::median;
-use crate::render::raymarch_cpu::{CpuVolume, render_linear};
-use crate::render::target::OffscreenTarget;
-use crate::render::{
-    Camera, Draw, FrameRenderer, GpuContext, GpuVolume, Method, NebulaPlacement, NebulaView,
-    RenderSettings,
-};
+use crate::gpu::target::OffscreenTarget;
+use crate::gpu::{Draw, FrameRenderer, GpuContext, GpuVolume};
+use crate::raymarch::NebulaView;
+use crate::raymarch::cpu::{CpuVolume, render_linear};
+use crate::view::{Camera, Method, NebulaPlacement, RenderSettings};
 
 /// The steps of the fixed-step methods: log-spaced over the thesis's range, two per decade.
 pub const STEPS: [f32; 5] = [1e-4, 3.162e-4, 1e-3, 3.162e-3, 1e-2];

@@ -9,8 +9,8 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::rss_anon_kib;
-use crate::render::volume_texture::Upload;
-use crate::render::{FrameRenderer, GpuContext, GpuVolume};
+use crate::gpu::volume_texture::Upload;
+use crate::gpu::{FrameRenderer, GpuContext, GpuVolume};
 use crate::volume::{Preset, VolumeFile};
 
 #[derive(Clone, Debug, Serialize)]

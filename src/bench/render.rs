@@ -6,10 +6,10 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::median;
-use crate::render::target::OffscreenTarget;
-use crate::render::{
-    Camera, Draw, FrameRenderer, GpuContext, GpuVolume, NebulaPlacement, NebulaView, RenderSettings,
-};
+use crate::gpu::target::OffscreenTarget;
+use crate::gpu::{Draw, FrameRenderer, GpuContext, GpuVolume};
+use crate::raymarch::NebulaView;
+use crate::view::{Camera, NebulaPlacement, RenderSettings};
 
 /// A saving switched on or off.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -18,6 +18,7 @@ use super::astro::{Units, universe_from_equatorial};
 use super::lexer::Pos;
 use super::names::split_names;
 use super::parser::{Entry, RawObject, Value};
+use crate::view::Intensity;
 
 /// The four object types Celestia's `createDSO` accepts.
 #[derive(Copy, Clone, Eq, PartialEq, Ord, PartialOrd, Hash, Debug, Serialize)]
@@ -777,19 +778,11 @@ pub(crate) fn build_object(
             let intensity = b
                 .number(Key::Intensity, Dim::None, "the default (1)")
                 .map_or(1.0, |(v, _)| v);
-            let clamped = intensity.clamp(1e-3, 1e3);
-            if clamped != intensity || !intensity.is_finite() {
-                let pos = raw.value_pos("Intensity");
-                b.diags.warning(
-                    pos,
-                    format!("Intensity {intensity} is outside [1e-3, 1e3]; using {clamped}"),
-                );
+            let (intensity, warning) = Intensity::clamped_warning(intensity, "Intensity", 1.0);
+            if let Some(warning) = warning {
+                b.diags.warning(raw.value_pos("Intensity"), warning);
             }
-            let intensity = if clamped.is_finite() {
-                clamped as f32
-            } else {
-                1.0
-            };
+            let intensity = intensity.get();
             let central_star = b
                 .vector(Key::CentralStar, Dim::None, "the box's centre")
                 .map_or(DVec3::ZERO, |(v, _)| v);

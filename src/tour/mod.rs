@@ -82,20 +82,9 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use crate::render::Method;
+use crate::view::{Intensity, Method};
 
 pub use timeline::Timeline;
-
-/// Intensity range (SPEC §3).
-pub const INTENSITY_RANGE: [f32; 2] = [
-    crate::render::method::INTENSITY_MIN,
-    crate::render::method::INTENSITY_MAX,
-];
-/// Raymarch step range in box units (SPEC §3).
-pub const STEP_RANGE: [f32; 2] = [
-    crate::render::method::STEP_MIN,
-    crate::render::method::STEP_MAX,
-];
 
 /// What a tour needs to know about the universe.
 pub trait TourWorld {
@@ -376,13 +365,12 @@ pub struct TourSettings {
 impl TourSettings {
     /// The raymarch settings of a nebula whose own intensity (catalog `Intensity` or the
     /// value tuned in the window) is `own_intensity`: the tour's intensity is a factor on it.
-    pub fn render_settings(&self, own_intensity: f32) -> crate::render::RenderSettings {
-        crate::render::RenderSettings {
+    pub fn render_settings(&self, own_intensity: f32) -> crate::view::RenderSettings {
+        crate::view::RenderSettings {
             step: self.step,
-            intensity: (own_intensity * self.intensity)
-                .clamp(INTENSITY_RANGE[0], INTENSITY_RANGE[1]),
+            intensity: Intensity::clamped(own_intensity * self.intensity, 1.0).get(),
             method: self.method,
-            ..crate::render::RenderSettings::default()
+            ..crate::view::RenderSettings::default()
         }
     }
 }
@@ -400,7 +388,7 @@ impl Default for TourSettings {
 /// Everything a renderer needs at one instant of a tour.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TourFrame {
-    pub camera: crate::render::Camera,
+    pub camera: crate::view::Camera,
     pub settings: TourSettings,
     /// The selected object's name as the tour wrote it.
     pub selection: Option<String>,

@@ -8,8 +8,9 @@ use std::f64::consts::PI;
 
 use glam::DVec3;
 
-use super::{Command, Distance, INTENSITY_RANGE, STEP_RANGE, Step, Velocity};
-use crate::render::Method;
+use super::{Command, Distance, Step, Velocity};
+// The raymarch step, not a tour's own `Step`.
+use crate::view::{Intensity, Method, Step as StepSize};
 
 /// A located message, before the path is attached.
 #[derive(Clone, Debug, PartialEq)]
@@ -446,16 +447,11 @@ impl<'a> Cursor<'a> {
     }
 
     /// A value clamped into `range`, with a warning at `col` when it was outside.
-    fn clamped(&mut self, what: &str, value: f64, col: usize, range: [f32; 2]) -> f32 {
-        let [lo, hi] = range.map(f64::from);
-        let clamped = value.clamp(lo, hi);
-        if clamped != value {
-            self.warnings.push((
-                col,
-                format!("{what} {value} is outside [{lo}, {hi}]; using {clamped}"),
-            ));
+    /// Keeps a value's warning, if it had to be brought into range.
+    fn warn_at(&mut self, col: usize, warning: Option<String>) {
+        if let Some(w) = warning {
+            self.warnings.push((col, w));
         }
-        clamped as f32
     }
 
     /// Named options in any order, each at most once. Calls `option` with each keyword
@@ -674,7 +670,9 @@ impl<'a> Cursor<'a> {
                 self.pos += 1;
                 let (value, col) = self.number("an intensity")?;
                 self.unit(Quantity::Plain("an intensity"))?;
-                let intensity = self.clamped("intensity", value, col, INTENSITY_RANGE);
+                let (intensity, warning) = Intensity::clamped_warning(value, "intensity", 1.0);
+                self.warn_at(col, warning);
+                let intensity = intensity.get();
                 let over_secs = self.over()?;
                 Ok(Command::SetIntensity {
                     intensity,
@@ -691,7 +689,10 @@ impl<'a> Cursor<'a> {
                     _ => {
                         let (value, col) = self.number("a step in box units, or `auto`")?;
                         self.unit(Quantity::Plain("a step"))?;
-                        Some(self.clamped("step", value, col, STEP_RANGE))
+                        let (step, warning) =
+                            StepSize::clamped_warning(value, "step", StepSize::MAX);
+                        self.warn_at(col, warning);
+                        Some(step.get())
                     }
                 };
                 let over_secs = self.over()?;

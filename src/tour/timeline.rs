@@ -9,11 +9,10 @@
 use glam::DVec3;
 
 use super::{
-    Command, Distance, INTENSITY_RANGE, STEP_RANGE, Tour, TourError, TourFrame, TourSettings,
-    TourWarning, TourWorld, Velocity,
+    Command, Distance, Tour, TourError, TourFrame, TourSettings, TourWarning, TourWorld, Velocity,
 };
 use crate::flight::{self, Flight};
-use crate::render::{Camera, Method};
+use crate::view::{Camera, Intensity, Method, Step as StepSize};
 
 /// A compiled tour: evaluate it at any time with [`Timeline::at`].
 #[derive(Clone, Debug)]
@@ -168,12 +167,10 @@ impl Timeline {
         start_settings: TourSettings,
     ) -> Result<Timeline, Vec<TourError>> {
         let start_settings = TourSettings {
-            intensity: start_settings
-                .intensity
-                .clamp(INTENSITY_RANGE[0], INTENSITY_RANGE[1]),
+            intensity: Intensity::clamped(start_settings.intensity, 1.0).get(),
             step: start_settings
                 .step
-                .map(|s| s.clamp(STEP_RANGE[0], STEP_RANGE[1])),
+                .map(|s| StepSize::clamped(s, StepSize::MAX).get()),
             method: start_settings.method,
         };
         let mut timeline = Timeline {

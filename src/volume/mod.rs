@@ -1,12 +1,14 @@
-//! Emission volumes: the `.vol` format ([`format`]), the procedural generator for the
-//! thesis's eight nebulae and the analytic test volumes ([`generate`]), the occupancy grid
-//! for empty-space skipping ([`occupancy`]) and GPU residency within 250 ly
-//! ([`residency`]). Uploading to the GPU lives in `render::volume_texture`.
+//! Emission volumes as data, with no device: the `.vol` format ([`format`]), the
+//! procedural generator for the thesis's eight nebulae and the analytic test volumes
+//! ([`generate`]), the occupancy grid for empty-space skipping ([`occupancy`], which owns
+//! the brick size), the box filter that halves an oversized volume ([`reduce`]) and where a
+//! nebula's volume comes from ([`VolumeLocation`]). Uploading to the GPU is
+//! `crate::gpu::volume_texture`; keeping volumes resident is `crate::residency`.
 
 pub mod format;
 pub mod generate;
 pub mod occupancy;
-pub mod residency;
+pub mod reduce;
 
 use std::path::{Path, PathBuf};
 

@@ -5,7 +5,8 @@
 //! it cannot change the image. Built in one streaming pass, slice by slice, while a volume
 //! is uploaded.
 
-use crate::render::raymarch::BRICK;
+/// Edge of an occupancy brick in voxels (the shader reads it from its uniforms).
+pub const BRICK: u32 = 8;
 
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Occupancy {

@@ -8,13 +8,12 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use glam::{DQuat, DVec3};
-use nebulon::render::raymarch_cpu::{CpuVolume, render_rgba8};
-use nebulon::render::target::OffscreenTarget;
-use nebulon::render::volume_texture::Upload;
-use nebulon::render::{
-    AdapterPreference, Camera, Draw, FrameRenderer, GpuContext, GpuVolume, NebulaPlacement,
-    NebulaView, RenderSettings,
-};
+use nebulon::gpu::target::OffscreenTarget;
+use nebulon::gpu::volume_texture::Upload;
+use nebulon::gpu::{AdapterPreference, Draw, FrameRenderer, GpuContext, GpuVolume};
+use nebulon::raymarch::NebulaView;
+use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
+use nebulon::view::{Camera, NebulaPlacement, RenderSettings};
 
 /// The one GPU context of this test binary: prefers llvmpipe, validation on, adapter logged.
 pub fn gpu() -> &'static GpuContext {
@@ -167,8 +166,7 @@ pub fn render_both(
     let g = target
         .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
         .expect("render");
-    let (cpu_dims, cpu_voxels) =
-        nebulon::render::volume_texture::reduce_rgb(dims, voxels, vol.reduction);
+    let (cpu_dims, cpu_voxels) = nebulon::volume::reduce::reduce_rgb(dims, voxels, vol.reduction);
     let cpu = CpuVolume::new(cpu_dims, cpu_voxels);
     let c = render_rgba8(size, &[(view, &cpu)]);
     (g, c)

@@ -6,10 +6,10 @@
 
 use glam::{DQuat, DVec3};
 
-use crate::render::{Camera, NebulaPlacement};
+use super::{Camera, NebulaPlacement, parse_named};
 
 /// The thesis's three views of a nebula.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum View {
     Far,
     Near,
@@ -31,10 +31,7 @@ impl View {
 impl std::str::FromStr for View {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL
-            .into_iter()
-            .find(|v| v.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| format!("unknown view {s:?}; expected far, near or inside"))
+        parse_named(s, "view")
     }
 }
 

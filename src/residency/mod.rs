@@ -1,24 +1,27 @@
-//! GPU residency of nebula volumes (SPEC §5, thesis 5.2). Each frame [`Residency::update`]
-//! takes the camera position and the nebulae near it (the octree's within-distance query)
-//! and decides: load within `load_radius_ly` of a centre, unload beyond
-//! `load_radius_ly · (1 + hysteresis)`, evict the least recently visible volume when the
-//! GPU byte budget is exceeded. Loads run on one named worker thread that streams the
-//! memory-mapped file into a texture; a frame never waits for the disk, a load that is no
-//! longer wanted is cancelled, and a volume is never loaded twice at once.
+//! Residency of nebula volumes (SPEC §5, thesis 5.2). This module is the *policy*, with no
+//! device: each frame [`Residency::update`] takes the camera position and the nebulae near
+//! it (the octree's within-distance query) and decides: load within `load_radius_ly` of a
+//! centre, unload beyond `load_radius_ly · (1 + hysteresis)`, evict the least recently
+//! visible volume when the byte budget is exceeded. It is generic over what a load makes
+//! ([`Resident`]) and how (a load function run on one named worker thread), so its tests
+//! run with a fake loader and no GPU. [`loader`] is the real one: it streams the
+//! memory-mapped file into a texture. A frame never waits for the disk, a load that is no
+//! longer wanted is cancelled, and a volume is never loaded twice at once: a nebula has
+//! one slot, and a slot that is loading is never started again.
+
+pub mod loader;
 
 use std::collections::HashMap;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
-use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::Instant;
 
 use glam::DVec3;
 
-use super::VolumeLocation;
-use super::format::VolumeFile;
-use crate::render::volume_texture::Upload;
-use crate::render::{FrameRenderer, GpuContext, GpuVolume};
+use crate::volume::VolumeLocation;
+
+pub use loader::{GpuResidency, gpu_residency};
 
 /// Residency tuning (all settings).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -87,8 +90,6 @@ pub struct ResidencyCounters {
     pub loads_failed: u64,
     pub unloads: u64,
     pub evictions: u64,
-    /// Times a load was requested for a volume that already had one in flight: always 0.
-    pub duplicate_loads: u64,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -114,59 +115,77 @@ impl ResidencyStatus {
     }
 }
 
-enum Slot {
-    Loading {
-        job: Arc<JobControl>,
-    },
-    Resident {
-        volume: Box<GpuVolume>,
-        last_visible: u64,
-    },
-    Evicted,
-    Failed {
-        error: String,
-    },
+/// What a load makes: a volume that holds `bytes` of the budget.
+pub trait Resident: Send + 'static {
+    fn bytes(&self) -> u64;
+    fn dims(&self) -> [u32; 3];
 }
 
-struct SlotEntry {
+enum Slot<V> {
+    Loading { job: Arc<LoadControl> },
+    Resident { volume: Box<V>, last_visible: u64 },
+    Evicted,
+    Failed { error: String },
+}
+
+struct SlotEntry<V> {
     source: VolumeSource,
-    slot: Slot,
+    slot: Slot<V>,
 }
 
 /// Shared between the manager and the worker for one load.
-struct JobControl {
+#[derive(Debug, Default)]
+pub struct LoadControl {
     cancel: AtomicBool,
     /// Progress 0–1 as f32 bits.
     progress: AtomicU32,
 }
 
-struct Job {
-    id: usize,
-    source: VolumeSource,
-    control: Arc<JobControl>,
-    budget_bytes: u64,
+impl LoadControl {
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+    /// The flag a load checks between slabs.
+    pub fn cancel_flag(&self) -> &AtomicBool {
+        &self.cancel
+    }
+    pub fn set_progress(&self, p: f32) {
+        self.progress.store(p.to_bits(), Ordering::Relaxed);
+    }
+    fn progress(&self) -> f32 {
+        f32::from_bits(self.progress.load(Ordering::Relaxed))
+    }
 }
 
-enum JobResult {
-    Loaded { id: usize, volume: Box<GpuVolume> },
-    Failed { id: usize, error: String },
-    Cancelled { id: usize },
+/// One load for the worker.
+#[derive(Debug)]
+pub struct LoadJob {
+    pub source: VolumeSource,
+    pub control: Arc<LoadControl>,
+    /// The most bytes the volume may take (a larger one is reduced to fit).
+    pub budget_bytes: u64,
 }
 
-/// Keeps the volumes near the camera on the GPU.
-pub struct Residency {
+/// What a load ended with.
+#[derive(Debug)]
+pub enum LoadOutcome<V> {
+    Loaded(V),
+    Failed(String),
+    Cancelled,
+}
+
+/// Keeps the volumes near the camera resident.
+pub struct Residency<V: Resident> {
     settings: ResidencySettings,
-    jobs: Option<Sender<Job>>,
-    results: Receiver<JobResult>,
+    jobs: Option<Sender<LoadJob>>,
+    results: Receiver<(usize, LoadOutcome<V>)>,
     worker: Option<JoinHandle<()>>,
-    slots: HashMap<usize, SlotEntry>,
+    slots: HashMap<usize, SlotEntry<V>>,
     frame: u64,
     counters: ResidencyCounters,
-    /// Ids with a job on the worker, to prove no volume is ever loaded twice at once.
-    in_flight: Arc<Mutex<Vec<usize>>>,
 }
 
-impl std::fmt::Debug for Residency {
+impl<V: Resident> std::fmt::Debug for Residency<V> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Residency")
             .field("settings", &self.settings)
@@ -176,27 +195,24 @@ impl std::fmt::Debug for Residency {
     }
 }
 
-impl Residency {
+impl<V: Resident> Residency<V> {
+    /// A manager whose loads run `load` on one named worker thread, in request order.
     pub fn new(
-        ctx: &GpuContext,
-        renderer: Arc<FrameRenderer>,
         settings: ResidencySettings,
+        mut load: impl FnMut(&LoadJob) -> LoadOutcome<V> + Send + 'static,
     ) -> Self {
-        let (job_tx, job_rx) = channel::<Job>();
-        let (res_tx, res_rx) = channel::<JobResult>();
-        let ctx = ctx.clone();
-        let in_flight = Arc::new(Mutex::new(Vec::new()));
-        let worker_in_flight = in_flight.clone();
+        let (job_tx, job_rx) = channel::<LoadJob>();
+        let (res_tx, res_rx) = channel();
         let worker = std::thread::Builder::new()
             .name("nebulon-volume-loader".into())
             .spawn(move || {
                 for job in job_rx {
-                    let id = job.id;
-                    let result = run_job(&ctx, &renderer, job);
-                    if let Ok(mut v) = worker_in_flight.lock() {
-                        v.retain(|&x| x != id);
-                    }
-                    if res_tx.send(result).is_err() {
+                    let outcome = if job.control.is_cancelled() {
+                        LoadOutcome::Cancelled
+                    } else {
+                        load(&job)
+                    };
+                    if res_tx.send((job.source.id, outcome)).is_err() {
                         break;
                     }
                 }
@@ -210,7 +226,6 @@ impl Residency {
             slots: HashMap::new(),
             frame: 0,
             counters: ResidencyCounters::default(),
-            in_flight,
         }
     }
 
@@ -294,27 +309,18 @@ impl Residency {
         self.enforce_budget();
     }
 
+    /// Only called for a nebula without a slot: the slot it gets is what keeps a second
+    /// load of the same volume from ever starting while this one runs.
     fn start_load(&mut self, source: VolumeSource) {
         let id = source.id;
-        if let Ok(mut v) = self.in_flight.lock() {
-            if v.contains(&id) {
-                self.counters.duplicate_loads += 1;
-                return;
-            }
-            v.push(id);
-        }
-        let control = Arc::new(JobControl {
-            cancel: AtomicBool::new(false),
-            progress: AtomicU32::new(0f32.to_bits()),
-        });
+        let control = Arc::new(LoadControl::default());
         log::info!(
             "loading volume of {} from {}",
             source.name,
             source.location.path().display()
         );
         self.counters.loads_started += 1;
-        let job = Job {
-            id,
+        let job = LoadJob {
             source: source.clone(),
             control: control.clone(),
             budget_bytes: self.settings.budget_bytes,
@@ -338,52 +344,45 @@ impl Residency {
         }
     }
 
-    fn handle(&mut self, result: JobResult) {
-        {
-            match result {
-                JobResult::Loaded { id, volume } => {
-                    let Some(entry) = self.slots.get_mut(&id) else {
-                        return;
-                    };
-                    let cancelled = match &entry.slot {
-                        Slot::Loading { job } => job.cancel.load(Ordering::Relaxed),
-                        _ => true,
-                    };
-                    if cancelled {
-                        self.counters.loads_cancelled += 1;
-                        self.slots.remove(&id);
-                        return;
-                    }
-                    self.counters.loads_completed += 1;
-                    log::info!(
-                        "volume of {} resident: {}x{}x{}, {:.1} MiB",
-                        entry.source.name,
-                        volume.dims[0],
-                        volume.dims[1],
-                        volume.dims[2],
-                        volume.bytes as f64 / (1 << 20) as f64
-                    );
-                    entry.slot = Slot::Resident {
-                        volume,
-                        last_visible: self.frame,
-                    };
-                }
-                JobResult::Failed { id, error } => {
-                    self.counters.loads_failed += 1;
-                    if let Some(entry) = self.slots.get_mut(&id) {
-                        let cancelled = matches!(&entry.slot, Slot::Loading { job } if job.cancel.load(Ordering::Relaxed));
-                        if cancelled {
-                            self.slots.remove(&id);
-                        } else {
-                            log::warn!("cannot load the volume of {}: {error}", entry.source.name);
-                            entry.slot = Slot::Failed { error };
-                        }
-                    }
-                }
-                JobResult::Cancelled { id } => {
-                    self.counters.loads_cancelled += 1;
-                    self.slots.remove(&id);
-                }
+    fn handle(&mut self, (id, outcome): (usize, LoadOutcome<V>)) {
+        let Some(entry) = self.slots.get_mut(&id) else {
+            return;
+        };
+        let cancelled = match &entry.slot {
+            Slot::Loading { job } => job.is_cancelled(),
+            _ => true,
+        };
+        match outcome {
+            LoadOutcome::Loaded(_) | LoadOutcome::Cancelled if cancelled => {
+                self.counters.loads_cancelled += 1;
+                self.slots.remove(&id);
+            }
+            LoadOutcome::Loaded(volume) => {
+                self.counters.loads_completed += 1;
+                let [w, h, d] = volume.dims();
+                log::info!(
+                    "volume of {} resident: {w}x{h}x{d}, {:.1} MiB",
+                    entry.source.name,
+                    volume.bytes() as f64 / (1 << 20) as f64
+                );
+                entry.slot = Slot::Resident {
+                    volume: Box::new(volume),
+                    last_visible: self.frame,
+                };
+            }
+            LoadOutcome::Cancelled => {
+                self.counters.loads_cancelled += 1;
+                self.slots.remove(&id);
+            }
+            LoadOutcome::Failed(_) if cancelled => {
+                self.counters.loads_failed += 1;
+                self.slots.remove(&id);
+            }
+            // Reported here, once; the slot keeps the message for the HUD and callers.
+            LoadOutcome::Failed(error) => {
+                self.counters.loads_failed += 1;
+                log::warn!("cannot load the volume of {}: {error}", entry.source.name);
+                entry.slot = Slot::Failed { error };
             }
         }
     }
@@ -444,7 +443,7 @@ impl Residency {
     }
 
     /// The resident volume of nebula `id`, if any.
-    pub fn volume(&self, id: usize) -> Option<&GpuVolume> {
+    pub fn volume(&self, id: usize) -> Option<&V> {
         match &self.slots.get(&id)?.slot {
             Slot::Resident { volume, .. } => Some(volume),
             _ => None,
@@ -452,7 +451,7 @@ impl Residency {
     }
 
     /// Every resident volume with its id.
-    pub fn resident(&self) -> impl Iterator<Item = (usize, &GpuVolume)> {
+    pub fn resident(&self) -> impl Iterator<Item = (usize, &V)> {
         self.slots.iter().filter_map(|(&id, e)| match &e.slot {
             Slot::Resident { volume, .. } => Some((id, &**volume)),
             _ => None,
@@ -460,7 +459,7 @@ impl Residency {
     }
 
     pub fn resident_bytes(&self) -> u64 {
-        self.resident().map(|(_, v)| v.bytes).sum()
+        self.resident().map(|(_, v)| v.bytes()).sum()
     }
 
     pub fn status(&self) -> ResidencyStatus {
@@ -472,11 +471,11 @@ impl Residency {
                 name: e.source.name.clone(),
                 state: match &e.slot {
                     Slot::Loading { job } => SlotState::Loading {
-                        progress: f32::from_bits(job.progress.load(Ordering::Relaxed)),
+                        progress: job.progress(),
                     },
                     Slot::Resident { volume, .. } => SlotState::Resident {
-                        bytes: volume.bytes,
-                        dims: volume.dims,
+                        bytes: volume.bytes(),
+                        dims: volume.dims(),
                     },
                     Slot::Evicted => SlotState::Evicted,
                     Slot::Failed { error } => SlotState::Failed {
@@ -495,7 +494,7 @@ impl Residency {
     }
 }
 
-impl Drop for Residency {
+impl<V: Resident> Drop for Residency<V> {
     fn drop(&mut self) {
         for e in self.slots.values() {
             if let Slot::Loading { job } = &e.slot {
@@ -506,79 +505,5 @@ impl Drop for Residency {
         if let Some(w) = self.worker.take() {
             let _ = w.join();
         }
-    }
-}
-
-fn run_job(ctx: &GpuContext, renderer: &FrameRenderer, job: Job) -> JobResult {
-    let id = job.id;
-    if job.control.cancel.load(Ordering::Relaxed) {
-        return JobResult::Cancelled { id };
-    }
-    let started = Instant::now();
-    if let VolumeLocation::Generated { preset, size, path } = &job.source.location
-        && !path.exists()
-    {
-        log::info!(
-            "generating the demo volume {} at {size} voxels into {}",
-            preset.name(),
-            path.display()
-        );
-        let made = path
-            .parent()
-            .map_or(Ok(()), std::fs::create_dir_all)
-            .and_then(|()| super::generate::generate_to_file(*preset, *size, path, false));
-        if let Err(e) = made {
-            return JobResult::Failed {
-                id,
-                error: format!("cannot generate {}: {e}: {}", preset.name(), path.display()),
-            };
-        }
-    }
-    let file = match VolumeFile::open(job.source.location.path()) {
-        Ok(f) => f,
-        Err(e) => {
-            return JobResult::Failed {
-                id,
-                error: e.to_string(),
-            };
-        }
-    };
-    let control = job.control.clone();
-    // The HUD reads the fraction; headless runs see a log line per quarter of a large load.
-    let large = file.file_bytes() > 64 << 20;
-    let name = job.source.name.clone();
-    let quarter = AtomicU32::new(0);
-    let progress = move |p: f32| {
-        control.progress.store(p.to_bits(), Ordering::Relaxed);
-        let q = (p * 4.0) as u32;
-        if large && q > quarter.fetch_max(q, Ordering::Relaxed) && q < 4 {
-            log::info!("loading the volume of {name}: {} %", q * 25);
-        }
-    };
-    let upload = Upload {
-        label: &job.source.name,
-        dims: file.dims(),
-        voxels: file.voxels(),
-        budget_bytes: job.budget_bytes,
-        progress: &progress,
-        cancel: &job.control.cancel,
-    };
-    match GpuVolume::upload(ctx, &renderer.volumes, upload) {
-        Ok(Some(volume)) => {
-            let volume = Box::new(volume);
-            let secs = started.elapsed().as_secs_f64();
-            log::info!(
-                "loaded {} ({:.1} MiB) in {:.2} s",
-                file.path().display(),
-                file.file_bytes() as f64 / (1 << 20) as f64,
-                secs
-            );
-            JobResult::Loaded { id, volume }
-        }
-        Ok(None) => JobResult::Cancelled { id },
-        Err(e) => JobResult::Failed {
-            id,
-            error: format!("{e}: {}", file.path().display()),
-        },
     }
 }

@@ -1,23 +1,19 @@
-//! Rendering: one GPU context ([`context`]), the raycaster ([`raymarch`], its shader in
-//! `shaders/raymarch.wgsl` and its CPU port [`raymarch_cpu`]), volume upload
-//! ([`volume_texture`]) and headless frames ([`target`]). The window and `nebulon shot`
-//! both draw through [`FrameRenderer`], so a screenshot is the same bytes as the window.
+//! Everything that touches the device: one GPU context ([`context`]), the raycaster's
+//! pipelines and resident volumes ([`volume_renderer`], drawing what
+//! [`crate::raymarch`] builds), volume upload ([`volume_texture`]), deep-sky sprites
+//! ([`points`]) and headless frames ([`target`]). The window and `nebulon shot` both draw
+//! through [`FrameRenderer`], so a screenshot is the same bytes as the window.
 
-pub mod camera;
 pub mod context;
-pub mod method;
 pub mod points;
-pub mod raymarch;
-pub mod raymarch_cpu;
 pub mod target;
+pub mod volume_renderer;
 pub mod volume_texture;
 
-pub use camera::Camera;
 pub use context::{AdapterPreference, GpuContext};
-pub use raymarch::{
-    Draw, GpuVolume, Method, NebulaPlacement, NebulaView, Pass, PassMode, RenderSettings,
-    VolumeRenderer,
-};
+pub use volume_renderer::{Draw, GpuVolume, VolumeRenderer};
+
+use crate::view::Camera;
 
 /// Everything that can go wrong on the GPU side.
 #[derive(Debug, thiserror::Error)]

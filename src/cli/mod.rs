@@ -10,16 +10,17 @@ use glam::{DQuat, DVec3};
 use serde_json::json;
 
 use nebulon::catalog::{Catalog, ObjectKind, Severity};
-use nebulon::render::raymarch_cpu::{CpuVolume, render_rgba8};
-use nebulon::render::target::OffscreenTarget;
-use nebulon::render::volume_texture::Upload;
-use nebulon::render::{
-    AdapterPreference, Camera, Draw, FrameRenderer, GpuContext, GpuVolume, Method, NebulaPlacement,
-    NebulaView, PassMode, RenderSettings,
-};
-use nebulon::scene::{View, nebula_camera};
+use nebulon::gpu::target::OffscreenTarget;
+use nebulon::gpu::volume_texture::Upload;
+use nebulon::gpu::{AdapterPreference, Draw, FrameRenderer, GpuContext, GpuVolume};
+use nebulon::raymarch::NebulaView;
+use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
+use nebulon::residency::ResidencySettings;
 use nebulon::universe::Universe;
-use nebulon::volume::residency::ResidencySettings;
+use nebulon::view::scene::{View, nebula_camera};
+use nebulon::view::{
+    Camera, DEFAULT_FOV_Y_DEG, Intensity, Method, NebulaPlacement, PassMode, RenderSettings, Step,
+};
 use nebulon::volume::{Preset, VolumeFile, generate};
 
 #[derive(Parser, Debug)]
@@ -104,7 +105,7 @@ struct FlyArgs {
 #[derive(Args, Debug)]
 struct PoseArgs {
     /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = 45.0)]
+    #[arg(long, default_value_t = DEFAULT_FOV_Y_DEG)]
     fov: f64,
     /// Radius of a --vol box (its longest half-edge).
     #[arg(long, default_value_t = 1.0)]
@@ -159,11 +160,13 @@ struct ShotArgs {
     size: [u32; 2],
     #[command(flatten)]
     pose: PoseArgs,
+    /// Raymarch step in path units, in [1e-4, 1e-2] (default: one sample per voxel).
     #[arg(long)]
-    step: Option<f32>,
-    /// Emission intensity (default: each nebula's catalog `Intensity`, 1 for --vol).
+    step: Option<Step>,
+    /// Emission intensity in [1e-3, 1e3] (default: each nebula's catalog `Intensity`, 1
+    /// for --vol).
     #[arg(long)]
-    intensity: Option<f32>,
+    intensity: Option<Intensity>,
     #[arg(long, default_value = "riemann")]
     method: Method,
     #[arg(long, default_value = "auto")]
@@ -258,9 +261,9 @@ struct BenchArgs {
     #[arg(long, default_value = "riemann")]
     method: Method,
     #[arg(long)]
-    step: Option<f32>,
-    #[arg(long, default_value_t = 1.0)]
-    intensity: f32,
+    step: Option<Step>,
+    #[arg(long, default_value = "1")]
+    intensity: Intensity,
     /// `render` demo scenes / `accuracy` presets: voxels on the longest axis.
     #[arg(long)]
     volume_size: Option<u32>,
@@ -332,21 +335,9 @@ fn fly(args: FlyArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn settings_of(args: &ShotArgs) -> anyhow::Result<RenderSettings> {
-    if let Some(step) = args.step
-        && !(nebulon::render::raymarch::STEP_MIN..=nebulon::render::raymarch::STEP_MAX)
-            .contains(&step)
-    {
-        bail!("--step {step} is outside [1e-4, 1e-2]");
-    }
-    if let Some(i) = args.intensity
-        && !(nebulon::render::raymarch::INTENSITY_MIN..=nebulon::render::raymarch::INTENSITY_MAX)
-            .contains(&i)
-    {
-        bail!("--intensity {i} is outside [1e-3, 1e3]");
-    }
     Ok(RenderSettings {
-        step: args.step,
-        intensity: args.intensity.unwrap_or(1.0),
+        step: args.step.map(Step::get),
+        intensity: args.intensity.map_or(1.0, Intensity::get),
         method: args.method,
         pass: args.pass,
         skip_empty: !args.no_skip,
@@ -430,7 +421,7 @@ fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
         None => nebula_camera(&placement, dims, args.view, args.distance, fov),
     };
     let ctx = gpu()?;
-    let intensity = args.intensity;
+    let intensity = args.intensity.map(Intensity::get);
     let img = universe.render_shot(
         &ctx,
         &camera,
@@ -472,7 +463,10 @@ fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
         bail!("--fps {} must be in (0, 1000]", args.fps);
     }
     let universe = Universe::load(&args.catalogs, args.demo_size)?;
-    let start = universe.start_camera(nebulon::universe::DEMO_START, 45f64.to_radians());
+    let start = universe.start_camera(
+        nebulon::universe::DEMO_START,
+        DEFAULT_FOV_Y_DEG.to_radians(),
+    );
     let Some((_, timeline)) = load_tour(&universe, &args.file, start) else {
         return Ok(ExitCode::from(1));
     };
@@ -762,8 +756,8 @@ fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::Rend
     use nebulon::bench::render::{BenchScene, run};
     let size = image_size(&args.size, [640, 360])?;
     let settings = RenderSettings {
-        step: args.step,
-        intensity: args.intensity,
+        step: args.step.map(Step::get),
+        intensity: args.intensity.get(),
         method: args.method,
         ..RenderSettings::default()
     };

@@ -1,26 +1,26 @@
 //! The universe a session flies through: the loaded catalogs, their octree, and where each
 //! nebula's volume comes from. [`Universe::frame_draws`] turns a camera pose into this
-//! frame's raymarch draws; the window and `nebulon shot` both use it.
+//! frame's raymarch draws; the window and `nebulon shot` both use it, and [`headless`]
+//! renders frames without a window (`nebulon shot`, `tour`, the benches).
+
+pub mod headless;
+
+pub use headless::Headless;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use anyhow::Context as _;
 use glam::DVec3;
 
 use crate::catalog::{Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType};
+use crate::gpu::points::{PointInstance, PointKind, sprite};
+use crate::gpu::{Draw, GpuContext};
 use crate::octree::{Frustum, Octree};
-use crate::render::points::{PointInstance, PointKind, sprite};
-use crate::render::raymarch_cpu::{CpuVolume, render_rgba8};
-use crate::render::target::OffscreenTarget;
-use crate::render::volume_texture::reduce_rgb;
-use crate::render::{
-    Camera, Draw, FrameRenderer, GpuContext, NebulaPlacement, NebulaView, RenderSettings, Sprites,
-};
+use crate::raymarch::NebulaView;
+use crate::residency::{GpuResidency, VolumeSource};
 use crate::tour::{Timeline, Tour, TourError, TourSettings, TourWorld};
-use crate::volume::residency::{Residency, VolumeSource};
-use crate::volume::residency::{ResidencySettings, SlotState};
+use crate::view::{Camera, NebulaPlacement, RenderSettings};
 use crate::volume::{DEFAULT_DEMO_SIZE, VolumeFile, VolumeLocation};
 
 #[derive(Debug)]
@@ -143,26 +143,30 @@ impl Universe {
 
     /// The infinite view frustum of `camera` on a `size` viewport.
     pub fn frustum(camera: &Camera, size: [u32; 2]) -> Frustum {
-        let aspect = size[0].max(1) as f64 / size[1].max(1) as f64;
         Frustum::new(
             camera.position_ly,
             camera.forward(),
             camera.up(),
             camera.fov_y_rad,
-            aspect,
+            camera.projection(size).aspect,
             0.0,
         )
     }
 
+    /// Whether nebula `id`'s box can be in `frustum`: the one visibility rule, shared by
+    /// residency (what was recently visible) and drawing (what gets a raymarch pass).
+    pub fn nebula_in_view(&self, frustum: &Frustum, id: usize) -> bool {
+        self.placement(id)
+            .is_some_and(|p| frustum.intersects_sphere(p.center_ly, p.bounding_radius_ly()))
+    }
+
     /// Runs residency for this pose: loads what came within range, unloads what left.
-    pub fn update_residency(&self, residency: &mut Residency, camera: &Camera, size: [u32; 2]) {
+    pub fn update_residency(&self, residency: &mut GpuResidency, camera: &Camera, size: [u32; 2]) {
         let radius = residency.settings().unload_radius_ly();
         let nearby = self.nearby_sources(camera.position_ly, radius);
         let frustum = Self::frustum(camera, size);
         residency.update(camera.position_ly, nearby, |id| {
-            self.catalog
-                .get(id)
-                .is_some_and(|o| frustum.intersects_sphere(o.position_ly, o.bounding_radius_ly()))
+            self.nebula_in_view(&frustum, id)
         });
     }
 
@@ -170,7 +174,7 @@ impl Universe {
     /// outside the view gets no raymarch pass.
     pub fn frame_draws<'a>(
         &self,
-        residency: &'a Residency,
+        residency: &'a GpuResidency,
         camera: &Camera,
         size: [u32; 2],
         settings: impl Fn(usize) -> RenderSettings,
@@ -178,13 +182,9 @@ impl Universe {
         let frustum = Self::frustum(camera, size);
         residency
             .resident()
+            .filter(|&(id, _)| self.nebula_in_view(&frustum, id))
             .filter_map(|(id, volume)| {
-                let o = self.catalog.get(id)?;
-                let placement = placement_of(o);
-                // The box's corners reach √3·Radius from its centre.
-                if !frustum.intersects_sphere(placement.center_ly, o.radius_ly * 3f64.sqrt()) {
-                    return None;
-                }
+                let placement = self.placement(id)?;
                 Some(Draw {
                     volume,
                     view: NebulaView::new(camera, size, &placement, volume.dims, &settings(id)),
@@ -208,7 +208,7 @@ impl Universe {
     /// (open clusters excepted: Celestia gives them only a label).
     pub fn frame_sprites(
         &self,
-        residency: &Residency,
+        residency: &GpuResidency,
         camera: &Camera,
         size: [u32; 2],
         in_view: &[u32],
@@ -247,141 +247,6 @@ impl Universe {
     }
 }
 
-/// Headless frames of a universe with a persistent residency manager: `nebulon shot` (one
-/// frame), `nebulon tour` (a movie) and the tour benchmark. Volumes load through the same
-/// residency as in the window; a headless caller waits for loads to finish before each
-/// frame, which the window never does.
-pub struct Headless<'u> {
-    universe: &'u Universe,
-    ctx: GpuContext,
-    renderer: Arc<FrameRenderer>,
-    residency: Residency,
-    target: OffscreenTarget,
-    size: [u32; 2],
-}
-
-impl std::fmt::Debug for Headless<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Headless")
-            .field("size", &self.size)
-            .finish_non_exhaustive()
-    }
-}
-
-impl<'u> Headless<'u> {
-    pub fn new(universe: &'u Universe, ctx: &GpuContext, size: [u32; 2]) -> Self {
-        let renderer = Arc::new(FrameRenderer::new(ctx));
-        let residency = Residency::new(ctx, renderer.clone(), ResidencySettings::default());
-        Self {
-            universe,
-            ctx: ctx.clone(),
-            renderer,
-            residency,
-            target: OffscreenTarget::new(ctx, size),
-            size,
-        }
-    }
-
-    pub fn residency(&self) -> &Residency {
-        &self.residency
-    }
-
-    /// Moves the camera: loads what came within range (waiting for it) and unloads what left.
-    pub fn move_to(&mut self, camera: &Camera) {
-        self.universe
-            .update_residency(&mut self.residency, camera, self.size);
-        self.residency.wait_idle();
-        self.universe
-            .update_residency(&mut self.residency, camera, self.size);
-        for s in self.residency.status().slots {
-            if let SlotState::Failed { error } = s.state {
-                log::warn!("{}: {error}", s.name);
-            }
-        }
-    }
-
-    /// The frame from `camera`. `cpu` renders the nebulae with the CPU reference instead
-    /// (no sprites).
-    pub fn render(
-        &mut self,
-        camera: &Camera,
-        settings: impl Fn(usize) -> RenderSettings,
-        cpu: bool,
-    ) -> anyhow::Result<image::RgbaImage> {
-        self.move_to(camera);
-        let size = self.size;
-        if cpu {
-            // The CPU reference reads the same files the residency manager loaded.
-            let mut cpu_draws = Vec::new();
-            for (id, volume) in self.residency.resident() {
-                let Some(loc) = self.universe.volumes.get(&id) else {
-                    continue;
-                };
-                let file = VolumeFile::open(loc.path())?;
-                let (dims, voxels) = reduce_rgb(file.dims(), file.voxels(), volume.reduction);
-                let placement = self
-                    .universe
-                    .placement(id)
-                    .expect("volume ids are catalog ids");
-                let view = NebulaView::new(camera, size, &placement, dims, &settings(id));
-                cpu_draws.push((view, CpuVolume::new(dims, voxels)));
-            }
-            let refs: Vec<_> = cpu_draws.iter().map(|(v, c)| (*v, c)).collect();
-            return Ok(render_rgba8(size, &refs));
-        }
-        let (draws, sprites) = self.scene(camera, settings);
-        let sprites = Some(Sprites {
-            camera,
-            size,
-            instances: &sprites,
-        });
-        Ok(self
-            .target
-            .render_with_sprites(&self.ctx, &self.renderer, &draws, sprites)?)
-    }
-
-    /// What the GPU draws from `camera` now: the raymarch draws and the sprites.
-    fn scene(
-        &self,
-        camera: &Camera,
-        settings: impl Fn(usize) -> RenderSettings,
-    ) -> (Vec<Draw<'_>>, Vec<PointInstance>) {
-        let size = self.size;
-        let draws = self
-            .universe
-            .frame_draws(&self.residency, camera, size, settings);
-        let in_view = self.universe.in_view(camera, size);
-        let sprites = self
-            .universe
-            .frame_sprites(&self.residency, camera, size, &in_view);
-        (draws, sprites)
-    }
-
-    /// The GPU time of the frame from `camera`, in ms, without reading it back (benchmarks;
-    /// residency is settled before the clock starts).
-    pub fn time_frame(
-        &mut self,
-        camera: &Camera,
-        settings: impl Fn(usize) -> RenderSettings,
-    ) -> anyhow::Result<f64> {
-        self.move_to(camera);
-        let size = self.size;
-        let (draws, sprites) = self.scene(camera, settings);
-        let t = std::time::Instant::now();
-        self.target.render_no_readback_with_sprites(
-            &self.ctx,
-            &self.renderer,
-            &draws,
-            Some(Sprites {
-                camera,
-                size,
-                instances: &sprites,
-            }),
-        )?;
-        Ok(t.elapsed().as_secs_f64() * 1e3)
-    }
-}
-
 /// The nebula the demo opens on.
 pub const DEMO_START: &str = "M2-9";
 
@@ -392,10 +257,10 @@ impl Universe {
         let near = self.catalog.find(name).and_then(|id| {
             let p = self.placement(id)?;
             let dims = self.volume_dims(id).unwrap_or([1, 1, 1]);
-            Some(crate::scene::nebula_camera(
+            Some(crate::view::scene::nebula_camera(
                 &p,
                 dims,
-                crate::scene::View::Near,
+                crate::view::scene::View::Near,
                 None,
                 fov_y_rad,
             ))

@@ -2,9 +2,9 @@
 //! frustum without a resident volume, sized by its angular radius, coloured by type. The
 //! CPU subtracts the camera position in `f64` and hands the GPU view-space `f32`.
 
-use glam::{DMat4, DVec3};
+use glam::DVec3;
 
-use super::Camera;
+use crate::view::Camera;
 
 /// Sprites never shrink below this radius in pixels, so distant objects stay visible.
 pub const MIN_RADIUS_PX: f32 = 1.5;
@@ -59,12 +59,12 @@ pub fn sprite(
     radius_ly: f64,
     kind: PointKind,
 ) -> Option<PointInstance> {
-    let rel = camera.orientation.inverse() * (pos_ly - camera.position_ly);
+    let rel = camera.view_from_world(pos_ly);
     let depth = -rel.z;
     if depth <= 0.0 {
         return None;
     }
-    let focal_px = height_px as f64 * 0.5 / (camera.fov_y_rad * 0.5).tan();
+    let focal_px = camera.projection([1, height_px]).focal_px();
     let radius_px = (radius_ly / depth * focal_px) as f32;
     // Scale far positions down along the view ray: the projection is unchanged and f32 keeps
     // its precision (a galaxy 2e9 ly away is drawn at depth 1).
@@ -178,9 +178,8 @@ impl PointRenderer {
         if sprites.is_empty() {
             return 0;
         }
-        let aspect = size[0].max(1) as f64 / size[1].max(1) as f64;
         // Every sprite sits at depth 1 (see `sprite`), far beyond this near plane.
-        let clip_from_view = DMat4::perspective_infinite_rh(camera.fov_y_rad, aspect, 1e-9);
+        let clip_from_view = camera.projection(size).clip_from_view(1e-9);
         let u = PointsUniforms {
             clip_from_view: clip_from_view.as_mat4().to_cols_array_2d(),
             viewport: [size[0] as f32, size[1] as f32, 0.0, 0.0],

@@ -3,17 +3,15 @@
 //! test and is what `nebulon shot --cpu` renders. Keep the two in step: a change to one
 //! function in the shader is the same change here.
 
-use glam::{Mat4, UVec3, Vec3, Vec4};
+use glam::{Mat4, UVec3, Vec3};
 use rayon::prelude::*;
 
-use super::raymarch::{FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, NebulaUniforms, NebulaView, Pass};
+use super::gpu_data::{
+    BIG, FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, METHOD_EXACT, METHOD_MIDPOINT, METHOD_RIEMANN_LAST,
+    NebulaUniforms, NebulaView, PARALLEL_EPS,
+};
+use crate::view::Pass;
 use crate::volume::occupancy::Occupancy;
-
-const METHOD_RIEMANN_LAST: u32 = 1;
-const METHOD_MIDPOINT: u32 = 2;
-const METHOD_EXACT: u32 = 3;
-const BIG: f32 = 3.0e38;
-const PARALLEL_EPS: f32 = 1.0e-12;
 
 /// A volume as the shader sees it: RGB bytes (x fastest) and its occupancy bricks.
 #[derive(Clone, Debug)]
@@ -62,24 +60,11 @@ fn mix(a: Vec3, b: Vec3, t: f32) -> Vec3 {
 }
 
 impl Uniforms<'_> {
-    fn step(&self) -> f32 {
-        self.u.params[0]
-    }
-    fn intensity(&self) -> f32 {
-        self.u.params[1]
-    }
-    fn cap(&self) -> u32 {
-        self.u.dims[3]
-    }
-    fn flags(&self) -> u32 {
-        self.u.config[1]
-    }
-
     // fn view_dir
     fn view_dir(&self, pixel: [f32; 2]) -> Vec3 {
-        let v = self.u.viewport;
-        let x = (2.0 * pixel[0] / v[0] - 1.0) * v[2] * v[3];
-        let y = (1.0 - 2.0 * pixel[1] / v[1]) * v[2];
+        let u = self.u;
+        let x = (2.0 * pixel[0] / u.viewport_px[0] - 1.0) * u.tan_half_fov * u.aspect;
+        let y = (1.0 - 2.0 * pixel[1] / u.viewport_px[1]) * u.tan_half_fov;
         Vec3::new(x, y, -1.0).normalize()
     }
 
@@ -101,7 +86,7 @@ impl Uniforms<'_> {
 
     // fn brick_exit
     fn brick_exit(&self, g: Vec3, dg: Vec3) -> [f32; 2] {
-        let brick_size = self.u.config[2] as f32;
+        let brick_size = self.u.brick as f32;
         let hi = (self.dims - UVec3::ONE).as_vec3();
         let gc = g.clamp(Vec3::ZERO, hi);
         let brick = (gc / brick_size).floor();
@@ -130,15 +115,15 @@ impl Uniforms<'_> {
     }
 
     fn saturated(&self, sum: Vec3) -> bool {
-        (sum * self.intensity()).cmpge(Vec3::ONE).all()
+        (sum * self.u.intensity).cmpge(Vec3::ONE).all()
     }
 
     // fn integrate_steps
     fn integrate_steps(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32, method: u32) -> Vec3 {
-        let step = self.step();
+        let step = self.u.step;
         let length = s1 - s0;
-        let cap = self.cap();
-        let flags = self.flags();
+        let cap = self.u.max_samples;
+        let flags = self.u.flags;
         let mut sum = Vec3::ZERO;
         let mut k = 0u32;
         let mut samples = 0u32;
@@ -185,8 +170,8 @@ impl Uniforms<'_> {
 
     // fn integrate_exact
     fn integrate_exact(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32) -> Vec3 {
-        let cap = self.cap();
-        let flags = self.flags();
+        let cap = self.u.max_samples;
+        let flags = self.u.flags;
         let g_start = g0 + s0 * dg;
         let mut cell = g_start.floor();
         let step = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
@@ -263,21 +248,20 @@ impl Uniforms<'_> {
 
     // fn integrate
     fn integrate(&self, origin: Vec3, dir: Vec3) -> Vec3 {
-        let h = Vec4::from(self.u.half_extent);
-        let span = intersect_box(origin, dir, h.truncate());
+        let span = intersect_box(origin, dir, Vec3::from_array(self.u.half_extent));
         if span[1] <= span[0] {
             return Vec3::ZERO;
         }
-        let vpu = h.w;
+        let vpu = self.u.voxels_per_unit;
         let g0 = origin * vpu + 0.5 * (self.dims.as_vec3() - Vec3::ONE);
         let dg = dir * vpu;
-        let method = self.u.config[0];
+        let method = self.u.method;
         let sum = if method == METHOD_EXACT {
             self.integrate_exact(g0, dg, span[0], span[1])
         } else {
             self.integrate_steps(g0, dg, span[0], span[1], method)
         };
-        sum * self.intensity()
+        sum * self.u.intensity
     }
 }
 
@@ -324,7 +308,7 @@ pub fn shade_pixel(view: &NebulaView, volume: &CpuVolume, pixel: [f32; 2]) -> Ve
         .mul_vec4(u.view_dir(pixel).extend(0.0))
         .truncate()
         .normalize();
-    u.integrate(Vec3::from_slice(&view.uniforms.camera_box[..3]), dir)
+    u.integrate(Vec3::from_array(view.uniforms.camera_box), dir)
 }
 
 /// Renders the sum of several nebulae into linear RGB `f32` (unclamped), row-major from

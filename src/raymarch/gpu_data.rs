@@ -1,0 +1,166 @@
+//! The data the raymarch shader reads, built on the CPU with no device: the uniform block
+//! of `shaders/raymarch.wgsl` as named fields, the constants the shader shares with Rust,
+//! and [`NebulaView`], the per-nebula view setup in `f64` (floating origin) that fills it.
+//! The GPU renderer uploads these bytes; the CPU reference ([`super::cpu`]) reads the same
+//! struct, so the two compare like with like. `tests/shader_reflection.rs` reads the WGSL
+//! with naga and checks every member offset and constant against this file.
+
+use glam::{DMat4, DVec3};
+
+use crate::view::{Camera, NebulaPlacement, Pass, PassMode, RenderSettings};
+use crate::volume::occupancy::BRICK;
+
+/// The uniform block of `shaders/raymarch.wgsl`. Keep in sync with `struct Nebula` there.
+/// Scalars align to 4 bytes, so each `vec3` is followed by the scalar that fills its slot
+/// and no member needs padding.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct NebulaUniforms {
+    pub clip_from_box: [[f32; 4]; 4],
+    /// Rotation only: view-space directions to box-space directions.
+    pub box_from_view: [[f32; 4]; 4],
+    /// The camera in box space.
+    pub camera_box: [f32; 3],
+    /// Voxels per path unit (= the largest dimension).
+    pub voxels_per_unit: f32,
+    /// Half extent of the box (path units).
+    pub half_extent: [f32; 3],
+    /// Step Δ (path units).
+    pub step: f32,
+    pub viewport_px: [f32; 2],
+    pub tan_half_fov: f32,
+    /// Width / height.
+    pub aspect: f32,
+    pub dims: [u32; 3],
+    /// Per-ray cap on loop iterations (steps or cells).
+    pub max_samples: u32,
+    pub intensity: f32,
+    /// One of the `METHOD_*` constants.
+    pub method: u32,
+    /// `FLAG_*` bits.
+    pub flags: u32,
+    /// Edge of an occupancy brick, in voxels.
+    pub brick: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<NebulaUniforms>() == 208);
+
+// Constants shared with the shader (same names there).
+pub const METHOD_RIEMANN: u32 = 0;
+pub const METHOD_RIEMANN_LAST: u32 = 1;
+pub const METHOD_MIDPOINT: u32 = 2;
+pub const METHOD_EXACT: u32 = 3;
+pub const FLAG_SKIP_EMPTY: u32 = 1;
+pub const FLAG_EARLY_EXIT: u32 = 2;
+/// "Infinity" for slab tests and exits.
+pub const BIG: f32 = 3.0e38;
+/// A direction component below this is parallel to the slab.
+pub const PARALLEL_EPS: f32 = 1.0e-12;
+/// The rasterized box is this much larger than the volume's box: every pixel whose centre
+/// ray touches the closed box is covered, whatever the rasterizer's tie-breaking, and the
+/// fragment's own intersection decides the integral.
+pub const RASTER_INFLATE: f32 = 1.01;
+/// Vertices of the rasterized box: 12 triangles.
+pub const BOX_VERTICES: u32 = 36;
+
+/// The shader's id of a method.
+pub fn method_id(method: crate::view::Method) -> u32 {
+    use crate::view::Method;
+    match method {
+        Method::Riemann => METHOD_RIEMANN,
+        Method::RiemannLast => METHOD_RIEMANN_LAST,
+        Method::Midpoint => METHOD_MIDPOINT,
+        Method::Exact => METHOD_EXACT,
+    }
+}
+
+/// One nebula as seen from one camera: its uniforms and the pass to draw it with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NebulaView {
+    pub uniforms: NebulaUniforms,
+    pub pass: Pass,
+    /// The camera is inside the rasterized (slightly inflated) box.
+    pub camera_in_raster_box: bool,
+}
+
+/// Below this distance to the box (path units) the camera counts as touching it, and the
+/// back pass is used: the front faces would be cut by any usable near plane.
+const TOUCH_EPS: f64 = 1e-5;
+/// The smallest near plane, in path units. A ray that leaves the box closer than this to
+/// the camera loses at most this much path (< 1e-6 of a full crossing).
+const NEAR_MIN: f64 = 1e-6;
+
+impl NebulaView {
+    /// Everything the GPU needs for `placement` seen by `camera` on a `size` viewport. All
+    /// universe-frame arithmetic is `f64`; only camera-relative values become `f32`.
+    pub fn new(
+        camera: &Camera,
+        size: [u32; 2],
+        placement: &NebulaPlacement,
+        dims: [u32; 3],
+        settings: &RenderSettings,
+    ) -> Self {
+        let max_dim = dims.into_iter().max().unwrap_or(1).max(1) as f64;
+        let half_extent =
+            DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64) / max_dim * 0.5;
+        let box_scale = 2.0 * placement.radius_ly;
+        let rel_ly = placement.center_ly - camera.position_ly;
+        let box_from_world_rot = placement.orientation.inverse();
+        let camera_box = box_from_world_rot * (-rel_ly) / box_scale;
+
+        // Passes and near planes follow the rasterized box.
+        let raster_extent = half_extent * f64::from(RASTER_INFLATE);
+        let raster_outside = (camera_box.abs() - raster_extent).max(DVec3::ZERO);
+        let raster_distance = raster_outside.length();
+        let camera_in_raster_box = raster_outside == DVec3::ZERO;
+        let pass = match settings.pass {
+            PassMode::Front => Pass::Front,
+            PassMode::Back => Pass::Back,
+            PassMode::Auto if raster_distance < TOUCH_EPS => Pass::Back,
+            PassMode::Auto => Pass::Front,
+        };
+
+        // A near plane that never cuts the faces the pass draws: every box point in view is
+        // at least `dist·cos(θ)` deep, θ the half-diagonal angle of the frustum.
+        let projection = camera.projection(size);
+        let clearance = if camera_in_raster_box {
+            (raster_extent - camera_box.abs()).min_element()
+        } else {
+            raster_distance
+        };
+        let near_box = (0.5 * clearance * projection.cos_corner()).max(NEAR_MIN);
+        let clip_from_view = projection.clip_from_view(near_box * box_scale);
+        let view_from_box = DMat4::from_quat(camera.orientation.inverse())
+            * DMat4::from_translation(rel_ly)
+            * DMat4::from_quat(placement.orientation)
+            * DMat4::from_scale(DVec3::splat(box_scale));
+        let box_from_view = DMat4::from_quat(box_from_world_rot * camera.orientation);
+
+        let flags = u32::from(settings.skip_empty) * FLAG_SKIP_EMPTY
+            + u32::from(settings.early_exit) * FLAG_EARLY_EXIT;
+        let uniforms = NebulaUniforms {
+            clip_from_box: (clip_from_view * view_from_box)
+                .as_mat4()
+                .to_cols_array_2d(),
+            box_from_view: box_from_view.as_mat4().to_cols_array_2d(),
+            camera_box: camera_box.as_vec3().to_array(),
+            voxels_per_unit: max_dim as f32,
+            half_extent: half_extent.as_vec3().to_array(),
+            step: settings.step_for(dims).get(),
+            viewport_px: [size[0] as f32, size[1] as f32],
+            tan_half_fov: projection.tan_half_fov as f32,
+            aspect: projection.aspect as f32,
+            dims,
+            max_samples: settings.max_samples.max(1),
+            intensity: settings.intensity().get(),
+            method: method_id(settings.method),
+            flags,
+            brick: BRICK,
+        };
+        Self {
+            uniforms,
+            pass,
+            camera_in_raster_box,
+        }
+    }
+}

@@ -1,0 +1,12 @@
+//! The raycaster's device-free half: the uniform block and shared constants
+//! ([`gpu_data`]) that `shaders/raymarch.wgsl` reads, and the CPU reference ([`cpu`]) that
+//! follows the shader function by function. The GPU half (pipelines, textures, draws)
+//! is `crate::gpu::volume_renderer`; it uploads what this module builds.
+
+pub mod cpu;
+pub mod gpu_data;
+
+pub use gpu_data::{NebulaUniforms, NebulaView};
+
+/// The WGSL source of the raymarcher, embedded.
+pub const SHADER_SOURCE: &str = include_str!("../../shaders/raymarch.wgsl");

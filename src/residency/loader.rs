@@ -1,0 +1,101 @@
+//! The real loader behind [`Residency`]: it makes a generated demo volume on first use,
+//! opens the `.vol` file (a memory map) and streams it into a GPU texture with
+//! [`GpuVolume::upload`], reporting progress and honouring cancellation between slabs.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::Instant;
+
+use super::{LoadJob, LoadOutcome, Residency, ResidencySettings, Resident};
+use crate::gpu::volume_texture::Upload;
+use crate::gpu::{FrameRenderer, GpuContext, GpuVolume};
+use crate::volume::{VolumeFile, VolumeLocation, generate};
+
+/// Residency of GPU volumes.
+pub type GpuResidency = Residency<GpuVolume>;
+
+impl Resident for GpuVolume {
+    fn bytes(&self) -> u64 {
+        self.bytes
+    }
+    fn dims(&self) -> [u32; 3] {
+        self.dims
+    }
+}
+
+/// A residency manager that uploads into `renderer`'s volumes on `ctx`.
+pub fn gpu_residency(
+    ctx: &GpuContext,
+    renderer: Arc<FrameRenderer>,
+    settings: ResidencySettings,
+) -> GpuResidency {
+    let ctx = ctx.clone();
+    Residency::new(settings, move |job| load_to_gpu(&ctx, &renderer, job))
+}
+
+/// Makes sure the file behind `location` exists: a demo volume is generated into the
+/// cache the first time it is needed.
+pub fn materialize(location: &VolumeLocation) -> Result<(), String> {
+    if let VolumeLocation::Generated { preset, size, path } = location
+        && !path.exists()
+    {
+        log::info!(
+            "generating the demo volume {} at {size} voxels into {}",
+            preset.name(),
+            path.display()
+        );
+        path.parent()
+            .map_or(Ok(()), std::fs::create_dir_all)
+            .and_then(|()| generate::generate_to_file(*preset, *size, path, false))
+            .map_err(|e| format!("cannot generate {}: {e}: {}", preset.name(), path.display()))?;
+    }
+    Ok(())
+}
+
+fn load_to_gpu(
+    ctx: &GpuContext,
+    renderer: &FrameRenderer,
+    job: &LoadJob,
+) -> LoadOutcome<GpuVolume> {
+    let started = Instant::now();
+    if let Err(e) = materialize(&job.source.location) {
+        return LoadOutcome::Failed(e);
+    }
+    let file = match VolumeFile::open(job.source.location.path()) {
+        Ok(f) => f,
+        Err(e) => return LoadOutcome::Failed(e.to_string()),
+    };
+    let control = job.control.clone();
+    // The HUD reads the fraction; headless runs see a log line per quarter of a large load.
+    let large = file.file_bytes() > 64 << 20;
+    let name = job.source.name.clone();
+    let quarter = AtomicU32::new(0);
+    let progress = move |p: f32| {
+        control.set_progress(p);
+        let q = (p * 4.0) as u32;
+        if large && q > quarter.fetch_max(q, Ordering::Relaxed) && q < 4 {
+            log::info!("loading the volume of {name}: {} %", q * 25);
+        }
+    };
+    let upload = Upload {
+        label: &job.source.name,
+        dims: file.dims(),
+        voxels: file.voxels(),
+        budget_bytes: job.budget_bytes,
+        progress: &progress,
+        cancel: job.control.cancel_flag(),
+    };
+    match GpuVolume::upload(ctx, &renderer.volumes, upload) {
+        Ok(Some(volume)) => {
+            log::info!(
+                "loaded {} ({:.1} MiB) in {:.2} s",
+                file.path().display(),
+                file.file_bytes() as f64 / (1 << 20) as f64,
+                started.elapsed().as_secs_f64()
+            );
+            LoadOutcome::Loaded(volume)
+        }
+        Ok(None) => LoadOutcome::Cancelled,
+        Err(e) => LoadOutcome::Failed(format!("{e}: {}", file.path().display())),
+    }
+}

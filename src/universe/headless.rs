@@ -1,0 +1,146 @@
+//! Headless frames of a universe: `nebulon shot` (one frame), `nebulon tour` (a movie)
+//! and the benchmarks. Volumes load through the same residency as in the window, and the
+//! same [`FrameRenderer`] draws them; only the waiting differs (see [`Headless`]).
+
+use std::sync::Arc;
+
+use super::Universe;
+use crate::gpu::points::PointInstance;
+use crate::gpu::target::OffscreenTarget;
+use crate::gpu::{Draw, FrameRenderer, GpuContext, Sprites};
+use crate::raymarch::NebulaView;
+use crate::raymarch::cpu::{CpuVolume, render_rgba8};
+use crate::residency::{GpuResidency, ResidencySettings, gpu_residency};
+use crate::view::{Camera, RenderSettings};
+use crate::volume::VolumeFile;
+use crate::volume::reduce::reduce_rgb;
+
+/// Headless frames of a universe with a persistent residency manager: `nebulon shot` (one
+/// frame), `nebulon tour` (a movie) and the tour benchmark. Volumes load through the same
+/// residency as in the window; a headless caller waits for loads to finish before each
+/// frame, which the window never does.
+pub struct Headless<'u> {
+    universe: &'u Universe,
+    ctx: GpuContext,
+    renderer: Arc<FrameRenderer>,
+    residency: GpuResidency,
+    target: OffscreenTarget,
+    size: [u32; 2],
+}
+
+impl std::fmt::Debug for Headless<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Headless")
+            .field("size", &self.size)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'u> Headless<'u> {
+    pub fn new(universe: &'u Universe, ctx: &GpuContext, size: [u32; 2]) -> Self {
+        let renderer = Arc::new(FrameRenderer::new(ctx));
+        let residency = gpu_residency(ctx, renderer.clone(), ResidencySettings::default());
+        Self {
+            universe,
+            ctx: ctx.clone(),
+            renderer,
+            residency,
+            target: OffscreenTarget::new(ctx, size),
+            size,
+        }
+    }
+
+    pub fn residency(&self) -> &GpuResidency {
+        &self.residency
+    }
+
+    /// Moves the camera: loads what came within range (waiting for it) and unloads what left.
+    pub fn move_to(&mut self, camera: &Camera) {
+        self.universe
+            .update_residency(&mut self.residency, camera, self.size);
+        self.residency.wait_idle();
+        self.universe
+            .update_residency(&mut self.residency, camera, self.size);
+    }
+
+    /// The frame from `camera`. `cpu` renders the nebulae with the CPU reference instead
+    /// (no sprites).
+    pub fn render(
+        &mut self,
+        camera: &Camera,
+        settings: impl Fn(usize) -> RenderSettings,
+        cpu: bool,
+    ) -> anyhow::Result<image::RgbaImage> {
+        self.move_to(camera);
+        let size = self.size;
+        if cpu {
+            // The CPU reference reads the same files the residency manager loaded.
+            let mut cpu_draws = Vec::new();
+            for (id, volume) in self.residency.resident() {
+                let Some(loc) = self.universe.volumes.get(&id) else {
+                    continue;
+                };
+                let file = VolumeFile::open(loc.path())?;
+                let (dims, voxels) = reduce_rgb(file.dims(), file.voxels(), volume.reduction);
+                let placement = self
+                    .universe
+                    .placement(id)
+                    .expect("volume ids are catalog ids");
+                let view = NebulaView::new(camera, size, &placement, dims, &settings(id));
+                cpu_draws.push((view, CpuVolume::new(dims, voxels)));
+            }
+            let refs: Vec<_> = cpu_draws.iter().map(|(v, c)| (*v, c)).collect();
+            return Ok(render_rgba8(size, &refs));
+        }
+        let (draws, sprites) = self.scene(camera, settings);
+        let sprites = Some(Sprites {
+            camera,
+            size,
+            instances: &sprites,
+        });
+        Ok(self
+            .target
+            .render_with_sprites(&self.ctx, &self.renderer, &draws, sprites)?)
+    }
+
+    /// What the GPU draws from `camera` now: the raymarch draws and the sprites.
+    fn scene(
+        &self,
+        camera: &Camera,
+        settings: impl Fn(usize) -> RenderSettings,
+    ) -> (Vec<Draw<'_>>, Vec<PointInstance>) {
+        let size = self.size;
+        let draws = self
+            .universe
+            .frame_draws(&self.residency, camera, size, settings);
+        let in_view = self.universe.in_view(camera, size);
+        let sprites = self
+            .universe
+            .frame_sprites(&self.residency, camera, size, &in_view);
+        (draws, sprites)
+    }
+
+    /// The GPU time of the frame from `camera`, in ms, without reading it back (benchmarks;
+    /// residency is settled before the clock starts).
+    pub fn time_frame(
+        &mut self,
+        camera: &Camera,
+        settings: impl Fn(usize) -> RenderSettings,
+    ) -> anyhow::Result<f64> {
+        self.move_to(camera);
+        let size = self.size;
+        let (draws, sprites) = self.scene(camera, settings);
+        let t = std::time::Instant::now();
+        self.target.render_no_readback_with_sprites(
+            &self.ctx,
+            &self.renderer,
+            &draws,
+            Some(Sprites {
+                camera,
+                size,
+                instances: &sprites,
+            }),
+        )?;
+        Ok(t.elapsed().as_secs_f64() * 1e3)
+    }
+}
