@@ -1,7 +1,7 @@
 // Deep-sky objects as soft round sprites, sized by their angular radius (never below a
 // minimum so that every object stays visible), blended additively like the nebulae.
 //
-// Keep in sync with `PointsUniforms` and `PointInstance` in src/render/points.rs.
+// Keep in sync with `PointsUniforms` and `PointInstance` in src/gpu/points.rs.
 
 struct Points {
     clip_from_view: mat4x4<f32>,

@@ -3,7 +3,7 @@
 //! is emission `v/255`.
 //!
 //! Files are opened through `memmap2` so that a 400 MB volume costs no heap: the upload
-//! path in [`crate::render::volume_texture`] streams slabs straight from the map.
+//! path in [`crate::gpu::volume_texture`] streams slabs straight from the map.
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
