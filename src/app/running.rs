@@ -1,0 +1,725 @@
+//! Everything that exists once the window does, and its frame. A frame is two steps, as
+//! in wgpu's example framework: [`Running::update`] (repeaters, the tour or the
+//! controller, residency, search completions, the HUD model) and [`Running::render`]
+//! (acquire, draw the scene through the shared [`FrameRenderer`], egui on top, captures,
+//! present). Input arrives between frames through [`Running::key`] and friends.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context as _, anyhow};
+use winit::event::MouseButton;
+use winit::event_loop::ActiveEventLoop;
+use winit::keyboard::{Key, NamedKey};
+
+use super::controller::{Controller, HeldKeys, Target};
+use super::hud::{HudModel, Search, SelectionInfo};
+use super::input::{Action, Repeater, action_for};
+use super::overlay::Overlay;
+use super::settings::Settings;
+use super::surface::WindowSurface;
+use super::{FlyOptions, TUNE_FACTOR};
+use crate::catalog::ObjectType;
+use crate::gpu::target::{OffscreenTarget, Readback};
+use crate::gpu::{FrameRenderer, GpuContext, Sprites};
+use crate::residency::{GpuResidency, SlotState, gpu_residency};
+use crate::tour::{Timeline, TourSettings};
+use crate::universe::{DEMO_START, Universe};
+use crate::view::{Camera, DEFAULT_FOV_Y_DEG, Intensity, RenderSettings, Step};
+
+/// A screenshot asked for this frame.
+pub enum Capture {
+    /// F10: the scene alone, rendered offscreen through the same renderer, so the file is
+    /// byte for byte what `nebulon shot` writes at this pose (no HUD).
+    Scene(PathBuf),
+    /// A script's `capture`: the window's own presented pixels, HUD included if shown.
+    Window(PathBuf),
+}
+
+/// A tour running in the window.
+struct TourRun {
+    timeline: Timeline,
+    elapsed_secs: f64,
+    paused: bool,
+    /// The tour's settings this frame (its intensity is a factor on each nebula's own).
+    settings: TourSettings,
+}
+
+pub struct Running {
+    pub surface: WindowSurface,
+    pub ctx: GpuContext,
+    renderer: Arc<FrameRenderer>,
+    pub residency: GpuResidency,
+    overlay: Overlay,
+    pub controller: Controller,
+    pub selection: Option<usize>,
+    held: HeldKeys,
+    repeaters: HashMap<Action, Repeater>,
+    last_frame: Instant,
+    frame_ms: f64,
+    pub search: Search,
+    show_help: bool,
+    pub show_hud: bool,
+    message: Option<(String, Instant)>,
+    cursor: [f64; 2],
+    drag: Option<(MouseButton, [f64; 2], f64)>,
+    pub pending_capture: Option<Capture>,
+    last_hud: HudModel,
+    tour: Option<TourRun>,
+}
+
+/// What the update step decided; the render step draws it.
+pub struct FramePlan {
+    pub camera: Camera,
+    pub size: [u32; 2],
+    in_view: Vec<u32>,
+    /// The selected nebula's own intensity (the HUD's and the script dump's).
+    pub intensity: f32,
+}
+
+impl Running {
+    /// Opens the window and places the camera: the saved pose, else `--goto`'s target or
+    /// the demo's M2-9 from a few radii; compiles `--tour`.
+    pub fn start(
+        event_loop: &ActiveEventLoop,
+        options: &FlyOptions,
+        universe: &Universe,
+        settings: &Settings,
+    ) -> anyhow::Result<Self> {
+        let size = options.size.unwrap_or(settings.window_size);
+        let (surface, ctx) = WindowSurface::open(event_loop, size)?;
+        let renderer = Arc::new(FrameRenderer::new(&ctx));
+        let residency = gpu_residency(&ctx, renderer.clone(), settings.residency);
+        let overlay = Overlay::new(&surface.window, &ctx, surface.format());
+
+        let fov = DEFAULT_FOV_Y_DEG.to_radians();
+        let start_name = settings
+            .last_selection
+            .clone()
+            .unwrap_or_else(|| DEMO_START.to_owned());
+        let mut selection = universe.catalog.find(&start_name);
+        let camera = match settings.last_pose() {
+            Some((position_ly, orientation)) => Camera {
+                position_ly,
+                orientation,
+                fov_y_rad: fov,
+            },
+            None => universe.start_camera(&start_name, fov),
+        };
+        let mut controller = Controller::new(camera);
+        if let Some(name) = &options.goto {
+            selection = Some(
+                universe
+                    .catalog
+                    .find(name)
+                    .ok_or_else(|| anyhow!("--goto: no object named {name:?}"))?,
+            );
+            if let Some(t) = target_of(universe, selection) {
+                controller.goto(&t);
+            }
+        }
+        let tour = match &options.tour {
+            None => None,
+            Some(path) => Some(start_tour(universe, settings, path, controller.camera)?),
+        };
+        Ok(Self {
+            surface,
+            ctx,
+            renderer,
+            residency,
+            overlay,
+            controller,
+            selection,
+            held: HeldKeys::default(),
+            repeaters: HashMap::new(),
+            last_frame: Instant::now(),
+            frame_ms: 0.0,
+            search: Search::default(),
+            show_help: false,
+            show_hud: true,
+            message: None,
+            cursor: [0.0; 2],
+            drag: None,
+            pending_capture: None,
+            last_hud: HudModel::default(),
+            tour,
+        })
+    }
+
+    pub fn on_window_event(&mut self, event: &winit::event::WindowEvent) -> bool {
+        self.overlay.on_window_event(&self.surface.window, event)
+    }
+
+    pub fn request_redraw(&self) {
+        self.surface.window.request_redraw();
+    }
+
+    pub fn resize(&mut self, size: winit::dpi::PhysicalSize<u32>) {
+        self.surface.resize(&self.ctx, size);
+    }
+
+    /// Residency has settled: nothing is loading and something is resident (scripts wait
+    /// for this).
+    pub fn loads_idle(&self) -> bool {
+        let s = self.residency.status();
+        s.loading_count() == 0 && s.resident_count() > 0
+    }
+
+    fn say(&mut self, message: impl Into<String>) {
+        self.message = Some((message.into(), Instant::now()));
+    }
+
+    pub fn selected_name(&self, universe: &Universe) -> Option<String> {
+        Some(universe.catalog.get(self.selection?)?.name().to_owned())
+    }
+
+    /// The step now in effect for the selection's volume (its default when unset).
+    fn current_step(&self, settings: &Settings) -> f32 {
+        if let Some(s) = settings.step {
+            return s;
+        }
+        let dims = self
+            .selection
+            .and_then(|id| self.residency.volume(id).map(|v| v.dims))
+            .unwrap_or([128, 128, 128]);
+        Step::default_for(dims).get()
+    }
+
+    /// Shift / Ctrl: tune the selected nebula's intensity (and remember it).
+    fn tune_intensity(&mut self, universe: &Universe, settings: &mut Settings, factor: f32) {
+        let Some(id) = self.selection else {
+            self.say("select a nebula to tune its intensity");
+            return;
+        };
+        let Some(name) = universe.catalog.get(id).map(|o| o.name().to_owned()) else {
+            return;
+        };
+        let v = Intensity::clamped(own_intensity(settings, universe, id), 1.0)
+            .scaled(factor)
+            .get();
+        settings.intensity.insert(name, v);
+    }
+
+    /// A key went down or up (`os_repeat`: the platform's auto-repeat, which tuning keys
+    /// ignore in favour of their own timing).
+    pub fn key(
+        &mut self,
+        universe: &Universe,
+        settings: &mut Settings,
+        key: &Key,
+        pressed: bool,
+        os_repeat: bool,
+    ) {
+        if self.search.open {
+            if pressed {
+                self.search_key(universe, key);
+            }
+            return;
+        }
+        let Some(action) = action_for(key) else {
+            return;
+        };
+        if action.is_continuous() {
+            let held = &mut self.held;
+            let slot = match action {
+                Action::Accelerate => &mut held.accelerate,
+                Action::Decelerate => &mut held.decelerate,
+                Action::PitchUp => &mut held.pitch_up,
+                Action::PitchDown => &mut held.pitch_down,
+                Action::RollLeft => &mut held.roll_left,
+                _ => &mut held.roll_right,
+            };
+            *slot = pressed;
+            return;
+        }
+        if action.repeats() {
+            // Our own repeat timing, the same on every platform (OS repeats are ignored).
+            let rep = self.repeaters.entry(action).or_default();
+            if pressed {
+                rep.press();
+            } else {
+                rep.release();
+            }
+            return;
+        }
+        if !pressed || os_repeat {
+            return;
+        }
+        self.act(universe, settings, action);
+    }
+
+    fn search_key(&mut self, universe: &Universe, key: &Key) {
+        let search = &mut self.search;
+        match key {
+            Key::Named(NamedKey::Escape) => search.open = false,
+            Key::Named(NamedKey::Tab) if !search.completions.is_empty() => {
+                search.cursor = (search.cursor + 1) % search.completions.len().min(8);
+            }
+            Key::Named(NamedKey::Enter) => {
+                let pick = search
+                    .completions
+                    .get(search.cursor)
+                    .cloned()
+                    .unwrap_or_else(|| search.text.clone());
+                search.open = false;
+                match universe.catalog.find(&pick) {
+                    Some(id) => {
+                        self.selection = Some(id);
+                        self.say(format!("selected {pick}"));
+                    }
+                    None => self.say(format!("no object named {pick:?}")),
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn act(&mut self, universe: &Universe, settings: &mut Settings, action: Action) {
+        let target = target_of(universe, self.selection);
+        let step_now = self.current_step(settings);
+        match action {
+            Action::Stop => self.controller.stop(),
+            Action::Reverse => self.controller.reverse(),
+            Action::Goto => match target {
+                Some(t) => self.controller.goto(&t),
+                None => self.say("nothing selected"),
+            },
+            Action::Center => {
+                if let Some(t) = target {
+                    self.controller.center(&t);
+                }
+            }
+            Action::Search => {
+                self.search = Search {
+                    open: true,
+                    ..Search::default()
+                };
+            }
+            Action::Cancel => {
+                self.show_help = false;
+                if self.tour.take().is_some() {
+                    self.say("tour aborted");
+                }
+                self.controller.cancel_motion();
+            }
+            Action::PauseTour => {
+                if let Some(t) = self.tour.as_mut() {
+                    t.paused = !t.paused;
+                }
+            }
+            Action::Screenshot => self.pending_capture = Some(Capture::Scene(screenshot_path())),
+            Action::NextMethod => settings.method = settings.method.next(),
+            Action::Help => self.show_help = !self.show_help,
+            Action::ToggleHud => self.show_hud = !self.show_hud,
+            Action::IntensityUp => self.tune_intensity(universe, settings, TUNE_FACTOR),
+            Action::IntensityDown => self.tune_intensity(universe, settings, 1.0 / TUNE_FACTOR),
+            Action::StepUp => {
+                settings.step = Some(Step::clamped(step_now * TUNE_FACTOR, step_now).get())
+            }
+            Action::StepDown => {
+                settings.step = Some(Step::clamped(step_now / TUNE_FACTOR, step_now).get())
+            }
+            _ => {}
+        }
+    }
+
+    /// Fires the tuning keys' repeats that fell due in the last `dt_secs`.
+    pub fn tick_repeaters(&mut self, universe: &Universe, settings: &mut Settings, dt_secs: f64) {
+        let fired: Vec<(Action, u32)> = self
+            .repeaters
+            .iter_mut()
+            .map(|(a, rep)| (*a, rep.tick(dt_secs)))
+            .collect();
+        for (action, n) in fired {
+            for _ in 0..n {
+                self.act(universe, settings, action);
+            }
+        }
+    }
+
+    pub fn cursor_moved(&mut self, universe: &Universe, p: [f64; 2]) {
+        let (dx, dy) = (p[0] - self.cursor[0], p[1] - self.cursor[1]);
+        self.cursor = p;
+        if let Some((button, _, moved)) = self.drag.as_mut() {
+            *moved += dx.abs() + dy.abs();
+            let h = f64::from(self.surface.size()[1]);
+            match button {
+                MouseButton::Left => self.controller.look(dx, dy, h),
+                MouseButton::Right => {
+                    if let Some(t) = target_of(universe, self.selection) {
+                        self.controller.orbit_drag(&t, dx, dy, h);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    pub fn mouse_button(&mut self, universe: &Universe, button: MouseButton, pressed: bool) {
+        if pressed {
+            self.drag = Some((button, self.cursor, 0.0));
+        } else if let Some((MouseButton::Left, at, moved)) = self.drag.take()
+            && moved < 3.0
+        {
+            self.pick(universe, at);
+        }
+    }
+
+    pub fn wheel(&mut self, universe: &Universe, notches: f64) {
+        if let Some(t) = target_of(universe, self.selection) {
+            self.controller.dolly(&t, notches);
+        }
+    }
+
+    fn pick(&mut self, universe: &Universe, at: [f64; 2]) {
+        let camera = self.controller.camera;
+        let dir = camera.pixel_dir(self.surface.size(), at[0] - 0.5, at[1] - 0.5);
+        let catalog = &universe.catalog;
+        let hit = universe.octree.pick(camera.position_ly, dir, |i| {
+            catalog
+                .get(i as usize)
+                .is_some_and(|o| o.clickable && o.object_type() != ObjectType::OpenCluster)
+        });
+        if let Some((i, _)) = hit {
+            self.selection = Some(i as usize);
+        }
+    }
+
+    /// The update step: time, repeaters, the tour or the controller, residency, search
+    /// completions and the HUD model. `None` when the window cannot be drawn this frame.
+    pub fn update(&mut self, universe: &Universe, settings: &mut Settings) -> Option<FramePlan> {
+        let now = Instant::now();
+        let dt = now.duration_since(self.last_frame).as_secs_f64();
+        self.last_frame = now;
+        self.frame_ms = 0.9 * self.frame_ms + 0.1 * dt * 1e3;
+        self.tick_repeaters(universe, settings, dt);
+        self.advance(universe, dt);
+        if self.surface.hidden() {
+            return None;
+        }
+        let size = self.surface.size();
+        let camera = self.controller.camera;
+        universe.update_residency(&mut self.residency, &camera, size);
+
+        // Search completions follow the text (a scan over every name: only when it changes).
+        let search = &mut self.search;
+        if search.open && search.completed_for.as_deref() != Some(search.text.as_str()) {
+            search.completions = universe.catalog.completions(&search.text, 8);
+            search.cursor = 0;
+            search.completed_for = Some(search.text.clone());
+        }
+        if self
+            .message
+            .as_ref()
+            .is_some_and(|(_, t)| t.elapsed().as_secs_f64() > 4.0)
+        {
+            self.message = None;
+        }
+        // One frustum query for the sprites and the labels.
+        let in_view = universe.in_view(&camera, size);
+        let intensity = self
+            .selection
+            .map_or(1.0, |id| own_intensity(settings, universe, id));
+        self.last_hud = self.hud_model(universe, settings, &camera, &in_view, intensity);
+        Some(FramePlan {
+            camera,
+            size,
+            in_view,
+            intensity,
+        })
+    }
+
+    /// Moves the camera by `dt_secs`: along the tour when one runs, else by the controls.
+    fn advance(&mut self, universe: &Universe, dt_secs: f64) {
+        let Some(tour) = self.tour.as_mut() else {
+            self.controller.update(dt_secs, self.held);
+            return;
+        };
+        if !tour.paused {
+            tour.elapsed_secs += dt_secs;
+        }
+        let f = tour.timeline.at(tour.elapsed_secs);
+        self.controller.camera = f.camera;
+        tour.settings = f.settings;
+        if let Some(name) = &f.selection {
+            self.selection = universe.catalog.find(name).or(self.selection);
+        }
+        if tour.elapsed_secs >= tour.timeline.duration_secs() {
+            self.tour = None;
+            self.say("tour finished");
+        }
+    }
+
+    fn hud_model(
+        &self,
+        universe: &Universe,
+        settings: &Settings,
+        camera: &Camera,
+        in_view: &[u32],
+        intensity: f32,
+    ) -> HudModel {
+        let status = self.residency.status();
+        let selection = self.selection.and_then(|id| {
+            let o = universe.catalog.get(id)?;
+            Some(SelectionInfo {
+                name: o.name().to_owned(),
+                kind: o.object_type().to_string(),
+                distance_ly: o.position_ly.distance(camera.position_ly),
+                radius_ly: o.radius_ly,
+                resident: universe
+                    .volumes
+                    .contains_key(&id)
+                    .then(|| self.residency.volume(id).is_some()),
+            })
+        });
+        HudModel {
+            selection,
+            speed_ly_s: self.controller.speed_ly_s,
+            frame_ms: self.frame_ms,
+            resident_volumes: status.resident_count(),
+            resident_mib: status.resident_bytes as f64 / (1 << 20) as f64,
+            budget_mib: status.budget_bytes as f64 / (1 << 20) as f64,
+            loads: status
+                .slots
+                .iter()
+                .filter_map(|s| match s.state {
+                    SlotState::Loading { progress } => Some((s.name.clone(), progress)),
+                    _ => None,
+                })
+                .collect(),
+            step: self.current_step(settings),
+            step_is_default: settings.step.is_none(),
+            intensity,
+            method: settings.method.to_string(),
+            labels: labels(
+                universe,
+                camera,
+                self.surface.size(),
+                self.surface.window.scale_factor(),
+                in_view,
+            ),
+            message: self.message.as_ref().map(|(m, _)| m.clone()),
+            adapter: self.ctx.adapter_info.name.clone(),
+        }
+    }
+
+    /// The render step: the scene through the shared renderer, egui on top, captures,
+    /// present. A frame the surface cannot give is skipped.
+    pub fn render(
+        &mut self,
+        universe: &Universe,
+        settings: &Settings,
+        plan: &FramePlan,
+    ) -> anyhow::Result<()> {
+        let FramePlan {
+            camera,
+            size,
+            ref in_view,
+            ..
+        } = *plan;
+        let overlay = self.overlay.run(
+            &self.surface.window,
+            size,
+            &self.last_hud,
+            (self.show_hud, self.show_help),
+            &mut self.search,
+        );
+        let Some(frame) = self.surface.acquire(&self.ctx)? else {
+            return Ok(());
+        };
+        let view = frame.texture.create_view(&Default::default());
+
+        // A tour sets step, method and an intensity factor; otherwise the saved settings do.
+        let session = self.tour.as_ref().map_or(
+            TourSettings {
+                intensity: 1.0,
+                step: settings.step,
+                method: settings.method,
+            },
+            |t| t.settings,
+        );
+        let per_nebula: HashMap<usize, RenderSettings> = self
+            .residency
+            .resident()
+            .map(|(id, _)| {
+                (
+                    id,
+                    session.render_settings(own_intensity(settings, universe, id)),
+                )
+            })
+            .collect();
+        let draws = universe.frame_draws(&self.residency, &camera, size, |id| {
+            per_nebula.get(&id).copied().unwrap_or_default()
+        });
+        let sprites = universe.frame_sprites(&self.residency, &camera, size, in_view);
+        let sprites = Some(Sprites {
+            camera: &camera,
+            size,
+            instances: &sprites,
+        });
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("Window::encoder"),
+            });
+        let format = self.surface.format();
+        self.renderer
+            .render(&self.ctx, &mut encoder, &view, format, &draws, sprites);
+        let extra = self.overlay.paint(&self.ctx, &mut encoder, &view, overlay);
+
+        // F10 and script captures.
+        let capture = self.pending_capture.take();
+        let readback = match &capture {
+            Some(Capture::Window(_)) if self.surface.capture_supported => {
+                let rb = Readback::new(&self.ctx, size);
+                rb.record(&mut encoder, &frame.texture);
+                Some(rb)
+            }
+            _ => None,
+        };
+        self.ctx
+            .queue
+            .submit(extra.into_iter().chain([encoder.finish()]));
+        if let Some(capture) = capture {
+            let (img, path) = match (readback, capture) {
+                (Some(rb), Capture::Window(path)) => (rb.finish(&self.ctx, format)?, path),
+                // F10, or a surface that cannot be copied from: the scene offscreen.
+                (_, Capture::Scene(path) | Capture::Window(path)) => {
+                    let target = OffscreenTarget::new(&self.ctx, size);
+                    let img =
+                        target.render_with_sprites(&self.ctx, &self.renderer, &draws, sprites)?;
+                    (img, path)
+                }
+            };
+            save_capture(&img, &path)?;
+            self.say(format!("saved {}", path.display()));
+        }
+        self.surface.window.pre_present_notify();
+        self.ctx.queue.present(frame);
+        Ok(())
+    }
+
+    /// A script's `dump`: the HUD, the camera and the tuning, as JSON.
+    pub fn dump(
+        &self,
+        universe: &Universe,
+        settings: &Settings,
+        plan: &FramePlan,
+        path: &Path,
+    ) -> anyhow::Result<()> {
+        let c = plan.camera;
+        let dump = serde_json::json!({
+            "hud": self.last_hud,
+            "hud_lines": self.last_hud.lines(),
+            "camera": {
+                "position_ly": c.position_ly.to_array(),
+                "orientation": c.orientation.to_array(),
+                "forward": c.forward().to_array(),
+                "up": c.up().to_array(),
+                "fov_deg": c.fov_y_rad.to_degrees(),
+            },
+            "size": plan.size,
+            "selection": self.selected_name(universe),
+            "intensity": plan.intensity,
+            "step": settings.step,
+            "method": settings.method,
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&dump)?)
+            .with_context(|| format!("writing {}", path.display()))
+    }
+}
+
+/// Compiles `--tour` from `camera`, logging its warnings.
+fn start_tour(
+    universe: &Universe,
+    settings: &Settings,
+    path: &Path,
+    camera: Camera,
+) -> anyhow::Result<TourRun> {
+    let start_settings = TourSettings {
+        intensity: 1.0,
+        step: settings.step,
+        method: settings.method,
+    };
+    let (tour, timeline) = universe
+        .compile_tour(path, camera, start_settings)
+        .map_err(|errors| {
+            let text: Vec<String> = errors.iter().map(ToString::to_string).collect();
+            anyhow!("the tour has errors:\n{}", text.join("\n"))
+        })?;
+    for w in tour.warnings().iter().chain(timeline.warnings()) {
+        log::warn!("{w}");
+    }
+    Ok(TourRun {
+        timeline,
+        elapsed_secs: 0.0,
+        paused: false,
+        settings: start_settings,
+    })
+}
+
+fn save_capture(img: &image::RgbaImage, path: &Path) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent() {
+        let _ = std::fs::create_dir_all(dir);
+    }
+    img.save(path)
+        .with_context(|| format!("writing {}", path.display()))?;
+    log::info!("screenshot {}", path.display());
+    Ok(())
+}
+
+pub fn target_of(universe: &Universe, selection: Option<usize>) -> Option<Target> {
+    let o = universe.catalog.get(selection?)?;
+    Some(Target {
+        center_ly: o.position_ly,
+        radius_ly: o.bounding_radius_ly(),
+    })
+}
+
+/// Nebula `id`'s own intensity: as tuned in the window (saved per name), else its catalog's.
+fn own_intensity(settings: &Settings, universe: &Universe, id: usize) -> f32 {
+    let name = universe.catalog.get(id).map_or("", |o| o.name());
+    settings.intensity_for(name, universe.catalog_intensity(id))
+}
+
+/// Labels for the objects that look largest from here (up to 24), in points.
+fn labels(
+    universe: &Universe,
+    camera: &Camera,
+    size: [u32; 2],
+    scale: f64,
+    in_view: &[u32],
+) -> Vec<([f32; 2], String)> {
+    let mut scored: Vec<(f64, usize)> = in_view
+        .iter()
+        .filter_map(|&i| {
+            let o = universe.catalog.get(i as usize)?;
+            let d = o.position_ly.distance(camera.position_ly).max(1e-9);
+            Some((o.radius_ly / d, i as usize))
+        })
+        .collect();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let projection = camera.projection(size);
+    scored
+        .into_iter()
+        .take(24)
+        .filter_map(|(_, id)| {
+            let o = universe.catalog.get(id)?;
+            let px = projection.pixel_of_view(camera.view_from_world(o.position_ly))?;
+            Some((
+                [(px.x / scale) as f32, (px.y / scale) as f32],
+                o.name().to_owned(),
+            ))
+        })
+        .collect()
+}
+
+fn screenshot_path() -> PathBuf {
+    let stamp = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    PathBuf::from(format!("nebulon-{stamp}.png"))
+}
