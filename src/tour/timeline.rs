@@ -9,7 +9,8 @@
 use glam::DVec3;
 
 use super::{
-    Command, Distance, Tour, TourError, TourFrame, TourSettings, TourWarning, TourWorld, Velocity,
+    Command, Distance, Step, Tour, TourError, TourFrame, TourSettings, TourWarning, TourWorld,
+    Velocity,
 };
 use crate::flight::{self, Flight};
 use crate::view::{Camera, Intensity, Method, Step as StepSize};
@@ -173,179 +174,33 @@ impl Timeline {
                 .map(|s| StepSize::clamped(s, StepSize::MAX).get()),
             method: start_settings.method,
         };
-        let mut timeline = Timeline {
-            start,
-            start_settings,
-            segments: Vec::with_capacity(tour.steps().len()),
-            intensity: Vec::new(),
-            step: Vec::new(),
-            method: Vec::new(),
-            duration_secs: 0.0,
-            warnings: Vec::new(),
+        let mut compiler = Compiler {
+            world,
+            path: tour.path(),
+            timeline: Timeline {
+                start,
+                start_settings,
+                segments: Vec::with_capacity(tour.steps().len()),
+                intensity: Vec::new(),
+                step: Vec::new(),
+                method: Vec::new(),
+                duration_secs: 0.0,
+                warnings: Vec::new(),
+            },
+            errors: Vec::new(),
+            selection: Selection::None,
+            camera: start,
+            t: 0.0,
         };
-        let mut errors = Vec::new();
-        let mut selection = Selection::None;
-        let mut camera = start;
-        let mut t = 0.0;
-        let path = tour.path();
         for step in tour.steps() {
-            let selected = |errors: &mut Vec<TourError>, selection: &Selection| match selection {
-                Selection::Known {
-                    center_ly,
-                    radius_ly,
-                    ..
-                } => Some((*center_ly, *radius_ly)),
-                Selection::Unknown => None,
-                Selection::None => {
-                    errors.push(TourError::NoSelection {
-                        path: path.to_path_buf(),
-                        line: step.line,
-                        col: step.col,
-                        command: step.command.name().to_owned(),
-                    });
-                    None
-                }
-            };
-            let hold = Motion::Hold(camera);
-            let motion = match &step.command {
-                Command::Select { name, col } => {
-                    selection = match world.lookup(name) {
-                        Some((center_ly, radius_ly)) => Selection::Known {
-                            name: name.clone(),
-                            center_ly,
-                            radius_ly,
-                        },
-                        None => {
-                            errors.push(TourError::UnknownObject {
-                                path: path.to_path_buf(),
-                                line: step.line,
-                                col: *col,
-                                name: name.clone(),
-                            });
-                            Selection::Unknown
-                        }
-                    };
-                    hold
-                }
-                Command::Goto {
-                    distance,
-                    duration_secs,
-                } => match selected(&mut errors, &selection) {
-                    Some((center, radius)) => {
-                        let d = match distance {
-                            None => flight::goto_distance(
-                                (camera.position_ly - center).length(),
-                                radius,
-                            ),
-                            Some(Distance::Ly(d)) => *d,
-                            Some(Distance::Radii(k)) => k * radius,
-                        };
-                        Motion::Flight(Flight::goto(&camera, center, d, *duration_secs))
-                    }
-                    None => hold,
-                },
-                Command::Center { duration_secs } => match selected(&mut errors, &selection) {
-                    Some((center, _)) => {
-                        Motion::Flight(Flight::center(&camera, center, *duration_secs))
-                    }
-                    None => hold,
-                },
-                Command::Rotate {
-                    axis_view,
-                    angle_rad,
-                    ..
-                } => Motion::Rotate {
-                    from: camera,
-                    axis_view: *axis_view,
-                    angle_rad: *angle_rad,
-                },
-                Command::Orbit {
-                    axis_view,
-                    angle_rad,
-                    ..
-                } => match selected(&mut errors, &selection) {
-                    Some((center_ly, _)) => Motion::Orbit {
-                        from: camera,
-                        center_ly,
-                        axis_view: *axis_view,
-                        angle_rad: *angle_rad,
-                    },
-                    None => hold,
-                },
-                Command::Move {
-                    velocity,
-                    duration_secs,
-                } => {
-                    let velocity_view = match velocity {
-                        Velocity::LyPerSec(v) => Some(*v),
-                        Velocity::RadiiPerSec(v) => {
-                            selected(&mut errors, &selection).map(|(_, radius)| *v * radius)
-                        }
-                    };
-                    match velocity_view {
-                        Some(v) => Motion::Move {
-                            from: camera,
-                            displacement_ly: camera.orientation * (v * *duration_secs),
-                        },
-                        None => hold,
-                    }
-                }
-                Command::SetIntensity {
-                    intensity,
-                    over_secs,
-                } => {
-                    let from = timeline.intensity_at(t);
-                    timeline.intensity.push(Fade {
-                        start_secs: t,
-                        duration_secs: *over_secs,
-                        from,
-                        to: *intensity,
-                    });
-                    hold
-                }
-                Command::SetStep {
-                    step: to,
-                    over_secs,
-                } => {
-                    let from = timeline.step_at(t);
-                    if *over_secs > 0.0 && (from.is_none() || to.is_none()) {
-                        timeline.warnings.push(TourWarning {
-                            path: path.to_path_buf(),
-                            line: step.line,
-                            col: step.col,
-                            message: "the step jumps instead of changing `over` time: \
-                                      each volume's default step (`auto`) is a different \
-                                      value, so there is no single value to fade from or to"
-                                .to_owned(),
-                        });
-                    }
-                    timeline.step.push(StepChange {
-                        start_secs: t,
-                        duration_secs: *over_secs,
-                        from,
-                        to: *to,
-                    });
-                    hold
-                }
-                Command::SetMethod { method } => {
-                    timeline.method.push((t, *method));
-                    hold
-                }
-                Command::Wait { .. } => hold,
-            };
-            let duration_secs = step.command.duration_secs();
-            camera = motion.pose(duration_secs, duration_secs);
-            timeline.segments.push(Segment {
-                start_secs: t,
-                duration_secs,
-                motion,
-                selection: match &selection {
-                    Selection::Known { name, .. } => Some(name.clone()),
-                    _ => None,
-                },
-            });
-            t += duration_secs;
+            compiler.step(step);
         }
+        let Compiler {
+            mut timeline,
+            errors,
+            t,
+            ..
+        } = compiler;
         if !errors.is_empty() {
             return Err(errors);
         }
@@ -435,5 +290,193 @@ impl Timeline {
     fn step_at(&self, t_secs: f64) -> Option<f32> {
         latest(&self.step, t_secs, |s| s.start_secs)
             .map_or(self.start_settings.step, |s| s.value(t_secs))
+    }
+}
+
+/// The state of a compilation as it walks the steps: where the camera will be and what is
+/// selected when the next step starts.
+struct Compiler<'a> {
+    world: &'a dyn TourWorld,
+    path: &'a std::path::Path,
+    timeline: Timeline,
+    errors: Vec<TourError>,
+    selection: Selection,
+    camera: Camera,
+    t: f64,
+}
+
+impl Compiler<'_> {
+    /// Appends `step`'s segment and moves the clock and the camera to its end.
+    fn step(&mut self, step: &Step) {
+        let motion = self.motion(step);
+        let duration_secs = step.command.duration_secs();
+        self.camera = motion.pose(duration_secs, duration_secs);
+        self.timeline.segments.push(Segment {
+            start_secs: self.t,
+            duration_secs,
+            motion,
+            selection: match &self.selection {
+                Selection::Known { name, .. } => Some(name.clone()),
+                _ => None,
+            },
+        });
+        self.t += duration_secs;
+    }
+
+    /// The selection's centre and radius; an error when nothing was selected yet (an
+    /// unknown name was reported where it was selected).
+    fn selected(&mut self, step: &Step) -> Option<(DVec3, f64)> {
+        match &self.selection {
+            Selection::Known {
+                center_ly,
+                radius_ly,
+                ..
+            } => Some((*center_ly, *radius_ly)),
+            Selection::Unknown => None,
+            Selection::None => {
+                self.errors.push(TourError::NoSelection {
+                    path: self.path.to_path_buf(),
+                    line: step.line,
+                    col: step.col,
+                    command: step.command.name().to_owned(),
+                });
+                None
+            }
+        }
+    }
+
+    fn motion(&mut self, step: &Step) -> Motion {
+        let camera = self.camera;
+        let hold = Motion::Hold(camera);
+        match &step.command {
+            Command::Select { name, col } => {
+                self.selection = match self.world.lookup(name) {
+                    Some((center_ly, radius_ly)) => Selection::Known {
+                        name: name.clone(),
+                        center_ly,
+                        radius_ly,
+                    },
+                    None => {
+                        self.errors.push(TourError::UnknownObject {
+                            path: self.path.to_path_buf(),
+                            line: step.line,
+                            col: *col,
+                            name: name.clone(),
+                        });
+                        Selection::Unknown
+                    }
+                };
+                hold
+            }
+            Command::Goto {
+                distance,
+                duration_secs,
+            } => match self.selected(step) {
+                Some((center, radius)) => {
+                    let d = match distance {
+                        None => {
+                            flight::goto_distance((camera.position_ly - center).length(), radius)
+                        }
+                        Some(Distance::Ly(d)) => *d,
+                        Some(Distance::Radii(k)) => k * radius,
+                    };
+                    Motion::Flight(Flight::goto(&camera, center, d, *duration_secs))
+                }
+                None => hold,
+            },
+            Command::Center { duration_secs } => match self.selected(step) {
+                Some((center, _)) => {
+                    Motion::Flight(Flight::center(&camera, center, *duration_secs))
+                }
+                None => hold,
+            },
+            Command::Rotate {
+                axis_view,
+                angle_rad,
+                ..
+            } => Motion::Rotate {
+                from: camera,
+                axis_view: *axis_view,
+                angle_rad: *angle_rad,
+            },
+            Command::Orbit {
+                axis_view,
+                angle_rad,
+                ..
+            } => match self.selected(step) {
+                Some((center_ly, _)) => Motion::Orbit {
+                    from: camera,
+                    center_ly,
+                    axis_view: *axis_view,
+                    angle_rad: *angle_rad,
+                },
+                None => hold,
+            },
+            Command::Move {
+                velocity,
+                duration_secs,
+            } => {
+                let velocity_view = match velocity {
+                    Velocity::LyPerSec(v) => Some(*v),
+                    Velocity::RadiiPerSec(v) => self.selected(step).map(|(_, radius)| *v * radius),
+                };
+                match velocity_view {
+                    Some(v) => Motion::Move {
+                        from: camera,
+                        displacement_ly: camera.orientation * (v * *duration_secs),
+                    },
+                    None => hold,
+                }
+            }
+            Command::SetIntensity { .. } | Command::SetStep { .. } | Command::SetMethod { .. } => {
+                self.setting(step);
+                hold
+            }
+            Command::Wait { .. } => hold,
+        }
+    }
+
+    /// A `set` command: a fade (or a jump) of a render setting, starting now.
+    fn setting(&mut self, step: &Step) {
+        let (t, timeline) = (self.t, &mut self.timeline);
+        match &step.command {
+            Command::SetIntensity {
+                intensity,
+                over_secs,
+            } => {
+                let from = timeline.intensity_at(t);
+                timeline.intensity.push(Fade {
+                    start_secs: t,
+                    duration_secs: *over_secs,
+                    from,
+                    to: *intensity,
+                });
+            }
+            Command::SetStep {
+                step: to,
+                over_secs,
+            } => {
+                let from = timeline.step_at(t);
+                if *over_secs > 0.0 && (from.is_none() || to.is_none()) {
+                    timeline.warnings.push(TourWarning {
+                        path: self.path.to_path_buf(),
+                        line: step.line,
+                        col: step.col,
+                        message: "the step jumps instead of changing `over` time: \
+                                  each volume's default step (`auto`) is a different \
+                                  value, so there is no single value to fade from or to"
+                            .to_owned(),
+                    });
+                }
+                timeline.step.push(StepChange {
+                    start_secs: t,
+                    duration_secs: *over_secs,
+                    from,
+                    to: *to,
+                });
+            }
+            Command::SetMethod { method } => timeline.method.push((t, *method)),
+            _ => {}
+        }
     }
 }
