@@ -9,15 +9,17 @@
 
 use std::time::Instant;
 
-use glam::Vec3;
+use glam::{DQuat, DVec3, Vec3};
 use serde::Serialize;
 
-use super::median;
+use super::{median, preset_volume, upload_file};
 use crate::gpu::target::OffscreenTarget;
 use crate::gpu::{Draw, FrameRenderer, GpuContext, GpuVolume};
 use crate::raymarch::NebulaView;
 use crate::raymarch::cpu::{CpuVolume, render_linear};
+use crate::view::scene::{View, nebula_camera};
 use crate::view::{Camera, Method, NebulaPlacement, RenderSettings};
+use crate::volume::Preset;
 
 /// The steps of the fixed-step methods: log-spaced over the thesis's range, two per decade.
 pub const STEPS: [f32; 5] = [1e-4, 3.162e-4, 1e-3, 3.162e-3, 1e-2];
@@ -319,4 +321,56 @@ impl AccuracyReport {
         img.save(path)?;
         Ok(())
     }
+}
+
+/// The volumes of the study: five analytic presets and three nebulae at `voxels`, each on
+/// the GPU and on the CPU.
+pub fn study_volumes(
+    ctx: &GpuContext,
+    renderer: &FrameRenderer,
+    voxels: u32,
+) -> anyhow::Result<Vec<(Preset, GpuVolume, CpuVolume)>> {
+    let presets = [
+        Preset::Const,
+        Preset::Ramp,
+        Preset::Gauss,
+        Preset::Shell,
+        Preset::Spike,
+        Preset::M2_9,
+        Preset::CatsEye,
+        Preset::Ngc7009,
+    ];
+    let mut volumes = Vec::new();
+    for p in presets {
+        let (file, gpu_volume) = upload_file(ctx, renderer, &preset_volume(p, voxels)?)?;
+        let cpu = CpuVolume::new(file.dims(), file.voxels().to_vec());
+        volumes.push((p, gpu_volume, cpu));
+    }
+    Ok(volumes)
+}
+
+/// Every volume of the study from far, near and inside, unit radius at the origin.
+pub fn study_cases(
+    volumes: &[(Preset, GpuVolume, CpuVolume)],
+    fov_y_rad: f64,
+) -> Vec<AccuracyCase<'_>> {
+    let placement = NebulaPlacement {
+        center_ly: DVec3::ZERO,
+        orientation: DQuat::IDENTITY,
+        radius_ly: 1.0,
+    };
+    let mut cases = Vec::new();
+    for (p, g, c) in volumes {
+        for view in View::ALL {
+            cases.push(AccuracyCase {
+                volume_name: p.name().to_owned(),
+                view_name: view.name().to_owned(),
+                gpu: g,
+                cpu: c,
+                placement,
+                camera: nebula_camera(&placement, c.dims, view, None, fov_y_rad),
+            });
+        }
+    }
+    cases
 }

@@ -2,15 +2,43 @@
 //! process and reports ratios, as a table on stderr and as JSON on stdout with `--json`.
 //! Speed targets live here, never in timed tests.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use crate::volume::Preset;
+use crate::gpu::volume_texture::Upload;
+use crate::gpu::{FrameRenderer, GpuContext, GpuVolume};
 use crate::volume::generate::{GENERATOR_VERSION, generate_to_file};
+use crate::volume::{Preset, VolumeFile};
 
 pub mod accuracy;
 pub mod load;
 pub mod octree;
 pub mod render;
+pub mod tour;
+
+/// Uploads a volume file whole (benchmarks: no residency, no budget).
+pub fn upload_file(
+    ctx: &GpuContext,
+    renderer: &FrameRenderer,
+    path: &Path,
+) -> anyhow::Result<(VolumeFile, GpuVolume)> {
+    let file = VolumeFile::open(path)?;
+    let label = path.display().to_string();
+    let volume = GpuVolume::upload(
+        ctx,
+        &renderer.volumes,
+        Upload::new(&label, file.dims(), file.voxels()),
+    )?
+    .expect("never cancelled");
+    Ok((file, volume))
+}
+
+/// The value at fraction `p` (0–1) of sorted `samples` (empty: 0).
+pub fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted
+        .get(((sorted.len() as f64 - 1.0) * p).round() as usize)
+        .copied()
+        .unwrap_or(0.0)
+}
 
 /// A preset volume of `size`, generated once into the cache (`bench-v{VERSION}-{size}/`)
 /// and reused by every later benchmark run.

@@ -5,11 +5,14 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::median;
+use super::{median, preset_volume, upload_file};
 use crate::gpu::target::OffscreenTarget;
 use crate::gpu::{Draw, FrameRenderer, GpuContext, GpuVolume};
 use crate::raymarch::NebulaView;
+use crate::universe::Universe;
+use crate::view::scene::{View, nebula_camera};
 use crate::view::{Camera, NebulaPlacement, RenderSettings};
+use crate::volume::Preset;
 
 /// A saving switched on or off.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -164,4 +167,53 @@ impl RenderBenchReport {
             );
         }
     }
+}
+
+/// The demo scenes: the eight demo nebulae of `universe` from far, near and inside, each
+/// with its preset volume at `voxels` uploaded whole. The volumes come back beside the
+/// scenes' names and placements; [`BenchScene`]s borrow them.
+pub fn demo_volumes(
+    ctx: &GpuContext,
+    renderer: &FrameRenderer,
+    universe: &Universe,
+    voxels: u32,
+) -> anyhow::Result<Vec<(String, NebulaPlacement, GpuVolume)>> {
+    let mut ids: Vec<usize> = universe.volumes.keys().copied().collect();
+    ids.sort_unstable();
+    let mut loaded = Vec::new();
+    for id in ids {
+        let o = universe
+            .catalog
+            .get(id)
+            .expect("volume ids are catalog ids");
+        let preset = universe.volumes[&id]
+            .path()
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .and_then(Preset::from_name)
+            .ok_or_else(|| anyhow::anyhow!("{} has no preset volume", o.name()))?;
+        let (_, volume) = upload_file(ctx, renderer, &preset_volume(preset, voxels)?)?;
+        let placement = universe.placement(id).expect("valid id");
+        loaded.push((o.name().to_owned(), placement, volume));
+    }
+    Ok(loaded)
+}
+
+/// The far, near and inside scene of each of `volumes` (see [`demo_volumes`]).
+pub fn demo_scenes(
+    volumes: &[(String, NebulaPlacement, GpuVolume)],
+    fov_y_rad: f64,
+) -> Vec<BenchScene<'_>> {
+    let mut scenes = Vec::new();
+    for (name, placement, volume) in volumes {
+        for view in View::ALL {
+            scenes.push(BenchScene {
+                name: format!("{name} {}", view.name()),
+                volume,
+                placement: *placement,
+                camera: nebula_camera(placement, volume.dims, view, None, fov_y_rad),
+            });
+        }
+    }
+    scenes
 }

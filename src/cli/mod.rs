@@ -1,6 +1,8 @@
 //! The `nebulon` command line (SPEC §6). `--json` output is one JSON document on stdout;
 //! human text and progress go to stderr. Exit status: 0 success, 1 invalid input, 2 usage.
 
+mod bench;
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -49,7 +51,8 @@ enum Command {
     /// Render a tour headless into a numbered PNG sequence.
     Tour(TourArgs),
     /// Measurements, side by side in one run.
-    Bench(BenchArgs),
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 #[derive(Args, Debug)]
@@ -238,43 +241,6 @@ enum VolCommand {
     },
 }
 
-#[derive(Args, Debug)]
-struct BenchArgs {
-    /// render, load, octree or accuracy
-    what: String,
-    #[arg(long)]
-    json: bool,
-    /// `load`: voxels on the longest axis (default 512). `render`, `accuracy`: WxH.
-    #[arg(long)]
-    size: Option<String>,
-    /// Frames per measurement (the median is reported).
-    #[arg(long, default_value_t = 5)]
-    frames: usize,
-    /// `accuracy`: also write the error-vs-time plot to this PNG.
-    #[arg(long)]
-    plot: Option<PathBuf>,
-    /// `render`: time this volume instead of the demo scenes (camera flags as for `shot`).
-    #[arg(long)]
-    vol: Option<PathBuf>,
-    #[command(flatten)]
-    pose: PoseArgs,
-    #[arg(long, default_value = "riemann")]
-    method: Method,
-    #[arg(long)]
-    step: Option<Step>,
-    #[arg(long, default_value = "1")]
-    intensity: Intensity,
-    /// `render` demo scenes / `accuracy` presets: voxels on the longest axis.
-    #[arg(long)]
-    volume_size: Option<u32>,
-    /// `render`: time every frame of this tour (per-frame percentiles).
-    #[arg(long)]
-    tour: Option<PathBuf>,
-    /// `render --tour`: frames per second of tour time.
-    #[arg(long, default_value_t = 10.0)]
-    fps: f64,
-}
-
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
     let (w, h) = s
         .split_once(['x', 'X'])
@@ -314,7 +280,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Vol(VolCommand::Info { file, json }) => vol_info(&file, json),
         Command::Vol(VolCommand::Gen { preset, size, out }) => vol_gen(&preset, size, &out),
         Command::Tour(args) => tour(args),
-        Command::Bench(args) => bench(args),
+        Command::Bench(command) => bench::run(command),
     }
 }
 
@@ -661,281 +627,4 @@ fn vol_gen(preset: &str, size: u32, out: &std::path::Path) -> anyhow::Result<Exi
         t.elapsed().as_secs_f64()
     );
     Ok(ExitCode::SUCCESS)
-}
-
-fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
-    let json_out = |v: &dyn erased::Json| -> anyhow::Result<()> {
-        if args.json {
-            println!("{}", v.to_json()?);
-        }
-        Ok(())
-    };
-    match args.what.as_str() {
-        "octree" => {
-            let report = nebulon::bench::octree::run();
-            report.print_table();
-            json_out(&report)?;
-        }
-        "load" => {
-            let size = match &args.size {
-                Some(s) => s
-                    .parse::<u32>()
-                    .map_err(|_| anyhow!("--size {s:?}: expected a voxel count"))?,
-                None => 512,
-            };
-            let ctx = gpu()?;
-            let report = nebulon::bench::load::run(&ctx, size)?;
-            report.print_table();
-            json_out(&report)?;
-        }
-        "render" if args.tour.is_some() => {
-            let report = bench_tour(&args)?;
-            report.print_table();
-            json_out(&report)?;
-        }
-        "render" => {
-            let report = bench_render(&args)?;
-            report.print_table();
-            json_out(&report)?;
-        }
-        "accuracy" => {
-            let report = bench_accuracy(&args)?;
-            report.print_table();
-            if let Some(plot) = &args.plot {
-                report.plot(plot)?;
-                eprintln!("wrote {}", plot.display());
-            }
-            json_out(&report)?;
-        }
-        other => {
-            eprintln!(
-                "error: unknown benchmark {other:?}; expected render, load, octree or accuracy"
-            );
-            return Ok(ExitCode::from(2));
-        }
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-/// `serde_json::to_string` behind a trait object, so one closure prints every report.
-mod erased {
-    pub trait Json {
-        fn to_json(&self) -> serde_json::Result<String>;
-    }
-    impl<T: serde::Serialize> Json for T {
-        fn to_json(&self) -> serde_json::Result<String> {
-            serde_json::to_string(self)
-        }
-    }
-}
-
-fn image_size(arg: &Option<String>, default: [u32; 2]) -> anyhow::Result<[u32; 2]> {
-    arg.as_deref()
-        .map_or(Ok(default), parse_size)
-        .map_err(|e| anyhow!("--size: {e}"))
-}
-
-/// Uploads a volume file whole (benchmarks: no residency, no budget).
-fn upload_file(
-    ctx: &GpuContext,
-    renderer: &FrameRenderer,
-    path: &std::path::Path,
-) -> anyhow::Result<(VolumeFile, GpuVolume)> {
-    let file = VolumeFile::open(path)?;
-    let label = path.display().to_string();
-    let volume = GpuVolume::upload(
-        ctx,
-        &renderer.volumes,
-        Upload::new(&label, file.dims(), file.voxels()),
-    )?
-    .expect("never cancelled");
-    Ok((file, volume))
-}
-
-fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::RenderBenchReport> {
-    use nebulon::bench::render::{BenchScene, run};
-    let size = image_size(&args.size, [640, 360])?;
-    let settings = RenderSettings {
-        step: args.step.map(Step::get),
-        intensity: args.intensity.get(),
-        method: args.method,
-        ..RenderSettings::default()
-    };
-    let ctx = gpu()?;
-    let renderer = FrameRenderer::new(&ctx);
-    let fov = args.pose.fov_rad()?;
-    if let Some(path) = &args.vol {
-        let (_, volume) = upload_file(&ctx, &renderer, path)?;
-        let scene = BenchScene {
-            name: path.display().to_string(),
-            volume: &volume,
-            placement: args.pose.vol_placement(),
-            camera: args.pose.vol_camera()?,
-        };
-        return run(&ctx, &renderer, &[scene], size, &settings, args.frames);
-    }
-    // The default scenes: the eight demo nebulae, far / near / inside, presets at 256³.
-    let voxels = args.volume_size.unwrap_or(256);
-    let universe = Universe::load(&[], Some(voxels))?;
-    let mut loaded = Vec::new();
-    let mut ids: Vec<usize> = universe.volumes.keys().copied().collect();
-    ids.sort_unstable();
-    for id in ids {
-        let o = universe
-            .catalog
-            .get(id)
-            .expect("volume ids are catalog ids");
-        let preset = universe.volumes[&id]
-            .path()
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .and_then(Preset::from_name)
-            .ok_or_else(|| anyhow!("{} has no preset volume", o.name()))?;
-        let (_, volume) = upload_file(
-            &ctx,
-            &renderer,
-            &nebulon::bench::preset_volume(preset, voxels)?,
-        )?;
-        loaded.push((
-            o.name().to_owned(),
-            universe.placement(id).expect("valid id"),
-            volume,
-        ));
-    }
-    let mut scenes = Vec::new();
-    for (name, placement, volume) in &loaded {
-        for view in View::ALL {
-            scenes.push(BenchScene {
-                name: format!("{name} {}", view.name()),
-                volume,
-                placement: *placement,
-                camera: nebula_camera(placement, volume.dims, view, None, fov),
-            });
-        }
-    }
-    run(&ctx, &renderer, &scenes, size, &settings, args.frames)
-}
-
-/// Per-frame GPU times along a tour.
-#[derive(Debug, serde::Serialize)]
-struct TourBenchReport {
-    tour: String,
-    adapter: String,
-    size: [u32; 2],
-    frames: usize,
-    p50_ms: f64,
-    p90_ms: f64,
-    p99_ms: f64,
-    max_ms: f64,
-    loads: u64,
-    unloads: u64,
-}
-
-impl TourBenchReport {
-    fn print_table(&self) {
-        eprintln!(
-            "tour {} at {}x{} on {}: {} frames, p50 {:.2} ms, p90 {:.2} ms, p99 {:.2} ms, max {:.2} ms; {} loads, {} unloads",
-            self.tour,
-            self.size[0],
-            self.size[1],
-            self.adapter,
-            self.frames,
-            self.p50_ms,
-            self.p90_ms,
-            self.p99_ms,
-            self.max_ms,
-            self.loads,
-            self.unloads
-        );
-    }
-}
-
-fn bench_tour(args: &BenchArgs) -> anyhow::Result<TourBenchReport> {
-    let path = args.tour.as_ref().expect("called with --tour");
-    let size = image_size(&args.size, [640, 360])?;
-    let universe = Universe::load(&[], args.volume_size)?;
-    let start = universe.start_camera(nebulon::universe::DEMO_START, args.pose.fov_rad()?);
-    let (_, timeline) =
-        load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
-    let ctx = gpu()?;
-    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, size);
-    let mut times = Vec::new();
-    for i in 0..timeline.frame_count(args.fps) {
-        let f = timeline.at(i as f64 / args.fps);
-        times.push(headless.time_frame(&f.camera, |id| {
-            f.settings.render_settings(universe.catalog_intensity(id))
-        })?);
-    }
-    times.sort_by(f64::total_cmp);
-    let pct = |p: f64| {
-        times
-            .get(((times.len() as f64 - 1.0) * p).round() as usize)
-            .copied()
-            .unwrap_or(0.0)
-    };
-    let c = headless.residency().status().counters;
-    Ok(TourBenchReport {
-        tour: path.display().to_string(),
-        adapter: ctx.adapter_info.name.clone(),
-        size,
-        frames: times.len(),
-        p50_ms: pct(0.5),
-        p90_ms: pct(0.9),
-        p99_ms: pct(0.99),
-        max_ms: pct(1.0),
-        loads: c.loads_completed,
-        unloads: c.unloads,
-    })
-}
-
-fn bench_accuracy(args: &BenchArgs) -> anyhow::Result<nebulon::bench::accuracy::AccuracyReport> {
-    use nebulon::bench::accuracy::{AccuracyCase, run};
-    let size = image_size(&args.size, [128, 72])?;
-    let fov = args.pose.fov_rad()?;
-    let voxels = args.volume_size.unwrap_or(64);
-    let ctx = gpu()?;
-    let renderer = FrameRenderer::new(&ctx);
-    let presets = [
-        Preset::Const,
-        Preset::Ramp,
-        Preset::Gauss,
-        Preset::Shell,
-        Preset::Spike,
-        Preset::M2_9,
-        Preset::CatsEye,
-        Preset::Ngc7009,
-    ];
-    let mut volumes = Vec::new();
-    for p in presets {
-        let (file, gpu_volume) =
-            upload_file(&ctx, &renderer, &nebulon::bench::preset_volume(p, voxels)?)?;
-        let cpu = CpuVolume::new(file.dims(), file.voxels().to_vec());
-        volumes.push((p, gpu_volume, cpu));
-    }
-    let placement = NebulaPlacement {
-        center_ly: DVec3::ZERO,
-        orientation: DQuat::IDENTITY,
-        radius_ly: 1.0,
-    };
-    let mut cases = Vec::new();
-    for (p, g, c) in &volumes {
-        for view in View::ALL {
-            cases.push(AccuracyCase {
-                volume_name: p.name().to_owned(),
-                view_name: view.name().to_owned(),
-                gpu: g,
-                cpu: c,
-                placement,
-                camera: nebula_camera(&placement, c.dims, view, None, fov),
-            });
-        }
-    }
-    run(
-        &ctx,
-        &renderer,
-        &cases,
-        size,
-        args.frames,
-        args.frames.div_ceil(2),
-    )
 }

@@ -1,0 +1,196 @@
+//! `nebulon bench …`: one subcommand per measurement, each with its own flags. The
+//! measurements themselves live in [`nebulon::bench`]; this file only reads arguments and
+//! prints the reports (a table on stderr, JSON on stdout with `--json`).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::anyhow;
+use clap::{Args, Subcommand};
+use serde::Serialize;
+
+use nebulon::bench;
+use nebulon::gpu::FrameRenderer;
+use nebulon::universe::{DEMO_START, Universe};
+use nebulon::view::{Intensity, Method, RenderSettings, Step};
+
+use super::{PoseArgs, gpu, load_tour, parse_size};
+
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Frame times of the demo scenes (or of --vol, or of every frame of --tour) with and
+    /// without each saving.
+    Render(RenderArgs),
+    /// Streaming a large volume into a texture, against memcpy.
+    Load {
+        /// Voxels on the longest axis of the Cat's Eye preset that is loaded.
+        #[arg(long, default_value_t = 512)]
+        size: u32,
+        #[arg(long)]
+        json: bool,
+    },
+    /// The octree's distance and frustum queries against a scan of 1,000,000 objects.
+    Octree {
+        #[arg(long)]
+        json: bool,
+    },
+    /// Error against run time of every method and step.
+    Accuracy(AccuracyArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    #[arg(long)]
+    json: bool,
+    #[arg(long, default_value = "640x360", value_parser = parse_size)]
+    size: [u32; 2],
+    /// Frames per measurement (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    frames: usize,
+    /// Time this volume instead of the demo scenes (camera flags as for `shot`).
+    #[arg(long, conflicts_with = "tour")]
+    vol: Option<PathBuf>,
+    #[command(flatten)]
+    pose: PoseArgs,
+    #[arg(long, default_value = "riemann")]
+    method: Method,
+    #[arg(long)]
+    step: Option<Step>,
+    #[arg(long, default_value = "1")]
+    intensity: Intensity,
+    /// Voxels on the longest axis of the demo volumes (default: 256 for the demo scenes,
+    /// the demo universe's own size for --tour).
+    #[arg(long)]
+    volume_size: Option<u32>,
+    /// Time every frame of this tour (per-frame percentiles) on the bundled demo volumes.
+    #[arg(long)]
+    tour: Option<PathBuf>,
+    /// With --tour: frames per second of tour time.
+    #[arg(long, default_value_t = 10.0)]
+    fps: f64,
+}
+
+#[derive(Args, Debug)]
+pub struct AccuracyArgs {
+    #[arg(long)]
+    json: bool,
+    #[arg(long, default_value = "128x72", value_parser = parse_size)]
+    size: [u32; 2],
+    /// Frames per GPU timing (the median is reported); the CPU times half as many.
+    #[arg(long, default_value_t = 5)]
+    frames: usize,
+    /// Also write the error-vs-time plot to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = nebulon::view::DEFAULT_FOV_Y_DEG)]
+    fov: f64,
+    /// Voxels on the longest axis of the study's presets.
+    #[arg(long, default_value_t = 64)]
+    volume_size: u32,
+}
+
+fn print_json(json: bool, report: &impl Serialize) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(report)?);
+    }
+    Ok(())
+}
+
+pub fn run(command: BenchCommand) -> anyhow::Result<ExitCode> {
+    match command {
+        BenchCommand::Octree { json } => {
+            let report = bench::octree::run();
+            report.print_table();
+            print_json(json, &report)?;
+        }
+        BenchCommand::Load { size, json } => {
+            let report = bench::load::run(&gpu()?, size)?;
+            report.print_table();
+            print_json(json, &report)?;
+        }
+        BenchCommand::Render(args) if args.tour.is_some() => {
+            let report = render_tour(&args)?;
+            report.print_table();
+            print_json(args.json, &report)?;
+        }
+        BenchCommand::Render(args) => {
+            let report = render(&args)?;
+            report.print_table();
+            print_json(args.json, &report)?;
+        }
+        BenchCommand::Accuracy(args) => {
+            let report = accuracy(&args)?;
+            report.print_table();
+            if let Some(plot) = &args.plot {
+                report.plot(plot)?;
+                eprintln!("wrote {}", plot.display());
+            }
+            print_json(args.json, &report)?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn render(args: &RenderArgs) -> anyhow::Result<bench::render::RenderBenchReport> {
+    use bench::render::{BenchScene, demo_scenes, demo_volumes};
+    let settings = RenderSettings {
+        step: args.step.map(Step::get),
+        intensity: args.intensity.get(),
+        method: args.method,
+        ..RenderSettings::default()
+    };
+    let ctx = gpu()?;
+    let renderer = FrameRenderer::new(&ctx);
+    let fov = args.pose.fov_rad()?;
+    let run = |scenes: &[BenchScene<'_>]| {
+        bench::render::run(&ctx, &renderer, scenes, args.size, &settings, args.frames)
+    };
+    if let Some(path) = &args.vol {
+        let (_, volume) = bench::upload_file(&ctx, &renderer, path)?;
+        return run(&[BenchScene {
+            name: path.display().to_string(),
+            volume: &volume,
+            placement: args.pose.vol_placement(),
+            camera: args.pose.vol_camera()?,
+        }]);
+    }
+    let voxels = args.volume_size.unwrap_or(256);
+    let universe = Universe::load(&[], Some(voxels))?;
+    let volumes = demo_volumes(&ctx, &renderer, &universe, voxels)?;
+    run(&demo_scenes(&volumes, fov))
+}
+
+fn render_tour(args: &RenderArgs) -> anyhow::Result<bench::tour::TourBenchReport> {
+    let path = args.tour.as_ref().expect("called with --tour");
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        return Err(anyhow!("--fps {} must be in (0, 1000]", args.fps));
+    }
+    let universe = Universe::load(&[], args.volume_size)?;
+    let start = universe.start_camera(DEMO_START, args.pose.fov_rad()?);
+    let (_, timeline) =
+        load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
+    let name = path.display().to_string();
+    bench::tour::run(&gpu()?, &universe, &name, &timeline, args.size, args.fps)
+}
+
+fn accuracy(args: &AccuracyArgs) -> anyhow::Result<bench::accuracy::AccuracyReport> {
+    if !(args.fov > 0.0 && args.fov < 180.0) {
+        return Err(anyhow!(
+            "--fov {} must be between 0 and 180 degrees",
+            args.fov
+        ));
+    }
+    let ctx = gpu()?;
+    let renderer = FrameRenderer::new(&ctx);
+    let volumes = bench::accuracy::study_volumes(&ctx, &renderer, args.volume_size)?;
+    let cases = bench::accuracy::study_cases(&volumes, args.fov.to_radians());
+    bench::accuracy::run(
+        &ctx,
+        &renderer,
+        &cases,
+        args.size,
+        args.frames,
+        args.frames.div_ceil(2),
+    )
+}
