@@ -21,7 +21,7 @@ fn parse(c: &mut Criterion) {
                 let mut catalog = Catalog::new();
                 let report = catalog.load_bytes(black_box(&bytes), &path);
                 black_box((catalog.len(), report.diagnostics.len()))
-            })
+            });
         });
     }
     group.finish();

@@ -40,10 +40,10 @@ fn queries(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("octree_distance");
     g.bench_function("octree", |b| {
-        b.iter(|| tree.within_distance(black_box(p), d, &mut out))
+        b.iter(|| tree.within_distance(black_box(p), d, &mut out));
     });
     g.bench_function("scan", |b| {
-        b.iter(|| scan_distance(&items, black_box(p), d, &mut out))
+        b.iter(|| scan_distance(&items, black_box(p), d, &mut out));
     });
     g.finish();
 
@@ -64,10 +64,10 @@ fn queries(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("octree_frustum");
     g.bench_function("octree", |b| {
-        b.iter(|| tree.in_frustum(black_box(&f), &mut out))
+        b.iter(|| tree.in_frustum(black_box(&f), &mut out));
     });
     g.bench_function("scan", |b| {
-        b.iter(|| scan_frustum(&items, black_box(&f), &mut out))
+        b.iter(|| scan_frustum(&items, black_box(&f), &mut out));
     });
     g.finish();
 }
@@ -77,7 +77,7 @@ fn build(c: &mut Criterion) {
     let mut g = c.benchmark_group("octree_build");
     g.sample_size(10);
     g.bench_function("1M", |b| {
-        b.iter(|| Octree::build(black_box(&items)).node_count())
+        b.iter(|| Octree::build(black_box(&items)).node_count());
     });
     g.finish();
 }

@@ -297,12 +297,14 @@ fn every_object_matches_the_independent_reader() {
                 }
                 ObjectKind::Nebula { mesh, .. } => {
                     let m = unquote(&e.keys["Mesh"]);
-                    // Neither dir/m nor dir/models/m exists in the shared data: the path is kept.
-                    assert_eq!(
-                        mesh.as_deref(),
-                        Some(path(f).parent().expect("dir").join(m).as_path()),
-                        "{at}"
-                    );
+                    // SPEC §1.1: the catalog's folder, then its models/ subfolder; a path
+                    // found in neither is kept as written (and fails when it is loaded).
+                    let dir = path(f).parent().expect("dir").to_path_buf();
+                    let expected = [dir.join(m), dir.join("models").join(m)]
+                        .into_iter()
+                        .find(|p| p.exists())
+                        .unwrap_or_else(|| dir.join(m));
+                    assert_eq!(mesh.as_deref(), Some(expected.as_path()), "{at}");
                 }
                 ObjectKind::OpenCluster => {}
             }

@@ -241,7 +241,7 @@ fn zero_full_const() {
         );
         let c = generate::generate(Preset::Const, size);
         each_voxel(n, |i, j, k| {
-            assert_eq!(voxel(&c, n, i, j, k), [64, 128, 192])
+            assert_eq!(voxel(&c, n, i, j, k), [64, 128, 192]);
         });
     }
 }

@@ -57,7 +57,7 @@ impl Overlay {
     ) -> OverlayFrame {
         let raw = self.state.take_egui_input(window);
         let full = self.ctx.run_pass(raw, |ctx| {
-            hud::draw(ctx, model, show_hud, show_help, search)
+            hud::draw(ctx, model, show_hud, show_help, search);
         });
         self.state
             .handle_platform_output(window, full.platform_output);

@@ -316,10 +316,10 @@ impl Running {
             Action::IntensityUp => self.tune_intensity(universe, settings, TUNE_FACTOR),
             Action::IntensityDown => self.tune_intensity(universe, settings, 1.0 / TUNE_FACTOR),
             Action::StepUp => {
-                settings.step = Some(Step::clamped(step_now * TUNE_FACTOR, step_now).get())
+                settings.step = Some(Step::clamped(step_now * TUNE_FACTOR, step_now).get());
             }
             Action::StepDown => {
-                settings.step = Some(Step::clamped(step_now / TUNE_FACTOR, step_now).get())
+                settings.step = Some(Step::clamped(step_now / TUNE_FACTOR, step_now).get());
             }
             _ => {}
         }

@@ -51,9 +51,10 @@ impl Settings {
         if let Ok(dir) = std::env::var("NEBULON_CONFIG_DIR") {
             return PathBuf::from(dir).join("settings.toml");
         }
-        directories::ProjectDirs::from("org", "Nebulon", "nebulon")
-            .map(|d| d.config_dir().join("settings.toml"))
-            .unwrap_or_else(|| PathBuf::from("nebulon-settings.toml"))
+        directories::ProjectDirs::from("org", "Nebulon", "nebulon").map_or_else(
+            || PathBuf::from("nebulon-settings.toml"),
+            |d| d.config_dir().join("settings.toml"),
+        )
     }
 
     /// Loads `path`; any problem is a warning and the defaults.
@@ -72,15 +73,15 @@ impl Settings {
         match toml::from_str::<Settings>(&text) {
             Ok(s) => s.sanitized(),
             Err(e) => {
-                let at = e
-                    .span()
-                    .map(|span| {
+                let at = e.span().map_or_else(
+                    || path.display().to_string(),
+                    |span| {
                         let line = text[..span.start].matches('\n').count() + 1;
                         let col =
                             span.start - text[..span.start].rfind('\n').map_or(0, |i| i + 1) + 1;
                         format!("{}:{line}:{col}", path.display())
-                    })
-                    .unwrap_or_else(|| path.display().to_string());
+                    },
+                );
                 log::warn!(
                     "corrupt settings file, using defaults: {at}: {}",
                     e.message()

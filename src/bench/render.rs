@@ -163,7 +163,7 @@ impl RenderBenchReport {
                 "all savings: median frame {:.2} ms over {} scenes, worst {:.2} ms",
                 median(&mut sorted),
                 all.len(),
-                all.iter().cloned().fold(0.0, f64::max)
+                all.iter().copied().fold(0.0, f64::max)
             );
         }
     }

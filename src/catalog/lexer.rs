@@ -430,7 +430,7 @@ fn unescape(content: &[u8], base: usize) -> Result<String, (usize, LexErrorKind)
     let mut seg = 0;
     let mut i = 0;
     let flush = |out: &mut String, from: usize, to: usize| {
-        out.push_str(&String::from_utf8_lossy(&content[from..to]))
+        out.push_str(&String::from_utf8_lossy(&content[from..to]));
     };
     while i < content.len() {
         match content[i] {

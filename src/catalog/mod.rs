@@ -309,7 +309,7 @@ impl Catalog {
     /// the stored spelling (`ω Cen`), the abbreviation Celestia rewrote (`OME Cen`, `Omega Cen`),
     /// and, unlike Celestia, the abbreviation typed in lower case (`ome cen`).
     pub fn find(&self, name: &str) -> Option<usize> {
-        self.lookup_variants(name)
+        lookup_variants(name)
             .into_iter()
             .find_map(|v| self.names.get(&names::fold(&v)))
             .map(|r| r.object as usize)
@@ -326,7 +326,7 @@ impl Catalog {
             v
         });
         let mut found: BTreeMap<&str, &str> = BTreeMap::new();
-        for variant in self.lookup_variants(prefix) {
+        for variant in lookup_variants(prefix) {
             let key = names::fold(&variant);
             let start = sorted.partition_point(|(k, _)| k.as_str() < key.as_str());
             for (k, r) in sorted[start..]
@@ -342,19 +342,20 @@ impl Catalog {
         }
         found.into_values().take(limit).map(str::to_owned).collect()
     }
+}
 
-    fn lookup_variants<'n>(&self, name: &'n str) -> Vec<std::borrow::Cow<'n, str>> {
-        let mut v = vec![std::borrow::Cow::Borrowed(name)];
-        for rewritten in [
-            names::replace_greek_abbr(name),
-            names::replace_greek_abbr_any_case(name),
-        ] {
-            if !v.contains(&rewritten) {
-                v.push(rewritten);
-            }
+/// The name as given and its Greek-abbreviation rewrites, without repeats.
+fn lookup_variants<'n>(name: &'n str) -> Vec<std::borrow::Cow<'n, str>> {
+    let mut v = vec![std::borrow::Cow::Borrowed(name)];
+    for rewritten in [
+        names::replace_greek_abbr(name),
+        names::replace_greek_abbr_any_case(name),
+    ] {
+        if !v.contains(&rewritten) {
+            v.push(rewritten);
         }
-        v
     }
+    v
 }
 
 fn collect_dsc_files(

@@ -709,100 +709,9 @@ pub(crate) fn build_object(
     let categories = b.categories();
 
     let kind = match object_type {
-        ObjectType::Galaxy => {
-            let galaxy_type = match b.string(Key::Type, "the default (Irr)") {
-                None => GalaxyType::Irr,
-                Some(t) => GalaxyType::parse(&t).unwrap_or_else(|| {
-                    let pos = raw.value_pos("Type");
-                    b.diags.warning(
-                        pos,
-                        format!("unknown galaxy type \"{t}\" (expected Irr S0 Sa Sb Sc SBa SBb SBc E0…E7); using Irr"),
-                    );
-                    GalaxyType::Irr
-                }),
-            };
-            let detail = b
-                .number(Key::Detail, Dim::None, "the default (1)")
-                .map_or(1.0, |(v, _)| v as f32);
-            let custom_template = b.string(Key::CustomTemplate, "none");
-            ObjectKind::Galaxy {
-                galaxy_type,
-                detail,
-                custom_template,
-            }
-        }
-        ObjectType::Globular => {
-            let core_radius_arcmin = b
-                .number(Key::CoreRadius, Dim::Angle, "the default (0.83 arcmin)")
-                .map_or(0.83, |(v, u)| angle_in(v, u, 1.0 / 60.0) as f32);
-            let king_concentration = b
-                .number(Key::KingConcentration, Dim::None, "the default (2.1)")
-                .map_or(2.1, |(v, _)| v as f32);
-            let detail = b
-                .number(Key::Detail, Dim::None, "the default (1)")
-                .map_or(1.0, |(v, _)| v as f32);
-            ObjectKind::Globular {
-                core_radius_arcmin,
-                king_concentration,
-                detail,
-            }
-        }
-        ObjectType::Nebula => {
-            let nebula_type = match b.string(Key::Type, "NotDefined") {
-                None => NebulaType::NotDefined,
-                Some(t) => NebulaType::parse(&t).unwrap_or_else(|| {
-                    let pos = raw.value_pos("Type");
-                    b.diags.warning(
-                        pos,
-                        format!(
-                            "unknown nebula type \"{t}\" (expected Emission Reflection Dark Planetary \
-                             SupernovaRemnant HII_Region Protoplanetary); using NotDefined"
-                        ),
-                    );
-                    NebulaType::NotDefined
-                }),
-            };
-            let mesh =
-                b.string(Key::Mesh, "no mesh")
-                    .and_then(|m| match resolve_mesh(ctx.dir, &m) {
-                        Ok(p) => Some(p),
-                        Err(why) => {
-                            let pos = raw.value_pos("Mesh");
-                            b.diags.warning(
-                                pos,
-                                format!("Mesh \"{m}\" {why}; the nebula is loaded without a mesh"),
-                            );
-                            None
-                        }
-                    });
-            let intensity = b
-                .number(Key::Intensity, Dim::None, "the default (1)")
-                .map_or(1.0, |(v, _)| v);
-            let (intensity, warning) = Intensity::clamped_warning(intensity, "Intensity", 1.0);
-            if let Some(warning) = warning {
-                b.diags.warning(raw.value_pos("Intensity"), warning);
-            }
-            let intensity = intensity.get();
-            let central_star = b
-                .vector(Key::CentralStar, Dim::None, "the box's centre")
-                .map_or(DVec3::ZERO, |(v, _)| v);
-            if central_star.abs().max_element() > 1.0 {
-                let pos = raw.value_pos("CentralStar");
-                b.diags.warning(
-                    pos,
-                    format!(
-                        "CentralStar {:?} lies outside the volume's box [-1, 1]³",
-                        central_star.to_array()
-                    ),
-                );
-            }
-            ObjectKind::Nebula {
-                nebula_type,
-                mesh,
-                intensity,
-                central_star,
-            }
-        }
+        ObjectType::Galaxy => galaxy_kind(&mut b, raw),
+        ObjectType::Globular => globular_kind(&mut b),
+        ObjectType::Nebula => nebula_kind(&mut b, raw, ctx),
         ObjectType::OpenCluster => ObjectKind::OpenCluster,
     };
 
@@ -824,6 +733,107 @@ pub(crate) fn build_object(
             line: raw.type_pos.line,
         },
     })
+}
+
+/// The Galaxy-only keys: `Type` (Hubble class), `Detail`, `CustomTemplate`.
+fn galaxy_kind(b: &mut Body<'_, '_, '_>, raw: &RawObject<'_>) -> ObjectKind {
+    let galaxy_type = match b.string(Key::Type, "the default (Irr)") {
+        None => GalaxyType::Irr,
+        Some(t) => GalaxyType::parse(&t).unwrap_or_else(|| {
+            let pos = raw.value_pos("Type");
+            b.diags.warning(
+                pos,
+                format!("unknown galaxy type \"{t}\" (expected Irr S0 Sa Sb Sc SBa SBb SBc E0…E7); using Irr"),
+            );
+            GalaxyType::Irr
+        }),
+    };
+    let detail = b
+        .number(Key::Detail, Dim::None, "the default (1)")
+        .map_or(1.0, |(v, _)| v as f32);
+    let custom_template = b.string(Key::CustomTemplate, "none");
+    ObjectKind::Galaxy {
+        galaxy_type,
+        detail,
+        custom_template,
+    }
+}
+
+/// The Globular-only keys: `CoreRadius`, `KingConcentration`, `Detail`.
+fn globular_kind(b: &mut Body<'_, '_, '_>) -> ObjectKind {
+    let core_radius_arcmin = b
+        .number(Key::CoreRadius, Dim::Angle, "the default (0.83 arcmin)")
+        .map_or(0.83, |(v, u)| angle_in(v, u, 1.0 / 60.0) as f32);
+    let king_concentration = b
+        .number(Key::KingConcentration, Dim::None, "the default (2.1)")
+        .map_or(2.1, |(v, _)| v as f32);
+    let detail = b
+        .number(Key::Detail, Dim::None, "the default (1)")
+        .map_or(1.0, |(v, _)| v as f32);
+    ObjectKind::Globular {
+        core_radius_arcmin,
+        king_concentration,
+        detail,
+    }
+}
+
+/// The Nebula-only keys: `Type`, `Mesh` (resolved against the catalog's folder), and
+/// Nebulon's `Intensity` and `CentralStar` extensions.
+fn nebula_kind(b: &mut Body<'_, '_, '_>, raw: &RawObject<'_>, ctx: &FileContext<'_>) -> ObjectKind {
+    let nebula_type = match b.string(Key::Type, "NotDefined") {
+        None => NebulaType::NotDefined,
+        Some(t) => NebulaType::parse(&t).unwrap_or_else(|| {
+            let pos = raw.value_pos("Type");
+            b.diags.warning(
+                pos,
+                format!(
+                    "unknown nebula type \"{t}\" (expected Emission Reflection Dark Planetary \
+                     SupernovaRemnant HII_Region Protoplanetary); using NotDefined"
+                ),
+            );
+            NebulaType::NotDefined
+        }),
+    };
+    let mesh = b
+        .string(Key::Mesh, "no mesh")
+        .and_then(|m| match resolve_mesh(ctx.dir, &m) {
+            Ok(p) => Some(p),
+            Err(why) => {
+                let pos = raw.value_pos("Mesh");
+                b.diags.warning(
+                    pos,
+                    format!("Mesh \"{m}\" {why}; the nebula is loaded without a mesh"),
+                );
+                None
+            }
+        });
+    let intensity = b
+        .number(Key::Intensity, Dim::None, "the default (1)")
+        .map_or(1.0, |(v, _)| v);
+    let (intensity, warning) = Intensity::clamped_warning(intensity, "Intensity", 1.0);
+    if let Some(warning) = warning {
+        b.diags.warning(raw.value_pos("Intensity"), warning);
+    }
+    let intensity = intensity.get();
+    let central_star = b
+        .vector(Key::CentralStar, Dim::None, "the box's centre")
+        .map_or(DVec3::ZERO, |(v, _)| v);
+    if central_star.abs().max_element() > 1.0 {
+        let pos = raw.value_pos("CentralStar");
+        b.diags.warning(
+            pos,
+            format!(
+                "CentralStar {:?} lies outside the volume's box [-1, 1]³",
+                central_star.to_array()
+            ),
+        );
+    }
+    ObjectKind::Nebula {
+        nebula_type,
+        mesh,
+        intensity,
+        central_star,
+    }
 }
 
 #[cfg(test)]

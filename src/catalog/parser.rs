@@ -566,7 +566,7 @@ mod tests {
         let mut diags = Diags::new(text.as_bytes(), Path::new("t.dsc"));
         let mut names = Vec::new();
         parse(text.as_bytes(), &mut diags, |o, _| {
-            names.push(format!("{} {}", o.type_name, o.name))
+            names.push(format!("{} {}", o.type_name, o.name));
         });
         (names, diags.list.iter().map(|d| d.to_string()).collect())
     }

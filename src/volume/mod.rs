@@ -25,9 +25,10 @@ pub fn cache_dir() -> PathBuf {
     if let Ok(dir) = std::env::var("NEBULON_CACHE_DIR") {
         return PathBuf::from(dir);
     }
-    directories::ProjectDirs::from("org", "Nebulon", "nebulon")
-        .map(|d| d.cache_dir().to_path_buf())
-        .unwrap_or_else(|| std::env::temp_dir().join("nebulon-cache"))
+    directories::ProjectDirs::from("org", "Nebulon", "nebulon").map_or_else(
+        || std::env::temp_dir().join("nebulon-cache"),
+        |d| d.cache_dir().to_path_buf(),
+    )
 }
 
 /// The default size (longest axis) of generated demo volumes: small enough that the demo
