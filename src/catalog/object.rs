@@ -20,179 +20,97 @@ use super::names::split_names;
 use super::parser::{Entry, RawObject, Value};
 use crate::view::Intensity;
 
-/// The four object types Celestia's `createDSO` accepts.
-#[derive(Copy, Clone, Eq, PartialEq, Ord, PartialOrd, Hash, Debug, Serialize)]
-pub enum ObjectType {
-    Galaxy,
-    Globular,
-    Nebula,
-    OpenCluster,
+/// An enum of names spelled in `.dsc` files as its variants are: `ALL`, `as_str` (the
+/// variant's own name), a case-insensitive `from_name` as in Celestia, and `Display`.
+macro_rules! dsc_names {
+    ($(#[$meta:meta])* pub enum $name:ident { $($(#[$vmeta:meta])* $variant:ident),* $(,)? }) => {
+        $(#[$meta])*
+        pub enum $name {
+            $($(#[$vmeta])* $variant),*
+        }
+
+        impl $name {
+            pub const ALL: &'static [$name] = &[$($name::$variant),*];
+
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $($name::$variant => stringify!($variant)),*
+                }
+            }
+
+            /// The variant spelled `s`, ignoring case.
+            fn from_name(s: &str) -> Option<Self> {
+                Self::ALL.iter().copied().find(|t| t.as_str().eq_ignore_ascii_case(s))
+            }
+        }
+
+        impl fmt::Display for $name {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    };
+}
+
+dsc_names! {
+    /// The four object types Celestia's `createDSO` accepts.
+    #[derive(Copy, Clone, Eq, PartialEq, Ord, PartialOrd, Hash, Debug, Serialize)]
+    pub enum ObjectType {
+        Galaxy,
+        Globular,
+        Nebula,
+        OpenCluster,
+    }
 }
 
 impl ObjectType {
-    pub const ALL: [ObjectType; 4] = [
-        Self::Galaxy,
-        Self::Globular,
-        Self::Nebula,
-        Self::OpenCluster,
-    ];
-
     /// The type for a header's type name, case-insensitive as in Celestia.
     pub fn from_type_name(name: &str) -> Option<Self> {
-        Self::ALL
-            .into_iter()
-            .find(|t| t.as_str().eq_ignore_ascii_case(name))
-    }
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Galaxy => "Galaxy",
-            Self::Globular => "Globular",
-            Self::Nebula => "Nebula",
-            Self::OpenCluster => "OpenCluster",
-        }
+        Self::from_name(name)
     }
 }
 
-impl fmt::Display for ObjectType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
+dsc_names! {
+    /// Galaxy morphology (`Type` of a Galaxy): selects the point template.
+    #[derive(Copy, Clone, Eq, PartialEq, Hash, Debug, Serialize, Default)]
+    pub enum GalaxyType {
+        #[default]
+        Irr, S0, Sa, Sb, Sc, SBa, SBb, SBc, E0, E1, E2, E3, E4, E5, E6, E7,
     }
-}
-
-/// Galaxy morphology (`Type` of a Galaxy): selects the point template.
-#[derive(Copy, Clone, Eq, PartialEq, Hash, Debug, Serialize, Default)]
-pub enum GalaxyType {
-    #[default]
-    Irr,
-    S0,
-    Sa,
-    Sb,
-    Sc,
-    SBa,
-    SBb,
-    SBc,
-    E0,
-    E1,
-    E2,
-    E3,
-    E4,
-    E5,
-    E6,
-    E7,
 }
 
 impl GalaxyType {
-    pub const ALL: [GalaxyType; 16] = [
-        Self::Irr,
-        Self::S0,
-        Self::Sa,
-        Self::Sb,
-        Self::Sc,
-        Self::SBa,
-        Self::SBb,
-        Self::SBc,
-        Self::E0,
-        Self::E1,
-        Self::E2,
-        Self::E3,
-        Self::E4,
-        Self::E5,
-        Self::E6,
-        Self::E7,
-    ];
-
     /// Case-insensitive, as in Celestia's `Galaxy::setType`.
     pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL
-            .into_iter()
-            .find(|t| t.as_str().eq_ignore_ascii_case(s))
-    }
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Irr => "Irr",
-            Self::S0 => "S0",
-            Self::Sa => "Sa",
-            Self::Sb => "Sb",
-            Self::Sc => "Sc",
-            Self::SBa => "SBa",
-            Self::SBb => "SBb",
-            Self::SBc => "SBc",
-            Self::E0 => "E0",
-            Self::E1 => "E1",
-            Self::E2 => "E2",
-            Self::E3 => "E3",
-            Self::E4 => "E4",
-            Self::E5 => "E5",
-            Self::E6 => "E6",
-            Self::E7 => "E7",
-        }
+        Self::from_name(s)
     }
 }
 
-impl fmt::Display for GalaxyType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
+dsc_names! {
+    /// Nebula `Type`. Celestia only stores it; it does not change how a nebula is drawn.
+    #[derive(Copy, Clone, Eq, PartialEq, Hash, Debug, Serialize, Default)]
+    pub enum NebulaType {
+        #[default]
+        NotDefined,
+        Emission,
+        Reflection,
+        Dark,
+        Planetary,
+        SupernovaRemnant,
+        #[expect(
+            non_camel_case_types,
+            reason = "the spelling used in .dsc files and by Celestia"
+        )]
+        HII_Region,
+        Protoplanetary,
     }
-}
-
-/// Nebula `Type`. Celestia only stores it; it does not change how a nebula is drawn.
-#[derive(Copy, Clone, Eq, PartialEq, Hash, Debug, Serialize, Default)]
-pub enum NebulaType {
-    #[default]
-    NotDefined,
-    Emission,
-    Reflection,
-    Dark,
-    Planetary,
-    SupernovaRemnant,
-    #[expect(
-        non_camel_case_types,
-        reason = "the spelling used in .dsc files and by Celestia"
-    )]
-    HII_Region,
-    Protoplanetary,
 }
 
 impl NebulaType {
-    pub const ALL: [NebulaType; 8] = [
-        Self::NotDefined,
-        Self::Emission,
-        Self::Reflection,
-        Self::Dark,
-        Self::Planetary,
-        Self::SupernovaRemnant,
-        Self::HII_Region,
-        Self::Protoplanetary,
-    ];
-
     /// Case-insensitive. `NotDefined` is the default, not a spelling files use, so it is not
     /// accepted here.
     pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL[1..]
-            .iter()
-            .copied()
-            .find(|t| t.as_str().eq_ignore_ascii_case(s))
-    }
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::NotDefined => "NotDefined",
-            Self::Emission => "Emission",
-            Self::Reflection => "Reflection",
-            Self::Dark => "Dark",
-            Self::Planetary => "Planetary",
-            Self::SupernovaRemnant => "SupernovaRemnant",
-            Self::HII_Region => "HII_Region",
-            Self::Protoplanetary => "Protoplanetary",
-        }
-    }
-}
-
-impl fmt::Display for NebulaType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
+        Self::from_name(s).filter(|&t| t != Self::NotDefined)
     }
 }
 
