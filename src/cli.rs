@@ -233,6 +233,17 @@ enum VolCommand {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Convert a Celestia point-sprite model (.cmod) into an emission volume.
+    FromCmod {
+        model: PathBuf,
+        /// At most this many voxels on the longest axis (fewer when the sprites need fewer).
+        #[arg(long, default_value_t = nebulon::volume::DEFAULT_DEMO_SIZE)]
+        size: u32,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Args, Debug)]
@@ -310,6 +321,12 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }) => catalog_find(&name, &catalogs, json),
         Command::Vol(VolCommand::Info { file, json }) => vol_info(&file, json),
         Command::Vol(VolCommand::Gen { preset, size, out }) => vol_gen(&preset, size, &out),
+        Command::Vol(VolCommand::FromCmod {
+            model,
+            size,
+            out,
+            json,
+        }) => vol_from_cmod(&model, size, &out, json),
         Command::Tour(args) => tour(args),
         Command::Bench(args) => bench(args),
     }
@@ -665,6 +682,38 @@ fn vol_gen(preset: &str, size: u32, out: &std::path::Path) -> anyhow::Result<Exi
         dims[1],
         dims[2],
         t.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn vol_from_cmod(
+    model: &std::path::Path,
+    size: u32,
+    out: &std::path::Path,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
+    if !(1..=4096).contains(&size) {
+        bail!("--size {size} must be 1..4096");
+    }
+    let t = std::time::Instant::now();
+    let c = nebulon::volume::cmod::splat::convert_file(model, size, out)?;
+    for w in &c.warnings {
+        log::warn!("{w}");
+    }
+    if json {
+        println!("{}", serde_json::to_string(&c)?);
+    }
+    eprintln!(
+        "wrote {} ({}x{}x{}, {} sprites, {:.1} voxels across the smallest) in {:.2} s; \
+         intensity {:.4} matches Celestia's brightness",
+        out.display(),
+        c.dims[0],
+        c.dims[1],
+        c.dims[2],
+        c.sprites,
+        c.voxels_across_smallest,
+        t.elapsed().as_secs_f64(),
+        c.celestia_intensity
     );
     Ok(ExitCode::SUCCESS)
 }

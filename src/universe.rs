@@ -30,6 +30,9 @@ pub struct Universe {
     /// Catalog index → where its volume comes from, for every nebula with a Mesh.
     pub volumes: HashMap<usize, VolumeLocation>,
     pub reports: Vec<LoadReport>,
+    /// Catalog index → the intensity a converted `.cmod` needs to look as bright as in
+    /// Celestia, once its conversion exists (read from the cache's JSON).
+    model_intensity: std::sync::Mutex<HashMap<usize, f32>>,
 }
 
 /// The bundled demo catalog.
@@ -72,7 +75,9 @@ impl Universe {
             .filter_map(|(i, o)| match &o.kind {
                 ObjectKind::Nebula {
                     mesh: Some(mesh), ..
-                } if is_vol(mesh) => Some((i, VolumeLocation::resolve(mesh, demo_size))),
+                } if is_vol(mesh) || crate::volume::is_cmod(mesh) => {
+                    Some((i, VolumeLocation::resolve(mesh, demo_size)))
+                }
                 _ => None,
             })
             .collect();
@@ -81,6 +86,7 @@ impl Universe {
             octree,
             volumes,
             reports,
+            model_intensity: Default::default(),
         }
     }
 
@@ -88,9 +94,14 @@ impl Universe {
     /// their next load (`--regenerate`).
     pub fn forget_generated_volumes(&self) {
         for loc in self.volumes.values() {
-            if let VolumeLocation::Generated { path, .. } = loc
-                && path.exists()
-            {
+            let paths = match loc {
+                VolumeLocation::Generated { path, .. } => vec![path.clone()],
+                VolumeLocation::Cmod { path, .. } => {
+                    vec![path.clone(), crate::volume::cmod::splat::info_path(path)]
+                }
+                VolumeLocation::File(_) => Vec::new(),
+            };
+            for path in paths.iter().filter(|p| p.exists()) {
                 match std::fs::remove_file(path) {
                     Ok(()) => log::info!("removed {} to regenerate it", path.display()),
                     Err(e) => log::warn!("cannot remove {} ({e})", path.display()),
@@ -107,10 +118,34 @@ impl Universe {
 
     /// The intensity nebula `id` starts with: its catalog `Intensity` (Nebulon's extension),
     /// 1 for anything else.
+    /// A converted `.cmod` multiplies it by the intensity that matches Celestia's look.
     pub fn catalog_intensity(&self, id: usize) -> f32 {
-        match self.catalog.get(id).map(|o| &o.kind) {
+        let own = match self.catalog.get(id).map(|o| &o.kind) {
             Some(ObjectKind::Nebula { intensity, .. }) => *intensity,
             _ => 1.0,
+        };
+        own * self.model_intensity(id)
+    }
+
+    /// 1 unless nebula `id` is a `.cmod` whose conversion is in the cache.
+    fn model_intensity(&self, id: usize) -> f32 {
+        let Some(VolumeLocation::Cmod { path, .. }) = self.volumes.get(&id) else {
+            return 1.0;
+        };
+        let mut known = self
+            .model_intensity
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        if let Some(&i) = known.get(&id) {
+            return i;
+        }
+        match crate::volume::cmod::splat::read_info(path) {
+            Some(c) => {
+                known.insert(id, c.celestia_intensity);
+                c.celestia_intensity
+            }
+            // Not converted yet: nothing is drawn from it before it is.
+            None => 1.0,
         }
     }
 
@@ -119,6 +154,10 @@ impl Universe {
         match self.volumes.get(&id)? {
             VolumeLocation::File(p) => VolumeFile::open(p).ok().map(|f| f.dims()),
             VolumeLocation::Generated { preset, size, .. } => Some(preset.dims(*size)),
+            VolumeLocation::Cmod { model, size, path } => VolumeFile::open(path)
+                .ok()
+                .map(|f| f.dims())
+                .or_else(|| crate::volume::cmod::splat::dims_of(model, *size)),
         }
     }
 

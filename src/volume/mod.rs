@@ -1,8 +1,10 @@
 //! Emission volumes: the `.vol` format ([`format`]), the procedural generator for the
 //! thesis's eight nebulae and the analytic test volumes ([`generate`]), the occupancy grid
 //! for empty-space skipping ([`occupancy`]) and GPU residency within 250 ly
-//! ([`residency`]). Uploading to the GPU lives in `render::volume_texture`.
+//! ([`residency`]). Celestia's own sprite nebulae (`.cmod` models) become volumes in
+//! [`cmod`]. Uploading to the GPU lives in `render::volume_texture`.
 
+pub mod cmod;
 pub mod format;
 pub mod generate;
 pub mod occupancy;
@@ -43,6 +45,14 @@ pub enum VolumeLocation {
         size: u32,
         path: PathBuf,
     },
+    /// A Celestia sprite model converted on first use into the cache entry `path`
+    /// (keyed by the model's content and the converter version), `size` capping its
+    /// longest axis.
+    Cmod {
+        model: PathBuf,
+        size: u32,
+        path: PathBuf,
+    },
 }
 
 impl VolumeLocation {
@@ -50,6 +60,7 @@ impl VolumeLocation {
         match self {
             VolumeLocation::File(p) => p,
             VolumeLocation::Generated { path, .. } => path,
+            VolumeLocation::Cmod { path, .. } => path,
         }
     }
 
@@ -57,6 +68,15 @@ impl VolumeLocation {
     /// names a preset is generated into the cache; anything else is the file itself (and a
     /// missing one fails with its path when it is loaded).
     pub fn resolve(mesh: &Path, demo_size: u32) -> Self {
+        if is_cmod(mesh)
+            && let Some(path) = cmod::splat::cache_path(mesh, demo_size)
+        {
+            return VolumeLocation::Cmod {
+                model: mesh.to_owned(),
+                size: demo_size,
+                path,
+            };
+        }
         if mesh.exists() {
             return VolumeLocation::File(mesh.to_owned());
         }
@@ -80,4 +100,11 @@ impl VolumeLocation {
             _ => VolumeLocation::File(mesh.to_owned()),
         }
     }
+}
+
+/// A Celestia model (`.cmod`), by its extension.
+pub fn is_cmod(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("cmod"))
 }

@@ -534,6 +534,14 @@ fn run_job(ctx: &GpuContext, renderer: &FrameRenderer, job: Job) -> JobResult {
             };
         }
     }
+    if let VolumeLocation::Cmod { model, size, path } = &job.source.location
+        && let Err(e) = super::cmod::splat::ensure_cached(model, *size, path)
+    {
+        return JobResult::Failed {
+            id,
+            error: format!("cannot convert the sprite model: {e}"),
+        };
+    }
     let file = match VolumeFile::open(job.source.location.path()) {
         Ok(f) => f,
         Err(e) => {
