@@ -120,7 +120,10 @@ impl<'a> Lexer<'a> {
                             ));
                         }
                         None => {
-                            return Err((at, "unterminated string: the file ends inside it".into()));
+                            return Err((
+                                at,
+                                "unterminated string: the file ends inside it".into(),
+                            ));
                         }
                     },
                     Some(b'\n' | b'\r') => {
@@ -174,6 +177,17 @@ impl<'a> Lexer<'a> {
             if exp == 0 {
                 return Err((at, "a number's exponent has no digits".into()));
             }
+        }
+        if self
+            .peek()
+            .is_some_and(|c| c.is_ascii_alphanumeric() || matches!(c, b'_' | b'.' | b'-' | b'+'))
+        {
+            // `1x.5`, `0.5.1`: one garbled word, reported whole where it starts.
+            while self.peek().is_some_and(|c| c.is_ascii_graphic()) {
+                self.bump();
+            }
+            let word = String::from_utf8_lossy(&self.bytes[start..self.pos]);
+            return Err((at, format!("`{word}` is not a number")));
         }
         let text = std::str::from_utf8(&self.bytes[start..self.pos]).expect("ASCII digits");
         if digits == 0 {
@@ -296,7 +310,10 @@ impl Parser<'_, '_> {
                     (t, at) => {
                         return Err(self.error(
                             at,
-                            format!("expected a texture file name in quotes, found {}", t.describe()),
+                            format!(
+                                "expected a texture file name in quotes, found {}",
+                                t.describe()
+                            ),
                         ));
                     }
                 }
@@ -358,7 +375,10 @@ impl Parser<'_, '_> {
             })?;
             let (fmt, at) = self.name("a vertex format (f1, f2, f3, f4, ub4)")?;
             let format = Format::from_ascii(&fmt).ok_or_else(|| {
-                self.error(at, format!("unknown vertex format `{fmt}` (f1, f2, f3, f4, ub4)"))
+                self.error(
+                    at,
+                    format!("unknown vertex format `{fmt}` (f1, f2, f3, f4, ub4)"),
+                )
             })?;
             if attributes.len() == 16 {
                 return Err(self.error(at, "more than 16 attributes in a vertex description"));
@@ -431,7 +451,10 @@ impl Parser<'_, '_> {
             let mut indices = Vec::with_capacity((n as usize).min(remaining));
             for i in 0..n {
                 let (ix, _) = self.integer(
-                    &format!("index {} of {n} of this {name} group (below {count})", i + 1),
+                    &format!(
+                        "index {} of {n} of this {name} group (below {count})",
+                        i + 1
+                    ),
                     0,
                     count as i64 - 1,
                 )?;

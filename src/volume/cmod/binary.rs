@@ -99,10 +99,7 @@ impl Reader<'_, '_> {
         let at = self.pos;
         let t = self.i16(&format!("the type tag of {what}"))?;
         if t != expected {
-            return Err(self.error_at(
-                at,
-                format!("{what} has type tag {t}, expected {expected}"),
-            ));
+            return Err(self.error_at(at, format!("{what} has type tag {t}, expected {expected}")));
         }
         Ok(())
     }
@@ -208,7 +205,9 @@ impl Reader<'_, '_> {
                     self.warnings.push(Warning {
                         path: self.path.to_owned(),
                         at: Location::Offset(at as u64),
-                        message: format!("unknown material token {token} skipped, as Celestia does"),
+                        message: format!(
+                            "unknown material token {token} skipped, as Celestia does"
+                        ),
                     });
                 }
             }
@@ -240,10 +239,15 @@ impl Reader<'_, '_> {
             let fmt_at = self.pos;
             let f = self.i16("a vertex attribute format")?;
             let format = Format::from_binary(f).ok_or_else(|| {
-                self.error_at(fmt_at, format!("vertex attribute format {f}, expected 0..=4"))
+                self.error_at(
+                    fmt_at,
+                    format!("vertex attribute format {f}, expected 0..=4"),
+                )
             })?;
             if attributes.len() == 16 {
-                return Err(self.error_at(sem_at, "more than 16 attributes in a vertex description"));
+                return Err(
+                    self.error_at(sem_at, "more than 16 attributes in a vertex description")
+                );
             }
             attributes.push(Attribute { semantic, format });
         }

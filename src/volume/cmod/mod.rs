@@ -192,7 +192,9 @@ impl Semantic {
     }
 
     pub fn from_binary(n: i16) -> Option<Self> {
-        usize::try_from(n).ok().and_then(|i| Self::ALL.get(i).copied())
+        usize::try_from(n)
+            .ok()
+            .and_then(|i| Self::ALL.get(i).copied())
     }
 }
 
@@ -231,7 +233,9 @@ impl Format {
     }
 
     pub fn from_binary(n: i16) -> Option<Self> {
-        usize::try_from(n).ok().and_then(|i| Self::ALL.get(i).copied())
+        usize::try_from(n)
+            .ok()
+            .and_then(|i| Self::ALL.get(i).copied())
     }
 
     /// How many values a vertex stores for this attribute.
@@ -299,7 +303,9 @@ impl PrimitiveKind {
     }
 
     pub fn from_binary(n: i16) -> Option<Self> {
-        usize::try_from(n).ok().and_then(|i| Self::ALL.get(i).copied())
+        usize::try_from(n)
+            .ok()
+            .and_then(|i| Self::ALL.get(i).copied())
     }
 
     /// Points and sprites become emission; surfaces and lines have no volume to give.
@@ -570,9 +576,7 @@ impl Model {
                 .filter(|a| a.1 == Format::Float1);
             let color = mesh.attribute(Semantic::Color0);
             for g in mesh.groups.iter().filter(|g| g.kind.is_splatted()) {
-                let material = g
-                    .material
-                    .filter(|&m| (m as usize) < self.materials.len());
+                let material = g.material.filter(|&m| (m as usize) < self.materials.len());
                 let diffuse = material.map_or([0.0; 3], |m| self.materials[m as usize].diffuse);
                 for &v in &g.indices {
                     let p = mesh.value(v, pos);
