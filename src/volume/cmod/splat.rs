@@ -163,12 +163,12 @@ impl Profile {
         // A small texture leaves inner rings without a texel: they take the value of the
         // nearest ring that has one.
         let mut projected = vec![[0.0; 3]; RINGS];
-        for j in 0..RINGS {
+        for (j, p) in projected.iter_mut().enumerate() {
             let nearest = (0..RINGS)
                 .filter(|&k| count[k] > 0)
                 .min_by_key(|&k| k.abs_diff(j));
             if let Some(k) = nearest {
-                projected[j] = sum[k].map(|s| s / count[k] as f64);
+                *p = sum[k].map(|s| s / count[k] as f64);
             }
         }
         Self::from_projection(projected)
@@ -178,7 +178,8 @@ impl Profile {
     /// 0 at r = 1 from the last centre.
     pub fn density_at(&self, r: f64) -> [f64; 3] {
         let n = self.density.len();
-        if !(r < 1.0) {
+        // NaN lands here too.
+        if r.partial_cmp(&1.0) != Some(std::cmp::Ordering::Less) {
             return [0.0; 3];
         }
         let x = r * n as f64 - 0.5;
