@@ -153,7 +153,7 @@ fn issue_15_ascii_reader_reads_every_kind_and_format() {
         .map(|w| {
             assert!(w.message.contains("not drawn"), "{w}");
             match w.at {
-                Location::Line { line, col } => (line, col),
+                Some(Location::Line { line, col }) => (line, col),
                 other => panic!("ASCII warnings carry a line: {other:?}"),
             }
         })
@@ -300,7 +300,7 @@ fn issue_15_binary_reader_matches_the_ascii_model() {
     // Binary warnings carry byte offsets; the first group starts right after the
     // vertices: 16 + material blocks + mesh header + 3 vertices.
     assert_eq!(bin.warnings.len(), 5);
-    let Location::Offset(first) = bin.warnings[0].at else {
+    let Some(Location::Offset(first)) = bin.warnings[0].at else {
         panic!("binary warnings carry an offset")
     };
     let vertices_end = binary_model().len() as u64
@@ -341,7 +341,7 @@ fn issue_15_binary_only_semantics_and_unknown_tokens() {
     );
     assert_eq!(l.model.meshes[0].value(0, 2), [7.0, 0.0, 0.0, 0.0]);
     assert_eq!(l.warnings.len(), 1);
-    assert_eq!(l.warnings[0].at, Location::Offset(18));
+    assert_eq!(l.warnings[0].at, Some(Location::Offset(18)));
 }
 
 fn syntax_at(r: Result<cmod::Loaded, CmodError>) -> Location {
@@ -783,4 +783,83 @@ fn issue_15_volume_matches_celestias_look() {
         "{failures}images in {}",
         out_dir.display()
     );
+}
+
+/// The done-when shots, through the universe: a `.cmod` Mesh resolves to a volume that
+/// is converted into the cache on first use (with its JSON), rendered on the GPU equal to
+/// the CPU reference of the same files, and shows the model: Abell 39's shell is
+/// limb-brightened (a glow would peak at the centre), the disk is much wider than tall.
+#[test]
+fn issue_15_shots_of_the_community_nebulae_show_the_models() {
+    let dir = temp_dir("shots");
+    let cache = dir.join("cache");
+    let shot = |name: &str, out: &Path, cpu: bool| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_nebulon"));
+        cmd.env("NEBULON_CACHE_DIR", &cache)
+            .args([
+                "shot",
+                "--catalog",
+                COMMUNITY,
+                "--goto",
+                name,
+                "--view",
+                "near",
+            ])
+            .args(["--size", "160x120", "--out"])
+            .arg(out);
+        if cpu {
+            cmd.arg("--cpu");
+        }
+        let o = cmd.output().expect("run nebulon");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        image::open(out).expect("png").to_rgba8()
+    };
+    let lum = |img: &image::RgbaImage, x: u32, y: u32| {
+        let p = img.get_pixel(x, y);
+        p[0] as f64 + p[1] as f64 + p[2] as f64
+    };
+    for (name, stem) in [("Abell 39", "abell39"), ("Disk Test", "hltau")] {
+        let gpu = shot(name, &dir.join(format!("{stem}.png")), false);
+        let cpu = shot(name, &dir.join(format!("{stem}-cpu.png")), true);
+        let entries: Vec<_> = std::fs::read_dir(cache.join("cmod-v1"))
+            .expect("the conversion is cached")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with(stem))
+            .collect();
+        assert_eq!(entries.len(), 2, "{entries:?}: the .vol and its .vol.json");
+        let (mut max, mut sum) = (0u8, 0u64);
+        for (a, b) in gpu.pixels().zip(cpu.pixels()) {
+            for c in 0..3 {
+                let d = a[c].abs_diff(b[c]);
+                max = max.max(d);
+                sum += d as u64;
+            }
+        }
+        let mean = sum as f64 / (3 * 160 * 120) as f64;
+        // The project's GPU-vs-CPU tolerance (tests/common: 2 units, mean 0.25).
+        assert!(
+            max <= 2 && mean <= 0.25,
+            "{name}: GPU vs CPU max {max}, mean {mean:.3}"
+        );
+
+        // Brightness profile along the middle row.
+        let row: Vec<f64> = (0..160).map(|x| lum(&gpu, x, 60)).collect();
+        let peak = row.iter().cloned().fold(0.0, f64::max);
+        assert!(peak > 60.0, "{name}: the nebula is visible (peak {peak})");
+        if stem == "abell39" {
+            let centre = lum(&gpu, 80, 60);
+            assert!(
+                peak > 1.8 * centre,
+                "{name}: a shell is brighter at its limb ({peak}) than at its centre ({centre})"
+            );
+        } else {
+            let lit = |v: f64| v > 0.1 * peak;
+            let width = row.iter().filter(|&&v| lit(v)).count();
+            let height = (0..120).filter(|&y| lit(lum(&gpu, 80, y))).count();
+            assert!(
+                width > 2 * height,
+                "{name}: a disk seen from slightly above is wide ({width} px) and flat ({height} px)"
+            );
+        }
+    }
 }

@@ -344,7 +344,7 @@ impl Parser<'_, '_> {
                         "emissive" => m.emissive = c,
                         _ => self.warnings.push(Warning {
                             path: self.path.to_owned(),
-                            at,
+                            at: Some(at),
                             message: format!(
                                 "unknown material property `{prop}`: its three numbers are \
                                  ignored, as Celestia does"
@@ -439,7 +439,7 @@ impl Parser<'_, '_> {
             {
                 self.warnings.push(Warning {
                     path: self.path.to_owned(),
-                    at: mat_at,
+                    at: Some(mat_at),
                     message: format!(
                         "material index {m} but the model defines {materials}; the group draws \
                          with the default material"

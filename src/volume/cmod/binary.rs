@@ -204,7 +204,7 @@ impl Reader<'_, '_> {
                     self.take(size, "the value of an unknown material token")?;
                     self.warnings.push(Warning {
                         path: self.path.to_owned(),
-                        at: Location::Offset(at as u64),
+                        at: Some(Location::Offset(at as u64)),
                         message: format!(
                             "unknown material token {token} skipped, as Celestia does"
                         ),
@@ -316,7 +316,7 @@ impl Reader<'_, '_> {
             {
                 self.warnings.push(Warning {
                     path: self.path.to_owned(),
-                    at: Location::Offset(mat_at as u64),
+                    at: Some(Location::Offset(mat_at as u64)),
                     message: format!(
                         "material index {m} but the model defines {materials}; the group draws \
                          with the default material"

@@ -117,13 +117,17 @@ pub enum CmodError {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Warning {
     pub path: PathBuf,
-    pub at: Location,
+    /// `None` for what has no place in the file (a texture that cannot be found).
+    pub at: Option<Location>,
     pub message: String,
 }
 
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", located(&self.path, &self.at), self.message)
+        match &self.at {
+            Some(at) => write!(f, "{}: {}", located(&self.path, at), self.message),
+            None => write!(f, "{}: {}", self.path.display(), self.message),
+        }
     }
 }
 
@@ -525,7 +529,7 @@ fn warn_undrawn(model: &Model, path: &Path, warnings: &mut Vec<Warning>) {
             if !g.kind.is_splatted() {
                 warnings.push(Warning {
                     path: path.to_owned(),
-                    at: g.at,
+                    at: Some(g.at),
                     message: format!(
                         "{} group of {} indices is not drawn: only points and sprites become \
                          emission",
@@ -540,7 +544,7 @@ fn warn_undrawn(model: &Model, path: &Path, warnings: &mut Vec<Warning>) {
         {
             warnings.push(Warning {
                 path: path.to_owned(),
-                at: mesh.at,
+                at: Some(mesh.at),
                 message: "mesh has no f3 position; Celestia draws nothing of it, and neither \
                           does Nebulon"
                     .into(),

@@ -50,7 +50,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{BlendMode, CmodError, Loaded, Location, Material, Placement, Warning};
+use super::{BlendMode, CmodError, Loaded, Material, Placement, Warning};
 use crate::volume::format::{BYTES_PER_VOXEL, encode_header};
 
 /// Bumped whenever the bytes a model converts to change, so cached conversions
@@ -283,10 +283,9 @@ pub fn prepare(loaded: &Loaded, model_path: &Path) -> Result<Prepared, CmodError
     let mut looks = Vec::with_capacity(materials.len());
     for (i, m) in materials.iter().enumerate() {
         let texture = m.texture0().and_then(|name| {
-            let at = Location::Line { line: 0, col: 0 };
             let warn = |message: String| Warning {
                 path: model_path.to_owned(),
-                at,
+                at: None,
                 message,
             };
             match find_texture(model_path, name) {
