@@ -297,12 +297,15 @@ fn every_object_matches_the_independent_reader() {
                 }
                 ObjectKind::Nebula { mesh, .. } => {
                     let m = unquote(&e.keys["Mesh"]);
-                    // Neither dir/m nor dir/models/m exists in the shared data: the path is kept.
-                    assert_eq!(
-                        mesh.as_deref(),
-                        Some(path(f).parent().expect("dir").join(m).as_path()),
-                        "{at}"
-                    );
+                    // SPEC §1.1: dir/m, else dir/models/m where that exists (the community
+                    // models live in models/ since issue 15), else dir/m kept as written.
+                    let dir = path(f).parent().expect("dir").to_owned();
+                    let want = if !dir.join(m).exists() && dir.join("models").join(m).exists() {
+                        dir.join("models").join(m)
+                    } else {
+                        dir.join(m)
+                    };
+                    assert_eq!(mesh.as_deref(), Some(want.as_path()), "{at}");
                 }
                 ObjectKind::OpenCluster => {}
             }

@@ -202,8 +202,6 @@ impl<'a> Lexer<'a> {
 
 struct Parser<'a, 'w> {
     lex: Lexer<'a>,
-    /// One token of look-ahead.
-    peeked: Option<(Tok, Location)>,
     path: &'a Path,
     warnings: &'w mut Vec<Warning>,
 }
@@ -220,18 +218,7 @@ impl Parser<'_, '_> {
     }
 
     fn next(&mut self) -> R<(Tok, Location)> {
-        if let Some(t) = self.peeked.take() {
-            return Ok(t);
-        }
         self.lex.next().map_err(|(at, m)| self.error(at, m))
-    }
-
-    fn peek(&mut self) -> R<&(Tok, Location)> {
-        if self.peeked.is_none() {
-            let t = self.next()?;
-            self.peeked = Some(t);
-        }
-        Ok(self.peeked.as_ref().expect("just filled"))
     }
 
     fn name(&mut self, what: &str) -> R<(String, Location)> {
@@ -467,8 +454,6 @@ impl Parser<'_, '_> {
                 at,
             });
         }
-        // A stray token after `end_mesh` is reported by the caller's loop.
-        let _ = self.peek()?;
         Ok(Mesh {
             attributes,
             vertex_count: count,
@@ -488,7 +473,6 @@ pub(super) fn parse(bytes: &[u8], path: &Path, warnings: &mut Vec<Warning>) -> R
             line: 1,
             col: 17,
         },
-        peeked: None,
         path,
         warnings,
     };
