@@ -676,7 +676,7 @@ fn save_linear(path: &Path, size: [u32; 2], px: impl Fn(usize) -> [f32; 3]) {
 /// 2. Against Celestia's real `normal` blending: every sprite also dims what lies behind
 ///    it by `1 − opacity·T.a`, which an emission volume cannot do, so Celestia loses flux
 ///    where sprites pile up (measured: Abell 39 −10 %, opacity 0.09; the disk −28 %
-///    face-on and −49 % edge-on, opacity 0.5, where the layers saturate to the sprite
+///    from 19° above and −49 % edge-on, opacity 0.5, where the layers saturate to the sprite
 ///    colour while the volume's sum clamps to white). The volume is never darker than
 ///    Celestia (flux ≥ −3 %); the relative L1 bounds per pose are the measured values
 ///    with margin (0.21, 0.19, 0.47, 1.10), a regression guard, not a claim of likeness.
