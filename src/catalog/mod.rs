@@ -6,7 +6,7 @@
 //! - [`names`] splits names and applies Celestia's Greek rewrite;
 //! - [`astro`] has the RA/Dec → universe-frame conversion and the units.
 //!
-//! The octree over these objects is [`crate::octree`]; rendering them is `crate::render`.
+//! The octree over these objects is [`crate::octree`]; drawing them is `crate::gpu`, which this module does not know.
 //!
 //! Loading never fails on content: a syntax error is a [`Diagnostic`] in the file's
 //! [`LoadReport`], every valid object before and after it is kept, and only I/O failures are

@@ -9,7 +9,7 @@ use std::time::Instant;
 use super::{LoadJob, LoadOutcome, Residency, ResidencySettings, Resident};
 use crate::gpu::volume_texture::Upload;
 use crate::gpu::{FrameRenderer, GpuContext, GpuVolume};
-use crate::volume::{VolumeFile, VolumeLocation, generate};
+use crate::volume::{VolumeFile, VolumeLocation, cmod, generate};
 
 /// Residency of GPU volumes.
 pub type GpuResidency = Residency<GpuVolume>;
@@ -33,9 +33,14 @@ pub fn gpu_residency(
     Residency::new(settings, move |job| load_to_gpu(&ctx, &renderer, job))
 }
 
-/// Makes sure the file behind `location` exists: a demo volume is generated into the
-/// cache the first time it is needed.
+/// Makes sure the file behind `location` exists: a demo volume is generated, and a Celestia
+/// sprite model converted, into the cache the first time it is needed.
 pub fn materialize(location: &VolumeLocation) -> Result<(), String> {
+    if let VolumeLocation::Cmod { model, size, path } = location {
+        return cmod::splat::ensure_cached(model, *size, path)
+            .map(|_| ())
+            .map_err(|e| format!("cannot convert the sprite model: {e}"));
+    }
     if let VolumeLocation::Generated { preset, size, path } = location
         && !path.exists()
     {
