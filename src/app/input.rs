@@ -1,8 +1,15 @@
 //! Key bindings: Celestia's where they exist (reference part e), the thesis's for intensity
 //! (Shift / Ctrl) and step (PageUp / PageDown). One table drives both the dispatch and the
 //! help overlay, so the overlay cannot drift from what the keys do.
+//!
+//! Keys act on press, not on the next frame: a frame may take 40–185 ms on a CPU adapter,
+//! longer than a quick tap, so a key that is pressed and released between two frames still
+//! counts exactly once ([`Repeater`] for the tuning keys, [`HeldActions`] for speed and
+//! rotation).
 
 use winit::keyboard::{Key, NamedKey};
+
+use super::controller::HeldKeys;
 
 /// Everything a key can ask for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -172,43 +179,101 @@ pub fn key_from_name(name: &str) -> Option<Key> {
     Some(Key::Named(named))
 }
 
-/// Repeats a held tuning key: once on press, then after `DELAY` every `INTERVAL`.
+/// Repeats a held tuning key: the press itself acts at once (the caller acts when
+/// [`Repeater::press`] says so), then, while the key is still held, once after `DELAY` and
+/// every `INTERVAL` after that. Times are seconds on any one clock.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Repeater {
-    held_secs: Option<f64>,
-    fired: u32,
+    /// When the key went down, while it is held.
+    pressed_at: Option<f64>,
+    /// Repeats already fired during this hold.
+    repeats: u32,
 }
 
 impl Repeater {
     pub const DELAY: f64 = 0.4;
     pub const INTERVAL: f64 = 0.1;
 
-    pub fn press(&mut self) {
-        if self.held_secs.is_none() {
-            self.held_secs = Some(0.0);
-            self.fired = 0;
+    /// The key went down at `now`. True when this starts a hold: act once, now. The OS's own
+    /// repeats of a held key are not new holds.
+    pub fn press(&mut self, now: f64) -> bool {
+        if self.pressed_at.is_some() {
+            return false;
         }
+        self.pressed_at = Some(now);
+        self.repeats = 0;
+        true
     }
 
     pub fn release(&mut self) {
-        self.held_secs = None;
+        self.pressed_at = None;
     }
 
-    /// How many times the action fires during the next `dt` seconds.
-    pub fn tick(&mut self, dt: f64) -> u32 {
-        let Some(t) = self.held_secs.as_mut() else {
+    /// How many repeats are due by `now` that have not fired yet (0 after a release).
+    pub fn tick(&mut self, now: f64) -> u32 {
+        let Some(at) = self.pressed_at else {
             return 0;
         };
-        *t += dt.max(0.0);
-        let due = if *t < Self::DELAY {
-            1
+        let held = now - at;
+        let due = if held < Self::DELAY {
+            0
         } else {
-            2 + ((*t - Self::DELAY) / Self::INTERVAL) as u32
+            1 + ((held - Self::DELAY) / Self::INTERVAL) as u32
         };
-        let n = due.saturating_sub(self.fired);
-        self.fired = due;
+        let n = due.saturating_sub(self.repeats);
+        self.repeats = self.repeats.max(due);
         n
     }
+}
+
+/// Speed and rotation keys: they act for every frame they are down, and a key pressed and
+/// released between two frames still acts for one frame.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HeldActions {
+    down: HeldKeys,
+    /// Pressed since the last frame, released or not.
+    pressed: HeldKeys,
+}
+
+impl HeldActions {
+    /// Records a press or release of a continuous action; false for any other action.
+    pub fn set(&mut self, action: Action, pressed: bool) -> bool {
+        let (Some(down), Some(tapped)) = (
+            slot(&mut self.down, action),
+            slot(&mut self.pressed, action),
+        ) else {
+            return false;
+        };
+        *down = pressed;
+        *tapped |= pressed;
+        true
+    }
+
+    /// The keys this frame acts on: those down now and those pressed since the last frame.
+    pub fn for_frame(&mut self) -> HeldKeys {
+        let d = self.down;
+        let p = std::mem::take(&mut self.pressed);
+        HeldKeys {
+            accelerate: d.accelerate || p.accelerate,
+            decelerate: d.decelerate || p.decelerate,
+            pitch_up: d.pitch_up || p.pitch_up,
+            pitch_down: d.pitch_down || p.pitch_down,
+            roll_left: d.roll_left || p.roll_left,
+            roll_right: d.roll_right || p.roll_right,
+        }
+    }
+}
+
+fn slot(keys: &mut HeldKeys, action: Action) -> Option<&mut bool> {
+    Some(match action {
+        Action::Accelerate => &mut keys.accelerate,
+        Action::Decelerate => &mut keys.decelerate,
+        Action::PitchUp => &mut keys.pitch_up,
+        Action::PitchDown => &mut keys.pitch_down,
+        Action::RollLeft => &mut keys.roll_left,
+        Action::RollRight => &mut keys.roll_right,
+        _ => return None,
+    })
 }
 
 #[cfg(test)]
@@ -238,12 +303,48 @@ mod tests {
     fn held_keys_repeat_after_a_delay() {
         let mut r = Repeater::default();
         assert_eq!(r.tick(0.1), 0);
-        r.press();
-        assert_eq!(r.tick(0.0), 1, "fires on press");
-        assert_eq!(r.tick(0.2), 0);
-        assert_eq!(r.tick(0.25), 1, "first repeat after the delay");
-        assert_eq!(r.tick(0.3), 3);
+        assert!(r.press(1.0), "the press acts at once");
+        assert!(!r.press(1.05), "an OS repeat is not a new press");
+        assert_eq!(r.tick(1.2), 0);
+        assert_eq!(r.tick(1.45), 1, "first repeat after the delay");
+        assert_eq!(r.tick(1.75), 3, "then one per interval");
         r.release();
-        assert_eq!(r.tick(1.0), 0);
+        assert_eq!(r.tick(3.0), 0);
+    }
+
+    #[test]
+    fn issue_11_a_tap_between_two_frames_counts_exactly_once() {
+        // Six taps of 40 ms, 60 ms apart, all inside one 400 ms frame: six presses act, and
+        // the frame's tick adds no repeats.
+        let mut r = Repeater::default();
+        let acted = (0..6)
+            .filter(|&i| {
+                let t = 0.01 + 0.1 * i as f64;
+                let acted = r.press(t);
+                r.release();
+                acted
+            })
+            .count();
+        assert_eq!(acted, 6);
+        assert_eq!(r.tick(0.6), 0);
+        // A press and release within one frame, then a long frame: still once, no repeat.
+        assert!(r.press(1.0));
+        r.release();
+        assert_eq!(r.tick(2.0), 0);
+    }
+
+    #[test]
+    fn issue_11_a_tap_of_a_continuous_key_acts_for_one_frame() {
+        let mut h = HeldActions::default();
+        assert!(h.set(Action::Accelerate, true));
+        assert!(h.set(Action::Accelerate, false));
+        assert!(h.for_frame().accelerate, "the tap counts in the next frame");
+        assert!(!h.for_frame().accelerate, "and only in that one");
+        assert!(h.set(Action::RollLeft, true));
+        assert!(h.for_frame().roll_left);
+        assert!(h.for_frame().roll_left, "held: every frame");
+        assert!(h.set(Action::RollLeft, false));
+        assert!(!h.for_frame().roll_left);
+        assert!(!h.set(Action::Stop, true), "Stop is not continuous");
     }
 }

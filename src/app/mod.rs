@@ -32,9 +32,9 @@ use crate::render::{
 use crate::tour::{Timeline, TourSettings};
 use crate::universe::{DEMO_START, Universe};
 use crate::volume::residency::{Residency, SlotState};
-use controller::{Controller, HeldKeys, Target};
+use controller::{Controller, Target};
 use hud::{HudModel, Search, SelectionInfo};
-use input::{Action, Repeater, action_for};
+use input::{Action, HeldActions, Repeater, action_for};
 use script::{Command, Script};
 use settings::Settings;
 
@@ -122,8 +122,10 @@ struct Running {
     egui_renderer: egui_wgpu::Renderer,
     controller: Controller,
     selection: Option<usize>,
-    held: HeldKeys,
+    held: HeldActions,
     repeaters: HashMap<Action, Repeater>,
+    /// The clock of key presses and repeats.
+    started: Instant,
     last_frame: Instant,
     frame_ms: f64,
     search: Search,
@@ -393,8 +395,9 @@ impl App {
             egui_renderer,
             controller,
             selection,
-            held: HeldKeys::default(),
+            held: HeldActions::default(),
             repeaters: HashMap::new(),
+            started: Instant::now(),
             last_frame: Instant::now(),
             frame_ms: 0.0,
             search: Search::default(),
@@ -511,23 +514,18 @@ impl App {
             return;
         };
         if action.is_continuous() {
-            let held = &mut r.held;
-            let slot = match action {
-                Action::Accelerate => &mut held.accelerate,
-                Action::Decelerate => &mut held.decelerate,
-                Action::PitchUp => &mut held.pitch_up,
-                Action::PitchDown => &mut held.pitch_down,
-                Action::RollLeft => &mut held.roll_left,
-                _ => &mut held.roll_right,
-            };
-            *slot = pressed;
+            r.held.set(action, pressed);
             return;
         }
         if action.repeats() {
             // Our own repeat timing, the same on every platform (OS repeats are ignored).
+            // The press acts now: a tap shorter than a frame must count.
+            let now = r.started.elapsed().as_secs_f64();
             let rep = r.repeaters.entry(action).or_default();
             if pressed {
-                rep.press();
+                if rep.press(now) {
+                    self.act(action);
+                }
             } else {
                 rep.release();
             }
@@ -642,7 +640,6 @@ impl App {
             match c {
                 Command::Key(k) => {
                     self.key(&k, true, false);
-                    self.tick_repeaters(0.0);
                     self.key(&k, false, false);
                 }
                 Command::Press(k) => self.key(&k, true, false),
@@ -679,7 +676,7 @@ impl App {
             r.frame_ms = 0.9 * r.frame_ms + 0.1 * dt * 1e3;
             dt
         };
-        self.tick_repeaters(dt);
+        self.tick_repeaters();
 
         let step_now = self.current_step();
         let selection_name = self.selected_name();
@@ -687,6 +684,8 @@ impl App {
             .running
             .as_mut()
             .expect("frame only runs with a window");
+        // Taken every frame, so a tap during a tour does not act after it.
+        let keys = r.held.for_frame();
         match r.tour.as_mut() {
             Some(tour) => {
                 if !tour.paused {
@@ -703,7 +702,7 @@ impl App {
                     r.message = Some(("tour finished".into(), Instant::now()));
                 }
             }
-            None => r.controller.update(dt, r.held),
+            None => r.controller.update(dt, keys),
         }
         let tour_settings = r.tour.as_ref().map(|t| t.settings);
         let size = [r.config.width, r.config.height];
@@ -965,14 +964,15 @@ impl App {
         Ok(())
     }
 
-    fn tick_repeaters(&mut self, dt: f64) {
+    fn tick_repeaters(&mut self) {
         let Some(r) = self.running.as_mut() else {
             return;
         };
+        let now = r.started.elapsed().as_secs_f64();
         let fired: Vec<(Action, u32)> = r
             .repeaters
             .iter_mut()
-            .map(|(a, rep)| (*a, rep.tick(dt)))
+            .map(|(a, rep)| (*a, rep.tick(now)))
             .collect();
         for (action, n) in fired {
             for _ in 0..n {
