@@ -377,7 +377,7 @@ fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
         let placement = args.pose.vol_placement();
         let view = NebulaView::new(&camera, args.size, &placement, file.dims(), &settings);
         let img = if args.cpu {
-            let vol = CpuVolume::new(file.dims(), file.voxels().to_vec());
+            let vol = CpuVolume::new(file.dims(), file.read_voxels()?);
             render_rgba8(args.size, &[(view, &vol)])
         } else {
             let ctx = gpu()?;
@@ -385,7 +385,7 @@ fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
             let label = vol_path.display().to_string();
             let upload = Upload {
                 budget_bytes: ResidencySettings::default().budget_bytes,
-                ..Upload::new(&label, file.dims(), file.voxels())
+                ..Upload::from_file(&label, &file)
             };
             let volume =
                 GpuVolume::upload(&ctx, &renderer.volumes, upload)?.expect("never cancelled");
@@ -628,7 +628,7 @@ fn catalog_find(name: &str, catalogs: &[PathBuf], json: bool) -> anyhow::Result<
 
 fn vol_info(file: &std::path::Path, json: bool) -> anyhow::Result<ExitCode> {
     let vol = VolumeFile::open(file)?;
-    let s = vol.stats();
+    let s = vol.stats()?;
     if json {
         println!("{}", serde_json::to_string(&s)?);
     } else {
@@ -749,12 +749,8 @@ fn upload_file(
 ) -> anyhow::Result<(VolumeFile, GpuVolume)> {
     let file = VolumeFile::open(path)?;
     let label = path.display().to_string();
-    let volume = GpuVolume::upload(
-        ctx,
-        &renderer.volumes,
-        Upload::new(&label, file.dims(), file.voxels()),
-    )?
-    .expect("never cancelled");
+    let volume = GpuVolume::upload(ctx, &renderer.volumes, Upload::from_file(&label, &file))?
+        .expect("never cancelled");
     Ok((file, volume))
 }
 
@@ -915,7 +911,7 @@ fn bench_accuracy(args: &BenchArgs) -> anyhow::Result<nebulon::bench::accuracy::
     for p in presets {
         let (file, gpu_volume) =
             upload_file(&ctx, &renderer, &nebulon::bench::preset_volume(p, voxels)?)?;
-        let cpu = CpuVolume::new(file.dims(), file.voxels().to_vec());
+        let cpu = CpuVolume::new(file.dims(), file.read_voxels()?);
         volumes.push((p, gpu_volume, cpu));
     }
     let placement = NebulaPlacement {

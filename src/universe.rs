@@ -287,16 +287,31 @@ impl<'u> Headless<'u> {
     }
 
     /// Moves the camera: loads what came within range (waiting for it) and unloads what left.
-    pub fn move_to(&mut self, camera: &Camera) {
+    /// A volume in range that failed to load (unreadable, or changed while it was read) is
+    /// an error: a headless frame without it would silently show something else.
+    pub fn move_to(&mut self, camera: &Camera) -> anyhow::Result<()> {
         self.universe
             .update_residency(&mut self.residency, camera, self.size);
         self.residency.wait_idle();
         self.universe
             .update_residency(&mut self.residency, camera, self.size);
-        for s in self.residency.status().slots {
-            if let SlotState::Failed { error } = s.state {
-                log::warn!("{}: {error}", s.name);
-            }
+        let failed: Vec<String> = self
+            .residency
+            .status()
+            .slots
+            .into_iter()
+            .filter_map(|s| match s.state {
+                SlotState::Failed { error } => Some(format!("{}: {error}", s.name)),
+                _ => None,
+            })
+            .collect();
+        if failed.is_empty() {
+            Ok(())
+        } else {
+            Err(anyhow::anyhow!(
+                "cannot load the volume of {}",
+                failed.join("\n  and of ")
+            ))
         }
     }
 
@@ -308,7 +323,7 @@ impl<'u> Headless<'u> {
         settings: impl Fn(usize) -> RenderSettings,
         cpu: bool,
     ) -> anyhow::Result<image::RgbaImage> {
-        self.move_to(camera);
+        self.move_to(camera)?;
         let size = self.size;
         if cpu {
             // The CPU reference reads the same files the residency manager loaded.
@@ -318,7 +333,8 @@ impl<'u> Headless<'u> {
                     continue;
                 };
                 let file = VolumeFile::open(loc.path())?;
-                let (dims, voxels) = reduce_rgb(file.dims(), file.voxels(), volume.reduction);
+                let (dims, voxels) =
+                    reduce_rgb(file.dims(), &file.read_voxels()?, volume.reduction);
                 let placement = self
                     .universe
                     .placement(id)
@@ -364,7 +380,7 @@ impl<'u> Headless<'u> {
         camera: &Camera,
         settings: impl Fn(usize) -> RenderSettings,
     ) -> anyhow::Result<f64> {
-        self.move_to(camera);
+        self.move_to(camera)?;
         let size = self.size;
         let (draws, sprites) = self.scene(camera, settings);
         let t = std::time::Instant::now();

@@ -187,7 +187,7 @@ fn to_file_round_trips_through_the_reader_and_leaves_no_temp() {
     let dims = generate::generate_to_file(Preset::Ngc7009, 40, &path, false).expect("write");
     let vol = VolumeFile::open(&path).expect("open");
     assert_eq!(vol.dims(), dims);
-    assert!(vol.voxels() == &generate::generate(Preset::Ngc7009, 40)[..]);
+    assert!(vol.read_voxels().expect("read") == generate::generate(Preset::Ngc7009, 40));
     let names: Vec<_> = std::fs::read_dir(&dir)
         .expect("read dir")
         .map(|e| e.expect("entry").file_name())

@@ -68,13 +68,8 @@ pub fn run(ctx: &GpuContext, size: u32) -> anyhow::Result<LoadBenchReport> {
     // A cubic preset, so `--size 512` is the thesis's 512³ (≈400 MB).
     let path = super::preset_volume(Preset::CatsEye, size)?;
     let file = VolumeFile::open(&path)?;
-    let bytes = file.voxels();
     // Warm the page cache: the benchmark measures cache → texture, not the disk.
-    let mut checksum = 0u64;
-    for chunk in bytes.chunks(4096) {
-        checksum = checksum.wrapping_add(chunk[0] as u64);
-    }
-    std::hint::black_box(checksum);
+    std::hint::black_box(file.stats()?);
 
     let renderer = FrameRenderer::new(ctx);
     let baseline = rss_anon_kib().unwrap_or(0);
@@ -94,12 +89,8 @@ pub fn run(ctx: &GpuContext, size: u32) -> anyhow::Result<LoadBenchReport> {
             })?
     };
     let t = Instant::now();
-    let volume = GpuVolume::upload(
-        ctx,
-        &renderer.volumes,
-        Upload::new("bench", file.dims(), bytes),
-    )?
-    .ok_or_else(|| anyhow::anyhow!("load was cancelled"))?;
+    let volume = GpuVolume::upload(ctx, &renderer.volumes, Upload::from_file("bench", &file))?
+        .ok_or_else(|| anyhow::anyhow!("load was cancelled"))?;
     ctx.device
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -113,6 +104,8 @@ pub fn run(ctx: &GpuContext, size: u32) -> anyhow::Result<LoadBenchReport> {
     drop(volume);
 
     // The same bytes through a plain memcpy into a buffer allocated (and faulted in) first.
+    let voxels = file.read_voxels()?;
+    let bytes = &voxels[..];
     let mut copy = vec![0u8; bytes.len()];
     copy.copy_from_slice(bytes);
     let mut memcpy = Vec::new();

@@ -36,6 +36,9 @@ pub enum RenderError {
     Device(String),
     #[error("GPU readback failed: {0}")]
     Readback(String),
+    /// A volume file could not be read while it streamed in (e.g. it shrank).
+    #[error(transparent)]
+    Volume(#[from] crate::volume::VolumeError),
 }
 
 /// What differs between Nebulon's render pipelines; everything else is shared: `vs_main` /

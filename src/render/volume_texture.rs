@@ -1,6 +1,8 @@
-//! Uploading a volume: RGB voxels (usually a memory map) → an `Rgba8Unorm` 3D texture,
-//! streamed in bounded z-slabs so extra host memory stays far under 64 MiB whatever the
-//! volume's size, and never two full copies (SPEC §5, thesis 5.2). A volume larger than
+//! Uploading a volume: RGB voxels (read from the file a slab at a time, or already in
+//! memory) → an `Rgba8Unorm` 3D texture, streamed in bounded z-slabs so extra host memory
+//! stays far under 64 MiB whatever the volume's size, and never two full copies (SPEC §5,
+//! thesis 5.2). A file that shrinks while it streams in fails the upload with its
+//! [`VolumeError`]; nothing is mapped, so nothing can fault. A volume larger than
 //! the device's `max_texture_dimension_3d` or the byte budget is halved per axis with a box
 //! filter until it fits. The occupancy grid for empty-space skipping is built in the same
 //! pass.
@@ -12,10 +14,25 @@ use rayon::prelude::*;
 use super::RenderError;
 use super::context::GpuContext;
 use super::raymarch::{GpuVolume, NebulaUniforms, VolumeRenderer};
+use crate::volume::VolumeFile;
+use crate::volume::format::BYTES_PER_VOXEL;
 use crate::volume::occupancy::{Occupancy, OccupancyBuilder};
 
 /// Upper bound on the RGBA bytes of one slab (plus as much again inside wgpu's staging).
 pub const SLAB_BYTES: usize = 8 << 20;
+
+/// Upper bound on the RGB source bytes read from a file for one slab (a halved volume reads
+/// `factor` source slices per output slice), unless a single output slice needs more.
+pub const SOURCE_SLAB_BYTES: usize = 16 << 20;
+
+/// Where an upload's RGB voxels (x fastest) come from.
+#[derive(Clone, Copy, Debug)]
+pub enum Voxels<'a> {
+    /// Already in memory (generated volumes, tests).
+    Memory(&'a [u8]),
+    /// Read slab by slab with positioned reads.
+    File(&'a VolumeFile),
+}
 
 /// GPU bytes of a volume of `dims` (RGBA8 texture + occupancy bricks).
 pub fn gpu_bytes(dims: [u32; 3]) -> u64 {
@@ -48,8 +65,7 @@ pub struct Upload<'a> {
     /// Names the volume in warnings.
     pub label: &'a str,
     pub dims: [u32; 3],
-    /// RGB, x fastest (usually a memory map).
-    pub voxels: &'a [u8],
+    pub voxels: Voxels<'a>,
     /// The most GPU bytes it may take; larger volumes are halved until they fit.
     pub budget_bytes: u64,
     pub progress: Progress<'a>,
@@ -67,8 +83,18 @@ impl std::fmt::Debug for Upload<'_> {
 }
 
 impl<'a> Upload<'a> {
-    /// An upload with no budget limit, no progress report and no cancellation.
+    /// An upload of voxels in memory with no budget limit, no progress report and no
+    /// cancellation.
     pub fn new(label: &'a str, dims: [u32; 3], voxels: &'a [u8]) -> Self {
+        Self::of(label, dims, Voxels::Memory(voxels))
+    }
+
+    /// The same for a volume file, read a slab at a time.
+    pub fn from_file(label: &'a str, file: &'a VolumeFile) -> Self {
+        Self::of(label, file.dims(), Voxels::File(file))
+    }
+
+    fn of(label: &'a str, dims: [u32; 3], voxels: Voxels<'a>) -> Self {
         static NEVER: AtomicBool = AtomicBool::new(false);
         Self {
             label,
@@ -129,8 +155,15 @@ impl GpuVolume {
         });
 
         let slice_rgba = w as usize * h as usize * 4;
-        let slices_per_slab = (SLAB_BYTES / slice_rgba.max(1)).clamp(1, d as usize) as u32;
+        // Source bytes behind one output slice: `factor` source slices when halving.
+        let source_slice = dims[0] as usize * dims[1] as usize * BYTES_PER_VOXEL;
+        let source_per_out = source_slice * factor as usize;
+        let slices_per_slab = (SLAB_BYTES / slice_rgba.max(1))
+            .min(SOURCE_SLAB_BYTES / source_per_out.max(1))
+            .clamp(1, d as usize) as u32;
         let mut slab: Vec<u8> = Vec::with_capacity(slices_per_slab as usize * slice_rgba);
+        // The file's bytes for one slab, reused (empty for voxels in memory).
+        let mut source: Vec<u8> = Vec::new();
         let mut occupancy = OccupancyBuilder::new(out_dims);
         let reducer = (factor > 1).then(|| BoxReducer::new(dims, factor));
         let mut z0 = 0u32;
@@ -140,6 +173,18 @@ impl GpuVolume {
             }
             let z1 = (z0 + slices_per_slab).min(d);
             slab.resize((z1 - z0) as usize * slice_rgba, 0);
+            // Source slices z0·factor .. z1·factor (the last block may be short).
+            let first = z0 * factor;
+            let last = (z1 * factor).min(dims[2]);
+            let voxels: &[u8] = match voxels {
+                Voxels::Memory(all) => {
+                    &all[first as usize * source_slice..last as usize * source_slice]
+                }
+                Voxels::File(file) => {
+                    file.read_slices(first, last, &mut source)?;
+                    &source
+                }
+            };
             // Each slice of the slab is expanded to RGBA (or box-filtered) and reduced to its
             // occupancy plane on its own, in parallel; the planes are folded in order.
             let planes: Vec<Vec<u8>> = match reducer.as_ref() {
@@ -148,7 +193,8 @@ impl GpuVolume {
                     slab.par_chunks_mut(slice_rgba)
                         .zip(z0..z1)
                         .map(|(dst, z)| {
-                            let src = &voxels[z as usize * n..(z as usize + 1) * n];
+                            let k = (z - z0) as usize;
+                            let src = &voxels[k * n..(k + 1) * n];
                             for (d, s) in dst.chunks_exact_mut(4).zip(src.chunks_exact(3)) {
                                 d.copy_from_slice(&[s[0], s[1], s[2], 255]);
                             }
@@ -160,7 +206,7 @@ impl GpuVolume {
                     .par_chunks_mut(slice_rgba)
                     .zip(z0..z1)
                     .map(|(dst, z)| {
-                        r.reduce_slice(voxels, z, dst);
+                        r.reduce_slice(voxels, first, z, dst);
                         occupancy.plane(dst, 4)
                     })
                     .collect(),
@@ -291,8 +337,9 @@ impl BoxReducer {
         }
     }
 
-    /// Writes output slice `z` as RGBA into `dst` (out W·H·4 bytes).
-    fn reduce_slice(&self, voxels: &[u8], z: u32, dst: &mut [u8]) {
+    /// Writes output slice `z` as RGBA into `dst` (out W·H·4 bytes); `voxels` holds the
+    /// source slices from `first_slice` on.
+    fn reduce_slice(&self, voxels: &[u8], first_slice: u32, z: u32, dst: &mut [u8]) {
         let [w, h, d] = self.dims;
         let f = self.factor;
         let n = (self.out[0] * self.out[1]) as usize;
@@ -300,7 +347,8 @@ impl BoxReducer {
         let mut counts = vec![0u32; n];
         for sz in z * f..((z + 1) * f).min(d) {
             for sy in 0..h {
-                let row = 3 * (w as usize * (sy as usize + h as usize * sz as usize));
+                let row =
+                    3 * (w as usize * (sy as usize + h as usize * (sz - first_slice) as usize));
                 let oy = (sy / f) as usize;
                 for sx in 0..w {
                     let o = oy * self.out[0] as usize + (sx / f) as usize;
@@ -333,7 +381,7 @@ pub fn reduce_rgb(dims: [u32; 3], voxels: &[u8], factor: u32) -> ([u32; 3], Vec<
     let slice = (out[0] * out[1]) as usize * 4;
     let mut rgba = vec![0u8; slice * out[2] as usize];
     for (z, dst) in rgba.chunks_exact_mut(slice).enumerate() {
-        r.reduce_slice(voxels, z as u32, dst);
+        r.reduce_slice(voxels, 0, z as u32, dst);
     }
     let rgb = rgba
         .chunks_exact(4)

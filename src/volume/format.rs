@@ -2,13 +2,16 @@
 //! `u32` dimensions, then `W·H·D` RGB voxels, x fastest. There is no opacity: a byte `v`
 //! is emission `v/255`.
 //!
-//! Files are opened through `memmap2` so that a 400 MB volume costs no heap: the upload
-//! path in [`crate::render::volume_texture`] streams slabs straight from the map.
+//! Voxels are read with positioned reads (`pread`) into the caller's bounded buffer, never
+//! through a memory map: another program may rewrite or truncate a volume while the viewer
+//! streams it in, and a map of a shrunk file kills the process with SIGBUS. A read past the
+//! end of a file that shrank is a [`VolumeError::Changed`] naming the file and both sizes.
+//! The upload path in [`crate::render::volume_texture`] reads one slab at a time, so a 400
+//! MB volume still costs only a slab of heap.
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use memmap2::Mmap;
 use serde::Serialize;
 
 /// Bytes before the first voxel.
@@ -52,6 +55,24 @@ pub enum VolumeError {
         d: u32,
         expected: u64,
         found: u64,
+    },
+    /// The file shrank (another program rewrote or truncated it) while it was being read.
+    #[error(
+        "volume file changed while it was read: it had {expected} bytes when opened but now has {found} (reading bytes {start}..{end}): {path}"
+    )]
+    Changed {
+        path: PathBuf,
+        expected: u64,
+        found: u64,
+        start: u64,
+        end: u64,
+    },
+    #[error("cannot read volume: {source} (bytes {start}..{end}): {path}")]
+    Read {
+        path: PathBuf,
+        start: u64,
+        end: u64,
+        source: std::io::Error,
     },
 }
 
@@ -113,16 +134,21 @@ pub fn validate(path: &Path, header: &[u8], file_len: u64) -> Result<[u32; 3], V
     Ok([w, h, d])
 }
 
-/// A validated, memory-mapped `.vol` file.
+/// A validated `.vol` file, open for positioned reads.
 #[derive(Debug)]
 pub struct VolumeFile {
     path: PathBuf,
     dims: [u32; 3],
-    map: Mmap,
+    file: File,
+    /// The length when opened (validated against the dimensions).
+    len: u64,
 }
 
+/// Bytes per read of [`VolumeFile::stats`] and [`VolumeFile::read_voxels`].
+const READ_CHUNK: usize = 4 << 20;
+
 impl VolumeFile {
-    /// Opens and validates `path`. Nothing is read beyond the header until voxels are touched.
+    /// Opens and validates `path`. Nothing is read beyond the header until voxels are read.
     pub fn open(path: &Path) -> Result<Self, VolumeError> {
         let io = |source| VolumeError::Io {
             path: path.to_owned(),
@@ -136,20 +162,16 @@ impl VolumeFile {
                 found: len,
             });
         }
-        // SAFETY: the map is read-only. Another process truncating the file while it is
-        // mapped would fault; volumes are treated as immutable assets, as Celestia does.
-        let map = unsafe { Mmap::map(&file) }.map_err(io)?;
-        let dims = validate(path, &map[..HEADER_BYTES], len)?;
-        #[cfg(unix)]
-        {
-            // Uploads read the map front to back once.
-            let _ = map.advise(memmap2::Advice::Sequential);
-        }
-        Ok(Self {
+        let mut header = [0u8; HEADER_BYTES];
+        let this = Self {
             path: path.to_owned(),
-            dims,
-            map,
-        })
+            dims: [1, 1, 1],
+            file,
+            len,
+        };
+        this.read_at(0, &mut header)?;
+        let dims = validate(path, &header, len)?;
+        Ok(Self { dims, ..this })
     }
 
     pub fn path(&self) -> &Path {
@@ -160,26 +182,90 @@ impl VolumeFile {
         self.dims
     }
 
-    /// The RGB voxels, x fastest.
-    pub fn voxels(&self) -> &[u8] {
-        &self.map[HEADER_BYTES..]
+    /// Bytes of one z-slice.
+    pub fn slice_bytes(&self) -> usize {
+        self.dims[0] as usize * self.dims[1] as usize * BYTES_PER_VOXEL
     }
 
-    /// The voxels of z-slices `z0..z1`.
-    pub fn slices(&self, z0: u32, z1: u32) -> &[u8] {
-        let slice_bytes = self.dims[0] as usize * self.dims[1] as usize * BYTES_PER_VOXEL;
-        &self.voxels()[z0 as usize * slice_bytes..z1 as usize * slice_bytes]
+    /// Reads the voxels of z-slices `z0..z1` into `out` (resized to fit). A file that shrank
+    /// since it was opened is a [`VolumeError::Changed`].
+    pub fn read_slices(&self, z0: u32, z1: u32, out: &mut Vec<u8>) -> Result<(), VolumeError> {
+        let n = self.slice_bytes();
+        let (z0, z1) = (z0.min(self.dims[2]), z1.min(self.dims[2]).max(z0));
+        out.resize((z1 - z0) as usize * n, 0);
+        self.read_at(HEADER_BYTES as u64 + z0 as u64 * n as u64, out)
     }
 
-    /// The file's size in bytes, header included.
+    /// All voxels in memory (for the CPU reference and `vol info`-sized uses; uploads read
+    /// slabs instead).
+    pub fn read_voxels(&self) -> Result<Vec<u8>, VolumeError> {
+        let mut all = Vec::new();
+        self.read_slices(0, self.dims[2], &mut all)?;
+        Ok(all)
+    }
+
+    /// Fills `buf` from byte `offset`; a short read means the file shrank.
+    fn read_at(&self, offset: u64, buf: &mut [u8]) -> Result<(), VolumeError> {
+        let end = offset + buf.len() as u64;
+        let mut done = 0usize;
+        while done < buf.len() {
+            let at = offset + done as u64;
+            match read_at(&self.file, &mut buf[done..], at) {
+                Ok(0) => {
+                    let found = self.file.metadata().map_or(at, |m| m.len());
+                    return Err(VolumeError::Changed {
+                        path: self.path.clone(),
+                        expected: self.len,
+                        found,
+                        start: offset,
+                        end,
+                    });
+                }
+                Ok(k) => done += k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(source) => {
+                    return Err(VolumeError::Read {
+                        path: self.path.clone(),
+                        start: offset,
+                        end,
+                        source,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The file's size in bytes when it was opened, header included.
     pub fn file_bytes(&self) -> u64 {
-        self.map.len() as u64
+        self.len
     }
 
-    /// One pass over the voxels: non-zero fraction and per-channel min/mean/max.
-    pub fn stats(&self) -> VolumeStats {
-        VolumeStats::of(self.dims, self.voxels(), self.file_bytes())
+    /// One pass over the voxels, a chunk at a time: non-zero fraction and per-channel
+    /// min/mean/max.
+    pub fn stats(&self) -> Result<VolumeStats, VolumeError> {
+        let mut acc = StatsAccumulator::default();
+        let per_chunk = (READ_CHUNK / self.slice_bytes().max(1)).max(1) as u32;
+        let mut buf = Vec::new();
+        let mut z = 0;
+        while z < self.dims[2] {
+            let z1 = (z + per_chunk).min(self.dims[2]);
+            self.read_slices(z, z1, &mut buf)?;
+            acc.add(&buf);
+            z = z1;
+        }
+        Ok(acc.finish(self.dims, self.len))
     }
+}
+
+#[cfg(unix)]
+fn read_at(file: &File, buf: &mut [u8], offset: u64) -> std::io::Result<usize> {
+    std::os::unix::fs::FileExt::read_at(file, buf, offset)
+}
+
+#[cfg(windows)]
+fn read_at(file: &File, buf: &mut [u8], offset: u64) -> std::io::Result<usize> {
+    std::os::windows::fs::FileExt::seek_read(file, buf, offset)
 }
 
 /// What `nebulon vol info` prints.
@@ -197,26 +283,56 @@ pub struct VolumeStats {
 
 impl VolumeStats {
     pub fn of(dims: [u32; 3], voxels: &[u8], bytes: u64) -> Self {
-        let mut min = [u8::MAX; 3];
-        let mut max = [0u8; 3];
-        let mut sum = [0u64; 3];
-        let mut nonzero = 0u64;
-        for v in voxels.chunks_exact(BYTES_PER_VOXEL) {
-            for c in 0..3 {
-                min[c] = min[c].min(v[c]);
-                max[c] = max[c].max(v[c]);
-                sum[c] += v[c] as u64;
-            }
-            nonzero += u64::from(v[0] | v[1] | v[2] != 0);
-        }
-        let n = (voxels.len() / BYTES_PER_VOXEL).max(1) as f64;
+        let mut acc = StatsAccumulator::default();
+        acc.add(voxels);
+        acc.finish(dims, bytes)
+    }
+}
+
+/// [`VolumeStats`] over voxels that arrive in chunks (whole voxels each).
+#[derive(Debug)]
+struct StatsAccumulator {
+    min: [u8; 3],
+    max: [u8; 3],
+    sum: [u64; 3],
+    nonzero: u64,
+    voxels: u64,
+}
+
+impl Default for StatsAccumulator {
+    fn default() -> Self {
         Self {
+            min: [u8::MAX; 3],
+            max: [0; 3],
+            sum: [0; 3],
+            nonzero: 0,
+            voxels: 0,
+        }
+    }
+}
+
+impl StatsAccumulator {
+    fn add(&mut self, voxels: &[u8]) {
+        for v in voxels.chunks_exact(BYTES_PER_VOXEL) {
+            for (c, &x) in v.iter().enumerate() {
+                self.min[c] = self.min[c].min(x);
+                self.max[c] = self.max[c].max(x);
+                self.sum[c] += x as u64;
+            }
+            self.nonzero += u64::from(v[0] | v[1] | v[2] != 0);
+        }
+        self.voxels += (voxels.len() / BYTES_PER_VOXEL) as u64;
+    }
+
+    fn finish(self, dims: [u32; 3], bytes: u64) -> VolumeStats {
+        let n = self.voxels.max(1) as f64;
+        VolumeStats {
             dims,
             bytes,
-            nonzero_fraction: nonzero as f64 / n,
-            min,
-            mean: sum.map(|s| s as f64 / n),
-            max,
+            nonzero_fraction: self.nonzero as f64 / n,
+            min: self.min,
+            mean: self.sum.map(|s| s as f64 / n),
+            max: self.max,
         }
     }
 }
@@ -247,8 +363,10 @@ mod tests {
         write(&path, [2, 3, 4], &voxels).expect("write");
         let vol = VolumeFile::open(&path).expect("open");
         assert_eq!(vol.dims(), [2, 3, 4]);
-        assert_eq!(vol.voxels(), &voxels[..]);
-        assert_eq!(vol.slices(1, 2), &voxels[18..36]);
+        assert_eq!(vol.read_voxels().expect("read"), voxels);
+        let mut slab = Vec::new();
+        vol.read_slices(1, 2, &mut slab).expect("read");
+        assert_eq!(slab, &voxels[18..36]);
     }
 
     #[test]
@@ -294,6 +412,46 @@ mod tests {
         let missing = tmp("does-not-exist.vol");
         let msg = VolumeFile::open(&missing).expect_err("missing").to_string();
         assert!(msg.contains("does-not-exist.vol"), "{msg}");
+    }
+
+    #[test]
+    fn issue_11_a_file_that_shrinks_after_open_is_an_error_naming_file_and_sizes() {
+        let path = tmp("shrinks.vol");
+        let voxels = vec![9u8; 4 * 4 * 4 * 3];
+        write(&path, [4, 4, 4], &voxels).expect("write");
+        let vol = VolumeFile::open(&path).expect("open");
+        let mut slab = Vec::new();
+        vol.read_slices(0, 1, &mut slab)
+            .expect("the first slice reads");
+        // Another program truncates the file: later reads fail, the process lives on.
+        std::fs::File::options()
+            .write(true)
+            .open(&path)
+            .and_then(|f| f.set_len(100))
+            .expect("truncate");
+        let err = vol.read_slices(2, 4, &mut slab).expect_err("shrunk");
+        assert!(
+            matches!(
+                err,
+                VolumeError::Changed {
+                    expected: 204,
+                    found: 100,
+                    start: 108,
+                    end: 204,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        let msg = err.to_string();
+        assert!(
+            msg.contains("204")
+                && msg.contains("100")
+                && msg.ends_with(&path.display().to_string()),
+            "{msg}"
+        );
+        assert!(vol.read_voxels().is_err());
+        assert!(vol.stats().is_err());
     }
 
     #[test]

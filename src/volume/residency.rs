@@ -3,7 +3,8 @@
 //! and decides: load within `load_radius_ly` of a centre, unload beyond
 //! `load_radius_ly · (1 + hysteresis)`, evict the least recently visible volume when the
 //! GPU byte budget is exceeded. Loads run on one named worker thread that streams the
-//! memory-mapped file into a texture; a frame never waits for the disk, a load that is no
+//! file into a texture a slab at a time (a file that shrinks meanwhile fails the load,
+//! which is logged, and the nebula stays unloaded until it comes into range again); a frame never waits for the disk, a load that is no
 //! longer wanted is cancelled, and a volume is never loaded twice at once.
 
 use std::collections::HashMap;
@@ -18,7 +19,7 @@ use glam::DVec3;
 use super::VolumeLocation;
 use super::format::VolumeFile;
 use crate::render::volume_texture::Upload;
-use crate::render::{FrameRenderer, GpuContext, GpuVolume};
+use crate::render::{FrameRenderer, GpuContext, GpuVolume, RenderError};
 
 /// Residency tuning (all settings).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -556,12 +557,10 @@ fn run_job(ctx: &GpuContext, renderer: &FrameRenderer, job: Job) -> JobResult {
         }
     };
     let upload = Upload {
-        label: &job.source.name,
-        dims: file.dims(),
-        voxels: file.voxels(),
         budget_bytes: job.budget_bytes,
         progress: &progress,
         cancel: &job.control.cancel,
+        ..Upload::from_file(&job.source.name, &file)
     };
     match GpuVolume::upload(ctx, &renderer.volumes, upload) {
         Ok(Some(volume)) => {
@@ -576,6 +575,11 @@ fn run_job(ctx: &GpuContext, renderer: &FrameRenderer, job: Job) -> JobResult {
             JobResult::Loaded { id, volume }
         }
         Ok(None) => JobResult::Cancelled { id },
+        // A file error already ends with the path.
+        Err(RenderError::Volume(e)) => JobResult::Failed {
+            id,
+            error: e.to_string(),
+        },
         Err(e) => JobResult::Failed {
             id,
             error: format!("{e}: {}", file.path().display()),
