@@ -298,6 +298,13 @@ fn parse_vec3(s: &str) -> Result<DVec3, String> {
     }
 }
 
+impl Cli {
+    /// Whether this command is the window (`fly`, the default) rather than a tool.
+    pub fn opens_a_window(&self) -> bool {
+        matches!(self.command, None | Some(Command::Fly(_)))
+    }
+}
+
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command.unwrap_or(Command::Fly(FlyArgs::default())) {
         Command::Fly(args) => fly(args),

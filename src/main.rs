@@ -1,7 +1,9 @@
 //! The `nebulon` binary: command-line parsing and dispatch live in `cli`.
 
 mod cli;
+mod quiet_pipe;
 
+use std::io::Write as _;
 use std::process::ExitCode;
 
 use clap::Parser as _;
@@ -13,10 +15,14 @@ fn main() -> ExitCode {
     .format_timestamp(None)
     .init();
     let args = cli::Cli::parse();
+    if !args.opens_a_window() {
+        quiet_pipe::end_on_closed_pipe();
+    }
     match cli::run(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Not `eprintln!`: it panics when stderr is a closed pipe (the window's case).
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
             ExitCode::from(1)
         }
     }
