@@ -9,6 +9,7 @@ use std::sync::Arc;
 use anyhow::Context as _;
 use glam::DVec3;
 
+use crate::catalog::mesh_check::{self, MeshKind};
 use crate::catalog::{Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType};
 use crate::octree::{Frustum, Octree};
 use crate::render::points::{PointInstance, PointKind, sprite};
@@ -70,9 +71,13 @@ impl Universe {
             .iter()
             .enumerate()
             .filter_map(|(i, o)| match &o.kind {
+                // Meshes that are not volumes, or missing ones, are drawn as points (the
+                // catalog's report warned about each where its file says it).
                 ObjectKind::Nebula {
                     mesh: Some(mesh), ..
-                } if is_vol(mesh) => Some((i, VolumeLocation::resolve(mesh, demo_size))),
+                } if mesh_check::classify(mesh) == MeshKind::Volume => {
+                    Some((i, VolumeLocation::resolve(mesh, demo_size)))
+                }
                 _ => None,
             })
             .collect();
@@ -454,10 +459,4 @@ pub fn placement_of(o: &DeepSkyObject) -> NebulaPlacement {
         orientation,
         radius_ly: o.radius_ly,
     }
-}
-
-fn is_vol(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("vol"))
 }

@@ -113,6 +113,19 @@ fn errors(r: &LoadReport) -> Vec<&Diagnostic> {
     r.errors().collect()
 }
 
+/// Every diagnostic but the warning the community nebulae always carry: their Mesh names a
+/// Celestia 3D model (`.cmod`), which Nebulon draws as a point (issue 11).
+fn not_cmod_warnings(r: &LoadReport) -> Vec<&Diagnostic> {
+    r.diagnostics
+        .iter()
+        .filter(|d| {
+            !(d.severity == Severity::Warning
+                && d.message
+                    .contains(".cmod\" is not a volume (.cmod): drawn as a point"))
+        })
+        .collect()
+}
+
 /// xorshift64*: deterministic and enough to spread damage around.
 struct Rng(u64);
 
@@ -140,7 +153,10 @@ fn original(name: &'static str) -> Original {
     let bytes = read(name);
     let spans = spans(&bytes);
     let (ids, report) = parse(&bytes);
-    assert!(report.diagnostics.is_empty(), "{name} parses cleanly");
+    assert!(
+        not_cmod_warnings(&report).is_empty(),
+        "{name} parses cleanly"
+    );
     assert_eq!(
         ids.len(),
         spans.len(),
@@ -185,7 +201,7 @@ fn truncation_at_many_offsets() {
                 "{file} cut at {cut}: {errs:?}"
             );
             assert_eq!(
-                report.diagnostics.len(),
+                not_cmod_warnings(&report).len(),
                 errs.len(),
                 "{file} cut at {cut}: warnings {:?}",
                 report.diagnostics
@@ -867,7 +883,7 @@ fn mesh_and_info_url_resolution() {
     assert_eq!(
         mesh(2),
         Some(dir.0.join("calabash.vol")),
-        "missing: kept for the generator"
+        "missing: the path is kept (and warned about)"
     );
     assert_eq!(mesh(3), None);
     assert_eq!(mesh(4), None);
@@ -887,17 +903,23 @@ fn mesh_and_info_url_resolution() {
         .iter()
         .map(|d| (d.line, d.message.as_str()))
         .collect();
-    assert_eq!(msgs.len(), 3, "{msgs:?}");
+    assert_eq!(msgs.len(), 4, "{msgs:?}");
     assert!(
         msgs[0].0 == 3 && msgs[0].1.contains("InfoURL \"missing.html\""),
         "{msgs:?}"
     );
+    // Outside the bundled demo nothing generates a missing volume (issue 11).
+    let missing = format!(
+        "volume file not found: {}",
+        dir.0.join("calabash.vol").display()
+    );
+    assert!(msgs[1].0 == 3 && msgs[1].1.ends_with(&missing), "{msgs:?}");
     assert!(
-        msgs[1].0 == 4 && msgs[1].1.contains("Mesh \"../escape.vol\" contains `..`"),
+        msgs[2].0 == 4 && msgs[2].1.contains("Mesh \"../escape.vol\" contains `..`"),
         "{msgs:?}"
     );
     assert!(
-        msgs[2].0 == 5 && msgs[2].1.contains("is absolute"),
+        msgs[3].0 == 5 && msgs[3].1.contains("is absolute"),
         "{msgs:?}"
     );
     assert!(

@@ -132,6 +132,20 @@ fn celestia_position(ra_h: f64, dec_deg: f64, d: f64) -> DVec3 {
     DVec3::new(x, y * e.cos() - z * e.sin(), y * e.sin() + z * e.cos())
 }
 
+/// The only diagnostics of the shipped files: the community nebulae name Celestia 3D models,
+/// which Nebulon draws as points, with a warning at each `Mesh` value (issue 11; the
+/// positions counted by hand: a tab and `Mesh` and six spaces before the quote).
+fn expected_diagnostics(file: &str) -> Vec<&'static str> {
+    if file.starts_with("community/") {
+        vec![
+            "3:12: warning: Mesh \"hltau.cmod\" is not a volume (.cmod): drawn as a point",
+            "16:12: warning: Mesh \"abell39.cmod\" is not a volume (.cmod): drawn as a point",
+        ]
+    } else {
+        Vec::new()
+    }
+}
+
 #[test]
 fn counts_and_no_diagnostics() {
     let (catalog, reports) = loaded();
@@ -142,11 +156,17 @@ fn counts_and_no_diagnostics() {
         (ObjectType::Nebula, 2),
     ];
     for (i, report) in reports.iter().enumerate() {
+        let found: Vec<String> = report
+            .diagnostics
+            .iter()
+            .map(|d| format!("{}:{}: {}: {}", d.line, d.col, d.severity, d.message))
+            .collect();
+        let want = expected_diagnostics(FILES[i]);
         assert!(
-            report.diagnostics.is_empty(),
+            found.len() == want.len() && found.iter().zip(&want).all(|(f, w)| f.starts_with(w)),
             "{}: {:?}",
             FILES[i],
-            &report.diagnostics[..report.diagnostics.len().min(5)]
+            &found[..found.len().min(5)]
         );
         let (t, n) = expect[i];
         assert_eq!(report.counts[&t], n, "{}", FILES[i]);
@@ -297,12 +317,15 @@ fn every_object_matches_the_independent_reader() {
                 }
                 ObjectKind::Nebula { mesh, .. } => {
                     let m = unquote(&e.keys["Mesh"]);
-                    // Neither dir/m nor dir/models/m exists in the shared data: the path is kept.
-                    assert_eq!(
-                        mesh.as_deref(),
-                        Some(path(f).parent().expect("dir").join(m).as_path()),
-                        "{at}"
-                    );
+                    // SPEC §1.1: dir/m, else dir/models/m where that exists (the shared data
+                    // now ships the models there).
+                    let dir = path(f).parent().expect("dir").to_owned();
+                    let want = if !dir.join(m).exists() && dir.join("models").join(m).exists() {
+                        dir.join("models").join(m)
+                    } else {
+                        dir.join(m)
+                    };
+                    assert_eq!(mesh.as_deref(), Some(want.as_path()), "{at}");
                 }
                 ObjectKind::OpenCluster => {}
             }
@@ -572,7 +595,19 @@ fn loading_the_folder_walks_it_in_sorted_order() {
         ]
     );
     assert_eq!(catalog.len(), 17_611);
-    assert!(reports.iter().all(|r| r.diagnostics.is_empty()));
+    for r in &reports {
+        let file = r
+            .path
+            .strip_prefix(DATA)
+            .expect("inside")
+            .display()
+            .to_string();
+        assert_eq!(
+            r.diagnostics.len(),
+            expected_diagnostics(&file).len(),
+            "{file}"
+        );
+    }
     // Sorted, the open clusters still come after the globulars.
     assert_eq!(
         catalog.objects()[catalog.find("FSR 1735").expect("found")].object_type(),

@@ -14,6 +14,7 @@
 
 pub mod astro;
 pub(crate) mod lexer;
+pub mod mesh_check;
 pub mod names;
 pub mod object;
 pub(crate) mod parser;

@@ -764,7 +764,12 @@ pub(crate) fn build_object(
             let mesh =
                 b.string(Key::Mesh, "no mesh")
                     .and_then(|m| match resolve_mesh(ctx.dir, &m) {
-                        Ok(p) => Some(p),
+                        Ok(p) => {
+                            if let Some(w) = super::mesh_check::warning(&m, &p) {
+                                b.diags.warning(raw.value_pos("Mesh"), w);
+                            }
+                            Some(p)
+                        }
                         Err(why) => {
                             let pos = raw.value_pos("Mesh");
                             b.diags.warning(

@@ -17,6 +17,13 @@
 //! noticed well after the damage (a missing `"` swallows text up to the next quote); body
 //! lines themselves never look like a header, since a `{` never follows `Key "value"`.
 //!
+//! Some real files leave out the type keyword and put the class in a `Type` property instead
+//! (`"Andromeda Galaxy" { Type "Galaxy" … }`). Each such object is an error with a hint that
+//! shows the Celestia form; where its `Type` names a deep-sky class the intent is plain, and
+//! the object is recovered as that class (as an object with a catalog number before its type
+//! is). Resync also stops at such untyped headers, so one of them does not hide the rest of
+//! the file.
+//!
 //! The objects are handed to a callback ([`super::object`] turns them into deep-sky objects).
 
 use std::borrow::Cow;
@@ -24,6 +31,7 @@ use std::borrow::Cow;
 use super::Diags;
 use super::astro::{Unit, Units};
 use super::lexer::{LexError, LexErrorKind, Lexer, Pos, Token, TokenKind};
+use super::object::{GalaxyType, NebulaType, ObjectType};
 
 /// Arrays and hashes nested deeper than this are an error (recursion must not overflow the
 /// stack on hostile input such as a million `[`).
@@ -128,6 +136,13 @@ impl<'a> Parser<'a, '_> {
                     self.resync(resume_point(&t))?;
                     continue;
                 }
+                TokenKind::Str(ref name) if self.next_is_group() => {
+                    let name = name.clone();
+                    match self.untyped(t.start, name) {
+                        Some(obj) => return Some(obj),
+                        None => continue,
+                    }
+                }
                 _ => {
                     let found = self.describe(&t);
                     self.diags.error(
@@ -222,8 +237,96 @@ impl<'a> Parser<'a, '_> {
         }
     }
 
+    /// Whether the next token is `{` (comments and spaces before it are skipped).
+    fn next_is_group(&mut self) -> bool {
+        self.lex.skip_trivia();
+        self.lex.bytes().get(self.lex.pos().offset) == Some(&b'{')
+    }
+
+    /// `"Name" { … }` without a type keyword, the lexer just after the name: always an error
+    /// (with the Celestia form as a hint); recovered as the class its `Type` property names,
+    /// if it names one. None when the object is dropped (the lexer is then after it, or
+    /// resynchronised).
+    fn untyped(&mut self, at: Pos, name: Cow<'a, str>) -> Option<RawObject<'a>> {
+        let open = self.lex.next_token();
+        let mut body = match self.hash_body(open.start, 1) {
+            Ok(body) => body,
+            Err(fail) => {
+                self.diags.error(
+                    fail.at,
+                    format!(
+                        "{}; object \"{name}\" (line {}) dropped",
+                        fail.message, at.line
+                    ),
+                );
+                let _ = self.resync(inside(at));
+                return None;
+            }
+        };
+        let type_value = body.iter().position(|e| e.key == "Type").and_then(|i| {
+            let Value::Str(s) = &body[i].value else {
+                return None;
+            };
+            Some((i, s.to_string()))
+        });
+        let class = type_value
+            .as_ref()
+            .and_then(|(i, t)| ObjectType::from_type_name(t).map(|c| (*i, c)));
+        match class {
+            Some((i, class)) => {
+                let written = type_value.map(|(_, t)| t).unwrap_or_default();
+                self.diags.error(
+                    at,
+                    format!(
+                        "object \"{name}\" has no type keyword before its name; Celestia writes \
+                         `{class} \"{name}\" {{`: loaded as a {class} from its `Type \"{written}\"`"
+                    ),
+                );
+                // The property named the class, not a galaxy or nebula subtype.
+                body.remove(i);
+                Some(RawObject {
+                    type_name: class.as_str(),
+                    type_pos: at,
+                    name,
+                    body,
+                })
+            }
+            None => {
+                // A subtype still tells which class was meant, for the hint.
+                let guess = type_value.as_ref().and_then(|(_, t)| {
+                    if GalaxyType::parse(t).is_some() {
+                        Some(ObjectType::Galaxy)
+                    } else if NebulaType::parse(t).is_some() {
+                        Some(ObjectType::Nebula)
+                    } else {
+                        None
+                    }
+                });
+                let hint = match (guess, &type_value) {
+                    (Some(class), Some((_, t))) => format!(
+                        "`{class} \"{name}\" {{`; object dropped (its `Type \"{t}\"` is a \
+                         {} subtype, not a class)",
+                        class.as_str().to_lowercase()
+                    ),
+                    _ => format!(
+                        "`Galaxy \"{name}\" {{` (or Globular, Nebula, OpenCluster); object dropped \
+                         (no `Type` property names its class)"
+                    ),
+                };
+                self.diags.error(
+                    at,
+                    format!(
+                        "object \"{name}\" has no type keyword before its name; Celestia writes {hint}"
+                    ),
+                );
+                None
+            }
+        }
+    }
+
     /// Moves the lexer to the next line (or `from` itself) that starts with
-    /// `Name "String" {`; None (and the lexer at the end) when there is none.
+    /// `Name "String" {` (or `"String" {`, an untyped header); None (and the lexer at the
+    /// end) when there is none.
     fn resync(&mut self, from: Pos) -> Option<()> {
         let bytes = self.lex.bytes();
         let mut cand = from;
@@ -519,14 +622,14 @@ fn header_at(bytes: &[u8], at: Pos) -> Option<Pos> {
         i += 1;
     }
     let name_start = i;
-    if !matches!(bytes.get(i), Some(b'A'..=b'Z' | b'a'..=b'z' | b'_')) {
-        return None;
-    }
-    while let Some(b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'_') = bytes.get(i) {
-        i += 1;
-    }
-    while let Some(b' ' | b'\t') = bytes.get(i) {
-        i += 1;
+    // The type name; absent in an untyped header (`"String" {`), reported when it is parsed.
+    if matches!(bytes.get(i), Some(b'A'..=b'Z' | b'a'..=b'z' | b'_')) {
+        while let Some(b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'_') = bytes.get(i) {
+            i += 1;
+        }
+        while let Some(b' ' | b'\t') = bytes.get(i) {
+            i += 1;
+        }
     }
     if bytes.get(i) != Some(&b'"') {
         return None;

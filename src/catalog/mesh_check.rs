@@ -1,0 +1,105 @@
+//! Which nebula `Mesh` files Nebulon draws as a volume, and the located warning for those it
+//! cannot: real add-ons name Celestia's 3D models (`Mesh "x.cmod"`) for nebulae, and a
+//! `.vol` may be missing. Either way the nebula is drawn as a point, and a user should be
+//! told once, where the catalog says it, rather than see a generic glow without a word.
+//!
+//! This is the one place that decides it: the warning in the catalog's report and the
+//! universe's choice of which nebulae get a volume both ask [`classify`]. (Readable `.cmod`
+//! models are to become volumes later; that narrows [`MeshKind::NotAVolume`] here.)
+
+use std::path::Path;
+
+use crate::volume::VolumeLocation;
+
+/// What a resolved `Mesh` path is to the renderer.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum MeshKind {
+    /// A `.vol` that exists, or a bundled demo volume generated on first use.
+    Volume,
+    /// Not a `.vol` (the extension as written, lower-case; empty when there is none).
+    NotAVolume { extension: String },
+    /// A `.vol` that is not there and cannot be generated.
+    Missing,
+}
+
+pub fn classify(mesh: &Path) -> MeshKind {
+    let extension = mesh
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    if extension != "vol" {
+        return MeshKind::NotAVolume { extension };
+    }
+    if mesh.exists()
+        || matches!(
+            VolumeLocation::resolve(mesh, 1),
+            VolumeLocation::Generated { .. }
+        )
+    {
+        MeshKind::Volume
+    } else {
+        MeshKind::Missing
+    }
+}
+
+/// The warning for nebula Mesh `written` (as in the file) resolved to `mesh`, if any.
+pub(crate) fn warning(written: &str, mesh: &Path) -> Option<String> {
+    match classify(mesh) {
+        MeshKind::Volume => None,
+        MeshKind::NotAVolume { extension } => {
+            let ext = if extension.is_empty() {
+                "no extension".to_owned()
+            } else {
+                format!(".{extension}")
+            };
+            Some(format!(
+                "Mesh \"{written}\" is not a volume ({ext}): drawn as a point (Nebulon draws .vol emission volumes)"
+            ))
+        }
+        MeshKind::Missing => Some(format!(
+            "Mesh \"{written}\" is drawn as a point: volume file not found: {}",
+            mesh.display()
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issue_11_kinds_of_mesh() {
+        let dir = std::env::temp_dir().join(format!("nebulon-mesh-check-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let here = dir.join("here.VOL");
+        std::fs::write(&here, b"").expect("write");
+        assert_eq!(classify(&here), MeshKind::Volume);
+        assert_eq!(classify(&dir.join("gone.vol")), MeshKind::Missing);
+        assert_eq!(
+            classify(&dir.join("m.CMOD")),
+            MeshKind::NotAVolume {
+                extension: "cmod".into()
+            }
+        );
+        assert_eq!(
+            classify(&dir.join("bare")),
+            MeshKind::NotAVolume {
+                extension: String::new()
+            }
+        );
+        // The bundled demo's missing volumes are generated from presets: no warning.
+        let demo = crate::volume::bundled_catalog_dir().join("m2-9.vol");
+        assert_eq!(classify(&demo), MeshKind::Volume);
+        assert!(warning("m2-9.vol", &demo).is_none());
+        let w = warning("gone.vol", &dir.join("gone.vol")).expect("warned");
+        assert!(
+            w.ends_with(&format!(
+                "volume file not found: {}",
+                dir.join("gone.vol").display()
+            )),
+            "{w}"
+        );
+        let w = warning("m.cmod", &dir.join("m.cmod")).expect("warned");
+        assert!(w.contains("not a volume (.cmod): drawn as a point"), "{w}");
+    }
+}
