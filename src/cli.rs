@@ -554,8 +554,9 @@ fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
                 .map(|d| json!({"line": d.line, "col": d.col, "message": d.message}))
                 .collect();
             any_error |= !errors.is_empty();
-            for d in &r.diagnostics {
-                eprintln!("{d}");
+            // The first few of each kind; the JSON keeps every one.
+            for line in nebulon::catalog::summary::shown_lines(&r) {
+                eprintln!("{line}");
             }
             let counts: Vec<String> = r.counts.iter().map(|(t, n)| format!("{n} {t}")).collect();
             eprintln!(

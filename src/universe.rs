@@ -53,8 +53,8 @@ impl Universe {
             reports.extend(r);
         }
         for r in &reports {
-            for d in &r.diagnostics {
-                log::warn!("{d}");
+            for line in crate::catalog::summary::shown_lines(r) {
+                log::warn!("{line}");
             }
         }
         Ok(Self::from_catalog(

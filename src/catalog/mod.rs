@@ -18,6 +18,7 @@ pub mod mesh_check;
 pub mod names;
 pub mod object;
 pub(crate) mod parser;
+pub mod summary;
 
 use std::cell::Cell;
 use std::collections::{BTreeMap, HashMap, HashSet};
