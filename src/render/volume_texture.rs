@@ -28,7 +28,7 @@ pub const SOURCE_SLAB_BYTES: usize = 16 << 20;
 /// Where an upload's RGB voxels (x fastest) come from.
 #[derive(Clone, Copy, Debug)]
 pub enum Voxels<'a> {
-    /// Already in memory (generated volumes, tests).
+    /// Already in memory (tests and benchmarks that build a volume in memory).
     Memory(&'a [u8]),
     /// Read slab by slab with positioned reads.
     File(&'a VolumeFile),
