@@ -552,14 +552,14 @@ fn issue_15_gaussian_sprite_splat_matches_the_closed_form() {
     let out = dir.join("gauss.vol");
     let c = splat::convert_file(&model, 64, &out).expect("convert");
     let file = VolumeFile::open(&out).expect("vol");
-    let cpu = CpuVolume::new(file.dims(), file.voxels().to_vec());
+    let cpu = CpuVolume::new(file.dims(), file.read_voxels().expect("read"));
     // At --size 64 the rule still picks 16 voxels; redo it at 64 for a finer profile.
     assert_eq!(c.dims, [16, 16, 16]);
     let fine = dir.join("gauss64.vol");
     let (bytes, max) = Splatter::new(&prep, Grid::with_n(&prep, 64)).to_vol_bytes();
     std::fs::write(&fine, &bytes).expect("write");
     let fine_file = VolumeFile::open(&fine).expect("vol");
-    let fine_cpu = CpuVolume::new(fine_file.dims(), fine_file.voxels().to_vec());
+    let fine_cpu = CpuVolume::new(fine_file.dims(), fine_file.read_voxels().expect("read"));
     let placement = NebulaPlacement {
         center_ly: DVec3::ZERO,
         orientation: DQuat::IDENTITY,

@@ -363,10 +363,19 @@ fn issue_10_a_failed_load_is_reported_once() {
     let missing = dir.join("missing.vol");
     let sources = [source(0, [0.0, 0.0, 0.0], &missing)];
     let mut r = manager(ResidencySettings::default());
+    let mut reported = Vec::new();
     for _ in 0..50 {
         step(&mut r, DVec3::ZERO, &sources);
+        reported.extend(r.take_failures());
     }
     let c = r.status().counters;
     assert_eq!((c.loads_started, c.loads_failed), (1, 1), "{c:?}");
     assert!(matches!(state(&r, 0), Some(SlotState::Failed { .. })));
+    // Handed to the caller once, to be logged (window) or returned (headless) once.
+    assert_eq!(reported.len(), 1, "{reported:?}");
+    assert!(
+        reported[0].to_string().contains("missing.vol"),
+        "{}",
+        reported[0]
+    );
 }

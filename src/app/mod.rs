@@ -188,7 +188,6 @@ impl App {
             match c {
                 Command::Key(k) => {
                     r.key(universe, settings, &k, true, false);
-                    r.tick_repeaters(universe, settings, 0.0);
                     r.key(universe, settings, &k, false, false);
                 }
                 Command::Press(k) => r.key(universe, settings, &k, true, false),

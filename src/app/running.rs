@@ -14,9 +14,9 @@ use winit::event::MouseButton;
 use winit::event_loop::ActiveEventLoop;
 use winit::keyboard::{Key, NamedKey};
 
-use super::controller::{Controller, HeldKeys, Target};
+use super::controller::{Controller, Target};
 use super::hud::{HudModel, Search, SelectionInfo};
-use super::input::{Action, Repeater, action_for};
+use super::input::{Action, HeldActions, Repeater, action_for};
 use super::overlay::Overlay;
 use super::settings::Settings;
 use super::surface::WindowSurface;
@@ -55,8 +55,10 @@ pub struct Running {
     overlay: Overlay,
     pub controller: Controller,
     pub selection: Option<usize>,
-    held: HeldKeys,
+    held: HeldActions,
     repeaters: HashMap<Action, Repeater>,
+    /// The clock of key presses and repeats.
+    started: Instant,
     last_frame: Instant,
     frame_ms: f64,
     pub search: Search,
@@ -132,8 +134,9 @@ impl Running {
             overlay,
             controller,
             selection,
-            held: HeldKeys::default(),
+            held: HeldActions::default(),
             repeaters: HashMap::new(),
+            started: Instant::now(),
             last_frame: Instant::now(),
             frame_ms: 0.0,
             search: Search::default(),
@@ -222,23 +225,18 @@ impl Running {
             return;
         };
         if action.is_continuous() {
-            let held = &mut self.held;
-            let slot = match action {
-                Action::Accelerate => &mut held.accelerate,
-                Action::Decelerate => &mut held.decelerate,
-                Action::PitchUp => &mut held.pitch_up,
-                Action::PitchDown => &mut held.pitch_down,
-                Action::RollLeft => &mut held.roll_left,
-                _ => &mut held.roll_right,
-            };
-            *slot = pressed;
+            self.held.set(action, pressed);
             return;
         }
         if action.repeats() {
             // Our own repeat timing, the same on every platform (OS repeats are ignored).
+            // The press acts now: a tap shorter than a frame must count.
+            let now = self.started.elapsed().as_secs_f64();
             let rep = self.repeaters.entry(action).or_default();
             if pressed {
-                rep.press();
+                if rep.press(now) {
+                    self.act(universe, settings, action);
+                }
             } else {
                 rep.release();
             }
@@ -325,12 +323,13 @@ impl Running {
         }
     }
 
-    /// Fires the tuning keys' repeats that fell due in the last `dt_secs`.
-    pub fn tick_repeaters(&mut self, universe: &Universe, settings: &mut Settings, dt_secs: f64) {
+    /// Fires the repeats of held tuning keys that fell due since the last frame.
+    fn tick_repeaters(&mut self, universe: &Universe, settings: &mut Settings) {
+        let now = self.started.elapsed().as_secs_f64();
         let fired: Vec<(Action, u32)> = self
             .repeaters
             .iter_mut()
-            .map(|(a, rep)| (*a, rep.tick(dt_secs)))
+            .map(|(a, rep)| (*a, rep.tick(now)))
             .collect();
         for (action, n) in fired {
             for _ in 0..n {
@@ -394,7 +393,7 @@ impl Running {
         let dt = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
         self.frame_ms = 0.9 * self.frame_ms + 0.1 * dt * 1e3;
-        self.tick_repeaters(universe, settings, dt);
+        self.tick_repeaters(universe, settings);
         self.advance(universe, dt);
         if self.surface.hidden() {
             return None;
@@ -402,6 +401,11 @@ impl Running {
         let size = self.surface.size();
         let camera = self.controller.camera;
         universe.update_residency(&mut self.residency, &camera, size);
+        // Reported here, once; the nebula stays unloaded until it comes into range again.
+        for failure in self.residency.take_failures() {
+            log::warn!("{failure}");
+            self.say(failure.to_string());
+        }
 
         // Search completions follow the text (a scan over every name: only when it changes).
         let search = &mut self.search;
@@ -433,8 +437,10 @@ impl Running {
 
     /// Moves the camera by `dt_secs`: along the tour when one runs, else by the controls.
     fn advance(&mut self, universe: &Universe, dt_secs: f64) {
+        // Taken every frame, so a tap during a tour does not act after it.
+        let keys = self.held.for_frame();
         let Some(tour) = self.tour.as_mut() else {
-            self.controller.update(dt_secs, self.held);
+            self.controller.update(dt_secs, keys);
             return;
         };
         if !tour.paused {

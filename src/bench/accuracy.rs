@@ -343,7 +343,7 @@ pub fn study_volumes(
     let mut volumes = Vec::new();
     for p in presets {
         let (file, gpu_volume) = upload_file(ctx, renderer, &preset_volume(p, voxels)?)?;
-        let cpu = CpuVolume::new(file.dims(), file.voxels().to_vec());
+        let cpu = CpuVolume::new(file.dims(), file.read_voxels()?);
         volumes.push((p, gpu_volume, cpu));
     }
     Ok(volumes)

@@ -23,12 +23,8 @@ pub fn upload_file(
 ) -> anyhow::Result<(VolumeFile, GpuVolume)> {
     let file = VolumeFile::open(path)?;
     let label = path.display().to_string();
-    let volume = GpuVolume::upload(
-        ctx,
-        &renderer.volumes,
-        Upload::new(&label, file.dims(), file.voxels()),
-    )?
-    .expect("never cancelled");
+    let volume = GpuVolume::upload(ctx, &renderer.volumes, Upload::from_file(&label, &file))?
+        .expect("never cancelled");
     Ok((file, volume))
 }
 

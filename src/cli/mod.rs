@@ -278,6 +278,13 @@ fn parse_vec3(s: &str) -> Result<DVec3, String> {
     }
 }
 
+impl Cli {
+    /// Whether this command is the window (`fly`, the default) rather than a tool.
+    pub fn opens_a_window(&self) -> bool {
+        matches!(self.command, None | Some(Command::Fly(_)))
+    }
+}
+
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command.unwrap_or(Command::Fly(FlyArgs::default())) {
         Command::Fly(args) => fly(args),
@@ -351,7 +358,7 @@ fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
         let placement = args.pose.vol_placement();
         let view = NebulaView::new(&camera, args.size, &placement, file.dims(), &settings);
         let img = if args.cpu {
-            let vol = CpuVolume::new(file.dims(), file.voxels().to_vec());
+            let vol = CpuVolume::new(file.dims(), file.read_voxels()?);
             render_rgba8(args.size, &[(view, &vol)])
         } else {
             let ctx = gpu()?;
@@ -359,7 +366,7 @@ fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
             let label = vol_path.display().to_string();
             let upload = Upload {
                 budget_bytes: ResidencySettings::default().budget_bytes,
-                ..Upload::new(&label, file.dims(), file.voxels())
+                ..Upload::from_file(&label, &file)
             };
             let volume =
                 GpuVolume::upload(&ctx, &renderer.volumes, upload)?.expect("never cancelled");
@@ -524,8 +531,9 @@ fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
                 .map(|d| json!({"line": d.line, "col": d.col, "message": d.message}))
                 .collect();
             any_error |= !errors.is_empty();
-            for d in &r.diagnostics {
-                eprintln!("{d}");
+            // The first few of each kind; the JSON keeps every one.
+            for line in nebulon::catalog::summary::shown_lines(&r) {
+                eprintln!("{line}");
             }
             let counts: Vec<String> = r.counts.iter().map(|(t, n)| format!("{n} {t}")).collect();
             eprintln!(
@@ -605,7 +613,7 @@ fn catalog_find(name: &str, catalogs: &[PathBuf], json: bool) -> anyhow::Result<
 
 fn vol_info(file: &std::path::Path, json: bool) -> anyhow::Result<ExitCode> {
     let vol = VolumeFile::open(file)?;
-    let s = vol.stats();
+    let s = vol.stats()?;
     if json {
         println!("{}", serde_json::to_string(&s)?);
     } else {

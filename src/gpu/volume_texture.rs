@@ -1,6 +1,8 @@
-//! Uploading a volume: RGB voxels (usually a memory map) → an `Rgba8Unorm` 3D texture,
-//! streamed in bounded z-slabs so extra host memory stays far under 64 MiB whatever the
-//! volume's size, and never two full copies (SPEC §5, thesis 5.2). A volume larger than
+//! Uploading a volume: RGB voxels (read from the file a slab at a time, or already in
+//! memory) → an `Rgba8Unorm` 3D texture, streamed in bounded z-slabs so extra host memory
+//! stays far under 64 MiB whatever the volume's size, and never two full copies (SPEC §5,
+//! thesis 5.2). A file that shrinks while it streams in fails the upload with its
+//! [`VolumeError`]; nothing is mapped, so nothing can fault. A volume larger than
 //! the device's `max_texture_dimension_3d` or the byte budget is halved per axis with a box
 //! filter until it fits. The occupancy grid for empty-space skipping is built in the same
 //! pass.
@@ -13,11 +15,26 @@ use super::RenderError;
 use super::context::GpuContext;
 use super::volume_renderer::{GpuVolume, VolumeRenderer};
 use crate::raymarch::NebulaUniforms;
+use crate::volume::VolumeFile;
+use crate::volume::format::BYTES_PER_VOXEL;
 use crate::volume::occupancy::{BRICK, Occupancy, OccupancyBuilder};
 use crate::volume::reduce::BoxReducer;
 
 /// Upper bound on the RGBA bytes of one slab (plus as much again inside wgpu's staging).
 pub const SLAB_BYTES: usize = 8 << 20;
+
+/// Upper bound on the RGB source bytes read from a file for one slab (a halved volume reads
+/// `factor` source slices per output slice), unless a single output slice needs more.
+pub const SOURCE_SLAB_BYTES: usize = 16 << 20;
+
+/// Where an upload's RGB voxels (x fastest) come from.
+#[derive(Clone, Copy, Debug)]
+pub enum Voxels<'a> {
+    /// Already in memory (tests and benchmarks that build a volume in memory).
+    Memory(&'a [u8]),
+    /// Read slab by slab with positioned reads.
+    File(&'a VolumeFile),
+}
 
 /// GPU bytes of a volume of `dims` (RGBA8 texture + occupancy bricks).
 pub fn gpu_bytes(dims: [u32; 3]) -> u64 {
@@ -50,8 +67,7 @@ pub struct Upload<'a> {
     /// Names the volume in warnings.
     pub label: &'a str,
     pub dims: [u32; 3],
-    /// RGB, x fastest (usually a memory map).
-    pub voxels: &'a [u8],
+    pub voxels: Voxels<'a>,
     /// The most GPU bytes it may take; larger volumes are halved until they fit.
     pub budget_bytes: u64,
     pub progress: Progress<'a>,
@@ -69,8 +85,18 @@ impl std::fmt::Debug for Upload<'_> {
 }
 
 impl<'a> Upload<'a> {
-    /// An upload with no budget limit, no progress report and no cancellation.
+    /// An upload of voxels in memory with no budget limit, no progress report and no
+    /// cancellation.
     pub fn new(label: &'a str, dims: [u32; 3], voxels: &'a [u8]) -> Self {
+        Self::of(label, dims, Voxels::Memory(voxels))
+    }
+
+    /// The same for a volume file, read a slab at a time.
+    pub fn from_file(label: &'a str, file: &'a VolumeFile) -> Self {
+        Self::of(label, file.dims(), Voxels::File(file))
+    }
+
+    fn of(label: &'a str, dims: [u32; 3], voxels: Voxels<'a>) -> Self {
         static NEVER: AtomicBool = AtomicBool::new(false);
         Self {
             label,
@@ -131,8 +157,15 @@ impl GpuVolume {
         });
 
         let slice_rgba = w as usize * h as usize * 4;
-        let slices_per_slab = (SLAB_BYTES / slice_rgba.max(1)).clamp(1, d as usize) as u32;
+        // Source bytes behind one output slice: `factor` source slices when halving.
+        let source_slice = dims[0] as usize * dims[1] as usize * BYTES_PER_VOXEL;
+        let source_per_out = source_slice * factor as usize;
+        let slices_per_slab = (SLAB_BYTES / slice_rgba.max(1))
+            .min(SOURCE_SLAB_BYTES / source_per_out.max(1))
+            .clamp(1, d as usize) as u32;
         let mut slab: Vec<u8> = Vec::with_capacity(slices_per_slab as usize * slice_rgba);
+        // The file's bytes for one slab, reused (empty for voxels in memory).
+        let mut source: Vec<u8> = Vec::new();
         let mut occupancy = OccupancyBuilder::new(out_dims);
         let reducer = (factor > 1).then(|| BoxReducer::new(dims, factor));
         let mut z0 = 0u32;
@@ -142,6 +175,18 @@ impl GpuVolume {
             }
             let z1 = (z0 + slices_per_slab).min(d);
             slab.resize((z1 - z0) as usize * slice_rgba, 0);
+            // Source slices z0·factor .. z1·factor (the last block may be short).
+            let first = z0 * factor;
+            let last = (z1 * factor).min(dims[2]);
+            let voxels: &[u8] = match voxels {
+                Voxels::Memory(all) => {
+                    &all[first as usize * source_slice..last as usize * source_slice]
+                }
+                Voxels::File(file) => {
+                    file.read_slices(first, last, &mut source)?;
+                    &source
+                }
+            };
             // Each slice of the slab is expanded to RGBA (or box-filtered) and reduced to its
             // occupancy plane on its own, in parallel; the planes are folded in order.
             let planes: Vec<Vec<u8>> = match reducer.as_ref() {
@@ -150,7 +195,8 @@ impl GpuVolume {
                     slab.par_chunks_mut(slice_rgba)
                         .zip(z0..z1)
                         .map(|(dst, z)| {
-                            let src = &voxels[z as usize * n..(z as usize + 1) * n];
+                            let k = (z - z0) as usize;
+                            let src = &voxels[k * n..(k + 1) * n];
                             for (d, s) in dst.chunks_exact_mut(4).zip(src.chunks_exact(3)) {
                                 d.copy_from_slice(&[s[0], s[1], s[2], 255]);
                             }
@@ -162,7 +208,7 @@ impl GpuVolume {
                     .par_chunks_mut(slice_rgba)
                     .zip(z0..z1)
                     .map(|(dst, z)| {
-                        r.reduce_slice(voxels, z, dst);
+                        r.reduce_slice(voxels, first, z, dst);
                         occupancy.plane(dst, 4)
                     })
                     .collect(),

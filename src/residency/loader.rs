@@ -1,5 +1,5 @@
 //! The real loader behind [`Residency`]: it makes a generated demo volume on first use,
-//! opens the `.vol` file (a memory map) and streams it into a GPU texture with
+//! opens the `.vol` file and streams it, slab by slab, into a GPU texture with
 //! [`GpuVolume::upload`], reporting progress and honouring cancellation between slabs.
 
 use std::sync::Arc;
@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use super::{LoadJob, LoadOutcome, Residency, ResidencySettings, Resident};
 use crate::gpu::volume_texture::Upload;
-use crate::gpu::{FrameRenderer, GpuContext, GpuVolume};
+use crate::gpu::{FrameRenderer, GpuContext, GpuVolume, RenderError};
 use crate::volume::{VolumeFile, VolumeLocation, cmod, generate};
 
 /// Residency of GPU volumes.
@@ -83,12 +83,10 @@ fn load_to_gpu(
         }
     };
     let upload = Upload {
-        label: &job.source.name,
-        dims: file.dims(),
-        voxels: file.voxels(),
         budget_bytes: job.budget_bytes,
         progress: &progress,
         cancel: job.control.cancel_flag(),
+        ..Upload::from_file(&job.source.name, &file)
     };
     match GpuVolume::upload(ctx, &renderer.volumes, upload) {
         Ok(Some(volume)) => {
@@ -101,6 +99,8 @@ fn load_to_gpu(
             LoadOutcome::Loaded(volume)
         }
         Ok(None) => LoadOutcome::Cancelled,
+        // A file error already ends with the path.
+        Err(RenderError::Volume(e)) => LoadOutcome::Failed(e.to_string()),
         Err(e) => LoadOutcome::Failed(format!("{e}: {}", file.path().display())),
     }
 }

@@ -5,7 +5,9 @@
 //! visible volume when the byte budget is exceeded. It is generic over what a load makes
 //! ([`Resident`]) and how (a load function run on one named worker thread), so its tests
 //! run with a fake loader and no GPU. [`loader`] is the real one: it streams the
-//! memory-mapped file into a texture. A frame never waits for the disk, a load that is no
+//! file into a texture, slab by slab (a file that shrinks meanwhile fails the load, which is
+//! logged once, and the nebula stays unloaded until it comes into range again). A frame
+//! never waits for the disk, a load that is no
 //! longer wanted is cancelled, and a volume is never loaded twice at once: a nebula has
 //! one slot, and a slot that is loading is never started again.
 
@@ -183,6 +185,21 @@ pub struct Residency<V: Resident> {
     slots: HashMap<usize, SlotEntry<V>>,
     frame: u64,
     counters: ResidencyCounters,
+    failures: Vec<LoadFailure>,
+}
+
+/// A load that failed, not yet reported.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadFailure {
+    pub id: usize,
+    pub name: String,
+    pub error: String,
+}
+
+impl std::fmt::Display for LoadFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot load the volume of {}: {}", self.name, self.error)
+    }
 }
 
 impl<V: Resident> std::fmt::Debug for Residency<V> {
@@ -226,7 +243,14 @@ impl<V: Resident> Residency<V> {
             slots: HashMap::new(),
             frame: 0,
             counters: ResidencyCounters::default(),
+            failures: Vec::new(),
         }
+    }
+
+    /// The loads that failed since the last call, each returned once: the caller reports
+    /// them (a failed nebula is not retried until it leaves and comes back into range).
+    pub fn take_failures(&mut self) -> Vec<LoadFailure> {
+        std::mem::take(&mut self.failures)
     }
 
     pub fn settings(&self) -> &ResidencySettings {
@@ -378,10 +402,16 @@ impl<V: Resident> Residency<V> {
                 self.counters.loads_failed += 1;
                 self.slots.remove(&id);
             }
-            // Reported here, once; the slot keeps the message for the HUD and callers.
+            // Not retried every frame: the slot keeps the message for the HUD, and the
+            // failure waits in `failures` for whoever handles it (the window logs it, a
+            // headless frame fails with it), so it is reported once.
             LoadOutcome::Failed(error) => {
                 self.counters.loads_failed += 1;
-                log::warn!("cannot load the volume of {}: {error}", entry.source.name);
+                self.failures.push(LoadFailure {
+                    id,
+                    name: entry.source.name.clone(),
+                    error: error.clone(),
+                });
                 entry.slot = Slot::Failed { error };
             }
         }

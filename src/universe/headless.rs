@@ -55,12 +55,25 @@ impl<'u> Headless<'u> {
     }
 
     /// Moves the camera: loads what came within range (waiting for it) and unloads what left.
-    pub fn move_to(&mut self, camera: &Camera) {
+    /// A volume in range that failed to load (unreadable, or changed while it was read) is
+    /// an error: a headless frame without it would silently show something else.
+    pub fn move_to(&mut self, camera: &Camera) -> anyhow::Result<()> {
         self.universe
             .update_residency(&mut self.residency, camera, self.size);
         self.residency.wait_idle();
         self.universe
             .update_residency(&mut self.residency, camera, self.size);
+        let failed: Vec<String> = self
+            .residency
+            .take_failures()
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        if failed.is_empty() {
+            Ok(())
+        } else {
+            Err(anyhow::anyhow!("{}", failed.join("\n")))
+        }
     }
 
     /// The frame from `camera`. `cpu` renders the nebulae with the CPU reference instead
@@ -71,7 +84,7 @@ impl<'u> Headless<'u> {
         settings: impl Fn(usize) -> RenderSettings,
         cpu: bool,
     ) -> anyhow::Result<image::RgbaImage> {
-        self.move_to(camera);
+        self.move_to(camera)?;
         let size = self.size;
         if cpu {
             // The CPU reference reads the same files the residency manager loaded.
@@ -81,7 +94,8 @@ impl<'u> Headless<'u> {
                     continue;
                 };
                 let file = VolumeFile::open(loc.path())?;
-                let (dims, voxels) = reduce_rgb(file.dims(), file.voxels(), volume.reduction);
+                let (dims, voxels) =
+                    reduce_rgb(file.dims(), &file.read_voxels()?, volume.reduction);
                 let placement = self
                     .universe
                     .placement(id)
@@ -127,7 +141,7 @@ impl<'u> Headless<'u> {
         camera: &Camera,
         settings: impl Fn(usize) -> RenderSettings,
     ) -> anyhow::Result<f64> {
-        self.move_to(camera);
+        self.move_to(camera)?;
         let size = self.size;
         let (draws, sprites) = self.scene(camera, settings);
         let t = std::time::Instant::now();

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use glam::DVec3;
 
+use crate::catalog::mesh_check::{self, MeshKind};
 use crate::catalog::{Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType};
 use crate::gpu::points::{PointInstance, PointKind, sprite};
 use crate::gpu::{Draw, GpuContext};
@@ -55,8 +56,8 @@ impl Universe {
             reports.extend(r);
         }
         for r in &reports {
-            for d in &r.diagnostics {
-                log::warn!("{d}");
+            for line in crate::catalog::summary::shown_lines(r) {
+                log::warn!("{line}");
             }
         }
         Ok(Self::from_catalog(
@@ -73,9 +74,11 @@ impl Universe {
             .iter()
             .enumerate()
             .filter_map(|(i, o)| match &o.kind {
+                // Meshes that are not volumes, or missing ones, are drawn as points (the
+                // catalog's report warned about each where its file says it).
                 ObjectKind::Nebula {
                     mesh: Some(mesh), ..
-                } if is_vol(mesh) || crate::volume::is_cmod(mesh) => {
+                } if mesh_check::classify(mesh) == MeshKind::Volume => {
                     Some((i, VolumeLocation::resolve(mesh, demo_size)))
                 }
                 _ => None,
@@ -342,10 +345,4 @@ pub fn placement_of(o: &DeepSkyObject) -> NebulaPlacement {
         orientation,
         radius_ly: o.radius_ly,
     }
-}
-
-fn is_vol(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("vol"))
 }

@@ -19,8 +19,9 @@ impl BoxReducer {
         }
     }
 
-    /// Writes output slice `z` as RGBA into `dst` (out W·H·4 bytes).
-    pub(crate) fn reduce_slice(&self, voxels: &[u8], z: u32, dst: &mut [u8]) {
+    /// Writes output slice `z` as RGBA into `dst` (out W·H·4 bytes); `voxels` holds the
+    /// source slices from `first_slice` on.
+    pub(crate) fn reduce_slice(&self, voxels: &[u8], first_slice: u32, z: u32, dst: &mut [u8]) {
         let [w, h, d] = self.dims;
         let f = self.factor;
         let n = (self.out[0] * self.out[1]) as usize;
@@ -28,7 +29,8 @@ impl BoxReducer {
         let mut counts = vec![0u32; n];
         for sz in z * f..((z + 1) * f).min(d) {
             for sy in 0..h {
-                let row = 3 * (w as usize * (sy as usize + h as usize * sz as usize));
+                let row =
+                    3 * (w as usize * (sy as usize + h as usize * (sz - first_slice) as usize));
                 let oy = (sy / f) as usize;
                 for sx in 0..w {
                     let o = oy * self.out[0] as usize + (sx / f) as usize;
@@ -61,7 +63,7 @@ pub fn reduce_rgb(dims: [u32; 3], voxels: &[u8], factor: u32) -> ([u32; 3], Vec<
     let slice = (out[0] * out[1]) as usize * 4;
     let mut rgba = vec![0u8; slice * out[2] as usize];
     for (z, dst) in rgba.chunks_exact_mut(slice).enumerate() {
-        r.reduce_slice(voxels, z as u32, dst);
+        r.reduce_slice(voxels, 0, z as u32, dst);
     }
     let rgb = rgba
         .chunks_exact(4)
