@@ -14,7 +14,8 @@ use nebulon::gpu::FrameRenderer;
 use nebulon::universe::{DEMO_START, Universe};
 use nebulon::view::{Intensity, Method, RenderSettings, Step};
 
-use super::{PoseArgs, gpu, load_tour, parse_size};
+use super::render::{PoseArgs, load_tour};
+use super::{gpu, parse_size};
 
 #[derive(Subcommand, Debug)]
 pub enum BenchCommand {

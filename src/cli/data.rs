@@ -1,0 +1,278 @@
+//! The commands that inspect or make data: `catalog check | find` and
+//! `vol info | gen | from-cmod`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context as _, anyhow, bail};
+use clap::Subcommand;
+use serde_json::json;
+
+use nebulon::catalog::{Catalog, ObjectKind, Severity};
+use nebulon::universe::Universe;
+use nebulon::volume::{Preset, VolumeFile, generate};
+
+#[derive(Subcommand, Debug)]
+pub(super) enum CatalogCommand {
+    /// Counts per type and every error as path:line:col.
+    Check {
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Look an object up by name or alias (case-insensitive).
+    Find {
+        name: String,
+        #[arg(long = "catalog")]
+        catalogs: Vec<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+pub(super) enum VolCommand {
+    /// Dimensions, bytes, non-zero fraction and per-channel min/mean/max.
+    Info {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Generate a preset volume.
+    Gen {
+        #[arg(long)]
+        preset: String,
+        /// Voxels on the longest axis.
+        #[arg(long)]
+        size: u32,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Convert a Celestia point-sprite model (.cmod) into an emission volume.
+    FromCmod {
+        model: PathBuf,
+        /// At most this many voxels on the longest axis (fewer when the sprites need fewer).
+        #[arg(long, default_value_t = nebulon::volume::DEFAULT_DEMO_SIZE)]
+        size: u32,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
+    let mut files = Vec::new();
+    let mut total = 0usize;
+    let mut any_error = false;
+    for path in paths {
+        let mut catalog = Catalog::new();
+        let reports = match catalog.load_path(path) {
+            Ok(r) => r,
+            Err(e) => {
+                any_error = true;
+                eprintln!("error: {e}");
+                files.push(json!({"path": path, "objects": {}, "errors": [{"line": 0, "col": 0, "message": e.to_string()}]}));
+                continue;
+            }
+        };
+        for r in reports {
+            let n: usize = r.counts.values().sum();
+            total += n;
+            let objects: serde_json::Map<String, serde_json::Value> = r
+                .counts
+                .iter()
+                .map(|(t, n)| (t.to_string(), json!(n)))
+                .collect();
+            let errors: Vec<_> = r
+                .diagnostics
+                .iter()
+                .filter(|d| d.severity == Severity::Error)
+                .map(|d| json!({"line": d.line, "col": d.col, "message": d.message}))
+                .collect();
+            let warnings: Vec<_> = r
+                .diagnostics
+                .iter()
+                .filter(|d| d.severity == Severity::Warning)
+                .map(|d| json!({"line": d.line, "col": d.col, "message": d.message}))
+                .collect();
+            any_error |= !errors.is_empty();
+            // The first few of each kind; the JSON keeps every one.
+            for line in nebulon::catalog::summary::shown_lines(&r) {
+                eprintln!("{line}");
+            }
+            let counts: Vec<String> = r.counts.iter().map(|(t, n)| format!("{n} {t}")).collect();
+            eprintln!(
+                "{}: {} objects ({}), {} errors, {} warnings",
+                r.path.display(),
+                n,
+                counts.join(", "),
+                errors.len(),
+                warnings.len()
+            );
+            files.push(
+                json!({"path": r.path, "objects": objects, "errors": errors, "warnings": warnings}),
+            );
+        }
+    }
+    if json {
+        println!("{}", json!({"files": files, "total": total}));
+    }
+    eprintln!("total: {total} objects");
+    Ok(if any_error {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn catalog_find(name: &str, catalogs: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
+    let universe = Universe::load(catalogs, None)?;
+    let Some(id) = universe.catalog.find(name) else {
+        eprintln!("no object named {name:?}");
+        if json {
+            println!("null");
+        }
+        return Ok(ExitCode::from(1));
+    };
+    let o = universe.catalog.get(id).expect("found index is valid");
+    let mesh = match &o.kind {
+        ObjectKind::Nebula { mesh, .. } => mesh.as_ref().map(|m| m.display().to_string()),
+        _ => None,
+    };
+    if json {
+        let doc = json!({
+            "name": o.name(),
+            "aliases": o.names.iter().skip(1).collect::<Vec<_>>(),
+            "type": o.object_type().to_string(),
+            "position_ly": o.position_ly.to_array(),
+            "radius_ly": o.radius_ly,
+            "axis": o.axis.to_array(),
+            "angle_deg": o.angle_deg,
+            "mesh": mesh,
+            "abs_mag": o.abs_mag,
+            "info_url": o.info_url,
+            "source": format!("{}:{}", o.source.path.display(), o.source.line),
+        });
+        println!("{doc}");
+    } else {
+        eprintln!("{} ({})", o.name(), o.object_type());
+        if o.names.len() > 1 {
+            eprintln!("  aliases:  {}", o.names[1..].join(" : "));
+        }
+        let p = o.position_ly;
+        eprintln!(
+            "  position: ({:.1}, {:.1}, {:.1}) ly, {:.1} ly away",
+            p.x,
+            p.y,
+            p.z,
+            p.length()
+        );
+        eprintln!("  radius:   {} ly", o.radius_ly);
+        if let Some(m) = mesh {
+            eprintln!("  mesh:     {m}");
+        }
+        eprintln!("  defined:  {}:{}", o.source.path.display(), o.source.line);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn vol_info(file: &std::path::Path, json: bool) -> anyhow::Result<ExitCode> {
+    let vol = VolumeFile::open(file)?;
+    let s = vol.stats()?;
+    if json {
+        println!("{}", serde_json::to_string(&s)?);
+    } else {
+        eprintln!(
+            "{}: {}x{}x{}, {} bytes, {:.2} % non-zero\n  min  {:?}\n  mean [{:.2}, {:.2}, {:.2}]\n  max  {:?}",
+            file.display(),
+            s.dims[0],
+            s.dims[1],
+            s.dims[2],
+            s.bytes,
+            100.0 * s.nonzero_fraction,
+            s.min,
+            s.mean[0],
+            s.mean[1],
+            s.mean[2],
+            s.max
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn vol_gen(preset: &str, size: u32, out: &std::path::Path) -> anyhow::Result<ExitCode> {
+    let preset: Preset = preset.parse().map_err(|e| anyhow!("{e}"))?;
+    if !(1..=4096).contains(&size) {
+        bail!("--size {size} must be 1..4096");
+    }
+    let t = std::time::Instant::now();
+    let dims = generate::generate_to_file(preset, size, out, true)
+        .with_context(|| format!("writing {}", out.display()))?;
+    eprintln!(
+        "wrote {} ({}x{}x{}) in {:.2} s",
+        out.display(),
+        dims[0],
+        dims[1],
+        dims[2],
+        t.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn vol_from_cmod(
+    model: &std::path::Path,
+    size: u32,
+    out: &std::path::Path,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
+    if !(1..=4096).contains(&size) {
+        bail!("--size {size} must be 1..4096");
+    }
+    let t = std::time::Instant::now();
+    let c = nebulon::volume::cmod::splat::convert_file(model, size, out)?;
+    for w in &c.warnings {
+        log::warn!("{w}");
+    }
+    if json {
+        println!("{}", serde_json::to_string(&c)?);
+    }
+    eprintln!(
+        "wrote {} ({}x{}x{}, {} sprites, {:.1} voxels across the smallest) in {:.2} s; \
+         intensity {:.4} matches Celestia's brightness",
+        out.display(),
+        c.dims[0],
+        c.dims[1],
+        c.dims[2],
+        c.sprites,
+        c.voxels_across_smallest,
+        t.elapsed().as_secs_f64(),
+        c.celestia_intensity
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+pub(super) fn catalog(command: CatalogCommand) -> anyhow::Result<ExitCode> {
+    match command {
+        CatalogCommand::Check { paths, json } => catalog_check(&paths, json),
+        CatalogCommand::Find {
+            name,
+            catalogs,
+            json,
+        } => catalog_find(&name, &catalogs, json),
+    }
+}
+
+pub(super) fn vol(command: VolCommand) -> anyhow::Result<ExitCode> {
+    match command {
+        VolCommand::Info { file, json } => vol_info(&file, json),
+        VolCommand::Gen { preset, size, out } => vol_gen(&preset, size, &out),
+        VolCommand::FromCmod {
+            model,
+            size,
+            out,
+            json,
+        } => vol_from_cmod(&model, size, &out, json),
+    }
+}

@@ -1,0 +1,345 @@
+//! The commands that render or open the window: `fly`, `shot` and `tour`, and the explicit
+//! camera (`--camera`, `--target`, `--up`, `--fov`) they share with `bench render`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context as _, anyhow, bail};
+use clap::Args;
+use glam::{DQuat, DVec3};
+
+use nebulon::gpu::target::OffscreenTarget;
+use nebulon::gpu::volume_texture::Upload;
+use nebulon::gpu::{Draw, FrameRenderer, GpuVolume};
+use nebulon::raymarch::NebulaView;
+use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
+use nebulon::residency::ResidencySettings;
+use nebulon::universe::Universe;
+use nebulon::view::scene::{View, nebula_camera};
+use nebulon::view::{
+    Camera, DEFAULT_FOV_Y_DEG, Intensity, Method, NebulaPlacement, PassMode, RenderSettings, Step,
+};
+use nebulon::volume::VolumeFile;
+
+use super::{gpu, parse_size, parse_vec3, save_png};
+
+#[derive(Args, Debug, Default)]
+pub(super) struct FlyArgs {
+    /// A .dsc file or a folder of them (repeatable); the bundled demo when absent.
+    #[arg(long = "catalog")]
+    catalogs: Vec<PathBuf>,
+    /// Select this object and fly to it.
+    #[arg(long)]
+    goto: Option<String>,
+    /// Size (longest axis) of generated demo volumes.
+    #[arg(long)]
+    demo_size: Option<u32>,
+    /// Run a tour in the window (Space pauses, Esc aborts).
+    #[arg(long)]
+    tour: Option<PathBuf>,
+    /// Generate the demo volumes again instead of using the cached ones.
+    #[arg(long)]
+    regenerate: bool,
+    /// Drive the window from a script (see `nebulon::app::script`).
+    #[arg(long)]
+    script: Option<PathBuf>,
+    /// Window size in pixels, WxH (default: the saved size).
+    #[arg(long, value_parser = parse_size)]
+    size: Option<[u32; 2]>,
+    /// The settings file (default: settings.toml in the user's config folder).
+    #[arg(long)]
+    settings: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub(super) struct TourArgs {
+    /// The tour file (see `nebulon::tour` for the format; tours/ has examples).
+    file: PathBuf,
+    /// The folder for frame-00000.png, frame-00001.png, …
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
+    #[arg(long, default_value = "640x360", value_parser = parse_size)]
+    size: [u32; 2],
+    #[arg(long = "catalog")]
+    catalogs: Vec<PathBuf>,
+    #[arg(long)]
+    demo_size: Option<u32>,
+    /// Render only every n-th frame (a quick preview; the frame numbers stay those of the
+    /// full movie).
+    #[arg(long, default_value_t = 1)]
+    every: usize,
+}
+
+/// An explicit camera, shared by `shot` and `bench render`.
+#[derive(Args, Debug)]
+pub(super) struct PoseArgs {
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = DEFAULT_FOV_Y_DEG)]
+    fov: f64,
+    /// Radius of a --vol box (its longest half-edge).
+    #[arg(long, default_value_t = 1.0)]
+    radius: f64,
+    /// Camera position (for --vol in the box's units, default 0,0,3R; else in ly).
+    #[arg(long, value_parser = parse_vec3)]
+    camera: Option<DVec3>,
+    #[arg(long, value_parser = parse_vec3)]
+    target: Option<DVec3>,
+    #[arg(long, value_parser = parse_vec3)]
+    up: Option<DVec3>,
+}
+
+impl PoseArgs {
+    /// The vertical field of view in radians, if it is a usable one.
+    pub(super) fn fov_rad(&self) -> anyhow::Result<f64> {
+        if !(self.fov > 0.0 && self.fov < 180.0) {
+            bail!("--fov {} must be between 0 and 180 degrees", self.fov);
+        }
+        Ok(self.fov.to_radians())
+    }
+
+    /// The camera of a --vol scene: the volume at the origin, default eye on +z at 3 radii.
+    pub(super) fn vol_camera(&self) -> anyhow::Result<Camera> {
+        let r = self.radius;
+        if !(r.is_finite() && r > 0.0) {
+            bail!("--radius {r} must be a positive number");
+        }
+        let fov = self.fov_rad()?;
+        Ok(Camera::look_at(
+            self.camera.unwrap_or(DVec3::new(0.0, 0.0, 3.0 * r)),
+            self.target.unwrap_or(DVec3::ZERO),
+            self.up.unwrap_or(DVec3::Y),
+            fov,
+        ))
+    }
+
+    pub(super) fn vol_placement(&self) -> NebulaPlacement {
+        NebulaPlacement {
+            center_ly: DVec3::ZERO,
+            orientation: DQuat::IDENTITY,
+            radius_ly: self.radius,
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+pub(super) struct ShotArgs {
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value = "640x360", value_parser = parse_size)]
+    size: [u32; 2],
+    #[command(flatten)]
+    pose: PoseArgs,
+    /// Raymarch step in path units, in [1e-4, 1e-2] (default: one sample per voxel).
+    #[arg(long)]
+    step: Option<Step>,
+    /// Emission intensity in [1e-3, 1e3] (default: each nebula's catalog `Intensity`, 1
+    /// for --vol).
+    #[arg(long)]
+    intensity: Option<Intensity>,
+    #[arg(long, default_value = "riemann")]
+    method: Method,
+    #[arg(long, default_value = "auto")]
+    pass: PassMode,
+    /// Render with the CPU reference instead of the GPU.
+    #[arg(long)]
+    cpu: bool,
+    /// Turn off empty-space skipping (for comparisons; the image must not change).
+    #[arg(long)]
+    no_skip: bool,
+    /// Turn off early ray termination (for comparisons; the image must not change).
+    #[arg(long)]
+    no_early_exit: bool,
+    /// A .vol file, centred at the origin, axis-aligned.
+    #[arg(long, conflicts_with_all = ["goto", "catalogs"])]
+    vol: Option<PathBuf>,
+    #[arg(long = "catalog")]
+    catalogs: Vec<PathBuf>,
+    #[arg(long, required_unless_present = "vol")]
+    goto: Option<String>,
+    /// Camera distance from the object's centre in ly (overrides --view's distance).
+    #[arg(long)]
+    distance: Option<f64>,
+    #[arg(long, default_value = "near")]
+    view: View,
+    #[arg(long)]
+    demo_size: Option<u32>,
+    /// Generate the demo volumes again instead of using the cached ones.
+    #[arg(long)]
+    regenerate: bool,
+}
+
+pub(super) fn fly(args: FlyArgs) -> anyhow::Result<ExitCode> {
+    if args.regenerate {
+        Universe::load(&args.catalogs, args.demo_size)?.forget_generated_volumes();
+    }
+    nebulon::app::run(nebulon::app::FlyOptions {
+        catalogs: args.catalogs,
+        goto: args.goto,
+        demo_size: args.demo_size,
+        script: args.script,
+        size: args.size,
+        settings_path: args.settings,
+        tour: args.tour,
+    })?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn settings_of(args: &ShotArgs) -> anyhow::Result<RenderSettings> {
+    Ok(RenderSettings {
+        step: args.step.map(Step::get),
+        intensity: args.intensity.map_or(1.0, Intensity::get),
+        method: args.method,
+        pass: args.pass,
+        skip_empty: !args.no_skip,
+        early_exit: !args.no_early_exit,
+        ..RenderSettings::default()
+    })
+}
+
+pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
+    let settings = settings_of(&args)?;
+    let fov = args.pose.fov_rad()?;
+    if let Some(vol_path) = &args.vol {
+        let file = VolumeFile::open(vol_path)?;
+        let camera = args.pose.vol_camera()?;
+        let placement = args.pose.vol_placement();
+        let view = NebulaView::new(&camera, args.size, &placement, file.dims(), &settings);
+        let img = if args.cpu {
+            let vol = CpuVolume::new(file.dims(), file.read_voxels()?);
+            render_rgba8(args.size, &[(view, &vol)])
+        } else {
+            let ctx = gpu()?;
+            let renderer = FrameRenderer::new(&ctx);
+            let label = vol_path.display().to_string();
+            let upload = Upload {
+                budget_bytes: ResidencySettings::default().budget_bytes,
+                ..Upload::from_file(&label, &file)
+            };
+            let volume =
+                GpuVolume::upload(&ctx, &renderer.volumes, upload)?.expect("never cancelled");
+            let view = NebulaView::new(&camera, args.size, &placement, volume.dims, &settings);
+            let target = OffscreenTarget::new(&ctx, args.size);
+            target.render(
+                &ctx,
+                &renderer,
+                &[Draw {
+                    volume: &volume,
+                    view,
+                }],
+            )?
+        };
+        save_png(&img, &args.out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+
+    let name = args
+        .goto
+        .as_deref()
+        .expect("clap requires --goto without --vol");
+    let universe = Universe::load(&args.catalogs, args.demo_size)?;
+    if args.regenerate {
+        universe.forget_generated_volumes();
+    }
+    let id = universe
+        .catalog
+        .find(name)
+        .ok_or_else(|| anyhow!("no object named {name:?} in the loaded catalogs"))?;
+    let placement = universe.placement(id).expect("found index is valid");
+    let dims = universe.volume_dims(id).unwrap_or([1, 1, 1]);
+    // An explicit pose (universe frame, ly) wins over --view and --distance; the target
+    // defaults to the object's centre.
+    let camera = match args.pose.camera {
+        Some(eye) => Camera::look_at(
+            eye,
+            args.pose.target.unwrap_or(placement.center_ly),
+            args.pose.up.unwrap_or(DVec3::Y),
+            fov,
+        ),
+        None => nebula_camera(&placement, dims, args.view, args.distance, fov),
+    };
+    let ctx = gpu()?;
+    let intensity = args.intensity.map(Intensity::get);
+    let img = universe.render_shot(
+        &ctx,
+        &camera,
+        args.size,
+        |id| RenderSettings {
+            intensity: intensity.unwrap_or_else(|| universe.catalog_intensity(id)),
+            ..settings
+        },
+        args.cpu,
+    )?;
+    save_png(&img, &args.out)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Loads and compiles a tour, printing every located problem; `None` when it has errors.
+pub(super) fn load_tour(
+    universe: &Universe,
+    path: &std::path::Path,
+    start: Camera,
+) -> Option<(nebulon::tour::Tour, nebulon::tour::Timeline)> {
+    match universe.compile_tour(path, start, nebulon::tour::TourSettings::default()) {
+        Ok((tour, timeline)) => {
+            for w in tour.warnings().iter().chain(timeline.warnings()) {
+                eprintln!("{w}");
+            }
+            Some((tour, timeline))
+        }
+        Err(errors) => {
+            for e in errors {
+                eprintln!("{e}");
+            }
+            None
+        }
+    }
+}
+
+pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        bail!("--fps {} must be in (0, 1000]", args.fps);
+    }
+    let universe = Universe::load(&args.catalogs, args.demo_size)?;
+    let start = universe.start_camera(
+        nebulon::universe::DEMO_START,
+        DEFAULT_FOV_Y_DEG.to_radians(),
+    );
+    let Some((_, timeline)) = load_tour(&universe, &args.file, start) else {
+        return Ok(ExitCode::from(1));
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let ctx = gpu()?;
+    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size);
+    let frames = timeline.frame_count(args.fps);
+    let bar = indicatif::ProgressBar::new(frames as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames, {eta} left")
+            .expect("valid template"),
+    );
+    for i in (0..frames).step_by(args.every.max(1)) {
+        let f = timeline.at(i as f64 / args.fps);
+        let img = headless.render(
+            &f.camera,
+            |id| f.settings.render_settings(universe.catalog_intensity(id)),
+            false,
+        )?;
+        let path = args.out.join(format!("frame-{i:05}.png"));
+        img.save(&path)
+            .with_context(|| format!("writing {}", path.display()))?;
+        bar.set_position(i as u64 + 1);
+    }
+    bar.finish_and_clear();
+    let c = headless.residency().status().counters;
+    eprintln!(
+        "wrote {frames} frames ({:.1} s at {} fps) to {}; volumes loaded {} times, unloaded {}",
+        timeline.duration_secs(),
+        args.fps,
+        args.out.display(),
+        c.loads_completed,
+        c.unloads
+    );
+    Ok(ExitCode::SUCCESS)
+}
