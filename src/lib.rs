@@ -5,19 +5,21 @@
 //! that need no device, through the GPU, to the window and the command line:
 //! - [`view`]: the camera and its one projection, nebula placement, the tunable settings
 //!   (method, intensity and step with their ranges), named poses;
+//! - [`volume`]: the `.vol` format, the nebula generator, occupancy, the box filter, where a
+//!   volume comes from (a file, a generated preset, a converted `.cmod` sprite model);
 //! - [`catalog`]: the Celestia `.dsc` lexer and parser, deep-sky objects, universe positions;
 //! - [`octree`]: the spatial index over deep-sky objects (distance, frustum, pick);
-//! - [`volume`]: the `.vol` format, the nebula generator, occupancy, the box filter;
 //! - [`raymarch`]: the raymarch shader's uniforms and constants, and its CPU reference;
+//! - [`flight`], [`tour`]: camera flights and scripted tours;
 //! - [`gpu`]: the device: context, pipelines, volume upload, sprites, offscreen targets;
 //! - [`residency`]: which volumes are resident (a pure policy) and the loader that uploads;
 //! - [`universe`]: catalogs + octree + residency, turned into per-frame draws; headless frames;
-//! - [`flight`], [`tour`]: camera flights and scripted tours;
 //! - [`bench`]: the measurements behind `nebulon bench`;
 //! - [`app`]: the desktop fly-through (window, controls, HUD, settings);
 //! - `cli`: the `nebulon` command line (in the binary).
 //!
-//! Nothing below `gpu` imports `wgpu`, and only `app` knows the window.
+//! Each module imports only the ones listed before it. Nothing below `gpu` imports `wgpu`,
+//! and only `app` knows the window.
 
 pub mod app;
 pub mod bench;
