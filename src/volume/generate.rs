@@ -303,40 +303,19 @@ fn write_chunked(
     Ok(dims)
 }
 
-/// Writes to a temporary file beside `path` and renames it into place, so a crash or a
-/// full disk never leaves a truncated `.vol` where a loader would find it. An existing
-/// file at `path` is replaced only once the new one is complete.
+/// Generates `preset` into `path` atomically (see [`super::format::write_atomically`]).
 pub fn generate_to_file(
     preset: Preset,
     size: u32,
     path: &Path,
     progress: bool,
 ) -> io::Result<[u32; 3]> {
-    let file_name = path.file_name().ok_or_else(|| {
-        io::Error::new(
-            io::ErrorKind::InvalidInput,
-            format!("output path has no file name: {}", path.display()),
-        )
+    let mut dims = [0; 3];
+    super::format::write_atomically(path, |file| {
+        dims = generate_to_writer(preset, size, file, progress)?;
+        Ok(())
     })?;
-    // Hidden and unique per process, so two generators racing for the same cache entry
-    // never write into one file; the rename makes the last finisher win whole.
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(file_name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-
-    let result = (|| {
-        let mut file = io::BufWriter::new(std::fs::File::create(&tmp)?);
-        let dims = generate_to_writer(preset, size, &mut file, progress)?;
-        file.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)?;
-        Ok(dims)
-    })();
-    if result.is_err() {
-        // Best effort: the error that matters is the one being returned.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    Ok(dims)
 }
 
 /// Fills `out` with whole x-rows starting at row `first` (row = j + H·k), one parallel

@@ -651,7 +651,8 @@ pub fn convert_file(model: &Path, size: u32, out: &Path) -> Result<Converted, Cm
         path: out.to_owned(),
         source,
     };
-    write_atomically(out, |f| splatter.write_vol(max, f)).map_err(write_err)?;
+    crate::volume::format::write_atomically(out, |f| splatter.write_vol(max, f))
+        .map_err(write_err)?;
     let across = grid.voxels_across_smallest(&prep);
     let mut warnings: Vec<String> = prep.warnings.iter().map(|w| w.to_string()).collect();
     if across < VOXELS_ACROSS_MIN {
@@ -685,35 +686,6 @@ pub fn convert_file(model: &Path, size: u32, out: &Path) -> Result<Converted, Cm
         converter_version: CONVERTER_VERSION,
         warnings,
     })
-}
-
-/// Writes through `fill` into a hidden temporary file beside `path`, then renames it into
-/// place, so a crash or a full disk never leaves a truncated file where a loader looks.
-pub fn write_atomically(
-    path: &Path,
-    fill: impl FnOnce(&mut io::BufWriter<std::fs::File>) -> io::Result<()>,
-) -> io::Result<()> {
-    let file_name = path.file_name().ok_or_else(|| {
-        io::Error::new(
-            io::ErrorKind::InvalidInput,
-            format!("output path has no file name: {}", path.display()),
-        )
-    })?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(file_name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    let result = (|| {
-        let mut file = io::BufWriter::new(std::fs::File::create(&tmp)?);
-        fill(&mut file)?;
-        file.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        // Best effort: the error that matters is the one being returned.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }
 
 /// The dimensions `model` converts to at `size`, without splatting (the model is read).
@@ -776,7 +748,7 @@ pub fn ensure_cached(model: &Path, size: u32, vol: &Path) -> Result<Converted, C
     }
     let info = info_path(vol);
     let json = serde_json::to_vec_pretty(&converted).expect("plain data serialises");
-    write_atomically(&info, |f| f.write_all(&json))
+    crate::volume::format::write_atomically(&info, |f| f.write_all(&json))
         .map_err(|source| CmodError::Write { path: info, source })?;
     Ok(converted)
 }
