@@ -4,6 +4,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+#[path = "cli_reconstruct.rs"]
+mod reconstruct;
+
 use anyhow::{Context as _, anyhow, bail};
 use clap::{Args, Parser, Subcommand};
 use glam::{DQuat, DVec3};
@@ -233,6 +236,8 @@ enum VolCommand {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Reconstruct a volume from a photograph of a planetary nebula (axial symmetry).
+    Reconstruct(reconstruct::ReconstructArgs),
 }
 
 #[derive(Args, Debug)]
@@ -310,6 +315,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }) => catalog_find(&name, &catalogs, json),
         Command::Vol(VolCommand::Info { file, json }) => vol_info(&file, json),
         Command::Vol(VolCommand::Gen { preset, size, out }) => vol_gen(&preset, size, &out),
+        Command::Vol(VolCommand::Reconstruct(args)) => reconstruct::run(args),
         Command::Tour(args) => tour(args),
         Command::Bench(args) => bench(args),
     }

@@ -9,6 +9,7 @@ pub mod method;
 pub mod points;
 pub mod raymarch;
 pub mod raymarch_cpu;
+pub mod reproject;
 pub mod target;
 pub mod volume_texture;
 

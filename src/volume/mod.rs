@@ -6,6 +6,7 @@
 pub mod format;
 pub mod generate;
 pub mod occupancy;
+pub mod reconstruct;
 pub mod residency;
 
 use std::path::{Path, PathBuf};

@@ -1,0 +1,115 @@
+//! `nebulon vol reconstruct IMAGE --out FILE.vol [--size N] [--axis DEG|auto]
+//! [--inclination DEG] [--json]`: a photograph becomes a volume (see
+//! `nebulon::volume::reconstruct`), written atomically, then rendered back with the CPU
+//! reference from the reported view and compared with the photograph.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context as _, bail};
+use clap::Args;
+use serde_json::json;
+
+use nebulon::render::reproject;
+use nebulon::volume::VolumeFile;
+use nebulon::volume::reconstruct::{self, Options};
+
+#[derive(Args, Debug)]
+pub struct ReconstructArgs {
+    /// The photograph (PNG: 8- or 16-bit, grey, palette or RGB, with or without alpha).
+    image: PathBuf,
+    #[arg(long)]
+    out: PathBuf,
+    /// Voxels on the longest axis.
+    #[arg(long, default_value_t = 128)]
+    size: u32,
+    /// The symmetry axis's position angle in the image (degrees from up towards left), or
+    /// `auto` to find the best mirror line.
+    #[arg(long, default_value = "auto")]
+    axis: String,
+    /// The axis's tilt out of the sky plane, in degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    inclination: f64,
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: ReconstructArgs) -> anyhow::Result<ExitCode> {
+    let axis_deg = match args.axis.trim() {
+        a if a.eq_ignore_ascii_case("auto") => None,
+        a => match a.parse::<f64>() {
+            Ok(v) if v.is_finite() => Some(v),
+            _ => bail!("--axis {a:?}: expected degrees or auto"),
+        },
+    };
+    let started = Instant::now();
+    let photo = reconstruct::photo::load(&args.image)?;
+    let progress = |what: &str| {
+        eprintln!("[{:6.2} s] {what}", started.elapsed().as_secs_f64());
+    };
+    let opts = Options {
+        size: args.size,
+        axis_deg,
+        inclination_deg: args.inclination,
+    };
+    let r = reconstruct::reconstruct(&photo, &opts, &progress)
+        .with_context(|| args.image.display().to_string())?;
+    progress("writing the volume");
+    write(&args.out, r.dims, &r.voxels)?;
+    let made = started.elapsed().as_secs_f64();
+
+    progress("rendering it back (CPU reference, exact)");
+    let file = VolumeFile::open(&args.out)?;
+    let rendered = reproject::render(&r.view, file.dims(), file.voxels().to_vec());
+    let rep = reproject::compare(&rendered, &photo.to_rgba8());
+    let [w, h, d] = r.dims;
+    eprintln!(
+        "wrote {} ({w}x{h}x{d}) in {made:.2} s: axis {:.1}°, inclination {}°, {} field stars \
+         and {} spike arms removed; reprojection mean {:.2}/255, rms {:.2}, max {}",
+        args.out.display(),
+        r.axis_deg,
+        r.inclination_deg,
+        r.stars.removed.len(),
+        r.stars.spikes.len(),
+        rep.mae_255,
+        rep.rmse_255,
+        rep.max_255
+    );
+    eprintln!(
+        "view: nebulon shot --vol {} --camera 0,0,{} --target 0,0,0 --up 0,1,0 --fov {} \
+         --intensity {} --method exact --size {}x{}",
+        args.out.display(),
+        r.view.camera_distance,
+        r.view.fov_deg,
+        r.view.intensity,
+        r.view.size[0],
+        r.view.size[1]
+    );
+    if args.json {
+        let doc = json!({
+            "dims": r.dims,
+            "axis_deg": r.axis_deg,
+            "inclination_deg": r.inclination_deg,
+            "stars_removed": r.stars.removed.len(),
+            "view": {
+                "camera": [0.0, 0.0, r.view.camera_distance],
+                "target": [0.0, 0.0, 0.0],
+                "up": [0.0, 1.0, 0.0],
+                "fov_deg": r.view.fov_deg,
+                "intensity": r.view.intensity,
+            },
+            "reprojection": rep,
+        });
+        println!("{doc}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn write(out: &Path, dims: [u32; 3], voxels: &[u8]) -> anyhow::Result<()> {
+    if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    reconstruct::write_atomic(out, dims, voxels)
+        .with_context(|| format!("writing {}", out.display()))
+}
