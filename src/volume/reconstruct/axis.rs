@@ -20,6 +20,7 @@ pub fn direction(deg: f64) -> [f64; 2] {
 }
 
 /// A luminance grid (row 0 at the top) and the centre, in pixels.
+#[derive(Clone, Copy)]
 pub struct Luma<'a> {
     pub width: usize,
     pub height: usize,
@@ -168,7 +169,12 @@ pub fn find(img: &Luma<'_>) -> Line {
     // Both perpendicular lines mirror the image about as well (an ellipse): take the one
     // along the longer extent.
     let perpendicular = normalize(a + 90.0);
-    let other = img.asymmetry_offset(perpendicular, 0.0, fine_stride);
+    let across = best_offset(img, perpendicular);
+    let other = Luma {
+        centre: across.centre,
+        ..*img
+    }
+    .asymmetry(perpendicular, fine_stride);
     log::debug!(
         "mirror axis {a:.1}° (asymmetry {:.3}), perpendicular {perpendicular:.1}° ({other:.3})",
         fine.0
@@ -180,7 +186,7 @@ pub fn find(img: &Luma<'_>) -> Line {
             d.min(180.0 - d)
         };
         if off(perpendicular) < off(a) {
-            return best_offset(img, perpendicular);
+            return across;
         }
     }
     line

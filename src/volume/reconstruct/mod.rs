@@ -326,7 +326,9 @@ pub fn reconstruct(
         ph as f64 / 2.0 - h as f64 / 2.0 * ppv,
     ];
     let target = resample(&clean, w, h, ppv, origin);
-    let centre_photo = stars.central.unwrap_or(stars.centroid);
+    // The flux centroid starts the axis search (which moves it onto the mirror line); the
+    // central star, bright as it is, can sit off the line of symmetry.
+    let centre_photo = stars.centroid;
     let centre_px = [
         ((centre_photo[0] as f64 - origin[0]) / ppv) as f32,
         ((centre_photo[1] as f64 - origin[1]) / ppv) as f32,

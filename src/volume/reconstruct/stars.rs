@@ -133,7 +133,9 @@ pub fn remove(img: &mut Plane) -> Stars {
             let d = ((c as f32 + 0.5 - centroid_w[0]).powi(2)
                 + (r as f32 + 0.5 - centroid_w[1]).powi(2))
             .sqrt();
-            if d >= near || resid[r * ww + c] < (5.0 * sigma).max(0.03) {
+            // A saturated core has no excess over its own median window: let it in too.
+            let saturated = work.luma[r * ww + c] >= 0.85;
+            if d >= near || (!saturated && resid[r * ww + c] < (5.0 * sigma).max(0.03)) {
                 continue;
             }
             let mut m = 0.0;
@@ -148,17 +150,31 @@ pub fn remove(img: &mut Plane) -> Stars {
             }
         }
     }
-    let central_w = best.map(|(_, c, r)| {
+    // It must still be a star: standing out of the nebula around it and falling off all
+    // round within three median windows (a bright rim or limb does not).
+    let central_w = best.and_then(|(_, c, r)| {
         let excess = resid[r * ww + c];
-        let (x, y) = (c as f32 + 0.5, r as f32 + 0.5);
-        let mut cr = 3.0 * radius as f32;
-        for rr in 1..=3 * radius {
-            if ring_max(&resid, ww, wh, x, y, rr as f32) < 0.25 * excess {
-                cr = rr as f32;
-                break;
-            }
+        let saturated = work.luma[r * ww + c] >= 0.85;
+        if !saturated && excess < 0.1 * median[r * ww + c] {
+            return None;
         }
-        (x, y, cr, work.luma[r * ww + c])
+        let (x, y) = (c as f32 + 0.5, r as f32 + 0.5);
+        // Three quarters of the ring, not all of it: diffraction spikes cross it. A
+        // saturated core (the Red Rectangle's) counts whatever surrounds it, its radius
+        // where the luminance drops below saturation.
+        let peak = work.luma[r * ww + c];
+        (1..=3 * radius)
+            .find(|&rr| ring_quantile(&resid, ww, wh, x, y, rr as f32, 0.75) < 0.25 * excess)
+            .or_else(|| {
+                (peak >= 0.85).then(|| {
+                    (1..=3 * radius)
+                        .find(|&rr| {
+                            ring_quantile(&work.luma, ww, wh, x, y, rr as f32, 0.75) < 0.7 * peak
+                        })
+                        .unwrap_or(radius)
+                })
+            })
+            .map(|rr| (x, y, rr as f32, peak))
     });
 
     let kf = k as f32;
@@ -257,6 +273,25 @@ fn robust_sigma(v: &[f32]) -> f32 {
     let med = *a.select_nth_unstable_by(mid, f32::total_cmp).1;
     let mut dev: Vec<f32> = v.iter().map(|x| (x - med).abs()).collect();
     1.4826 * *dev.select_nth_unstable_by(mid, f32::total_cmp).1
+}
+
+fn ring_quantile(v: &[f32], w: usize, h: usize, cx: f32, cy: f32, r: f32, q: f32) -> f32 {
+    let n = (8.0 * r).ceil() as usize;
+    let mut s: Vec<f32> = (0..n)
+        .map(|t| {
+            let a = t as f32 / n as f32 * std::f32::consts::TAU;
+            sample_with(
+                w,
+                h,
+                cx + r * a.cos(),
+                cy + r * a.sin(),
+                |c, rr| v[rr * w + c],
+                0.0,
+            )
+        })
+        .collect();
+    let k = ((q * n as f32) as usize).min(n - 1);
+    *s.select_nth_unstable_by(k, f32::total_cmp).1
 }
 
 fn ring_max(v: &[f32], w: usize, h: usize, cx: f32, cy: f32, r: f32) -> f32 {
