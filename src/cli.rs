@@ -719,9 +719,14 @@ fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             }
             json_out(&report)?;
         }
+        "reconstruct" => {
+            let report = reconstruct::bench(args.frames)?;
+            json_out(&report)?;
+        }
         other => {
             eprintln!(
-                "error: unknown benchmark {other:?}; expected render, load, octree or accuracy"
+                "error: unknown benchmark {other:?}; expected render, load, octree, accuracy \
+                 or reconstruct"
             );
             return Ok(ExitCode::from(2));
         }

@@ -113,3 +113,69 @@ fn write(out: &Path, dims: [u32; 3], voxels: &[u8]) -> anyhow::Result<()> {
     reconstruct::write_atomic(out, dims, voxels)
         .with_context(|| format!("writing {}", out.display()))
 }
+
+/// `nebulon bench reconstruct`: a 512×512 photograph (the Calabash, upscaled) into a 256³
+/// volume, written to a temporary file, `runs` times; the median and every run.
+#[derive(Debug, serde::Serialize)]
+pub struct ReconstructBench {
+    pub photo: [u32; 2],
+    pub dims: [u32; 3],
+    pub runs_secs: Vec<f64>,
+    pub median_secs: f64,
+    pub reprojection_secs: f64,
+}
+
+pub fn bench(runs: usize) -> anyhow::Result<ReconstructBench> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/images/calabash.png");
+    let img = image::open(&src).with_context(|| src.display().to_string())?;
+    let big = image::DynamicImage::ImageRgba8(image::imageops::resize(
+        &img.to_rgba8(),
+        512,
+        512,
+        image::imageops::FilterType::Triangle,
+    ));
+    let photo = reconstruct::photo::from_image(&big);
+    let out = std::env::temp_dir().join(format!(
+        "nebulon-bench-reconstruct-{}.vol",
+        std::process::id()
+    ));
+    let opts = Options {
+        size: 256,
+        ..Options::default()
+    };
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..runs.max(1) {
+        let t = Instant::now();
+        let r = reconstruct::reconstruct(&photo, &opts, &|_| {})?;
+        write(&out, r.dims, &r.voxels)?;
+        times.push(t.elapsed().as_secs_f64());
+        last = Some(r);
+    }
+    let r = last.expect("at least one run");
+    let t = Instant::now();
+    let file = VolumeFile::open(&out)?;
+    let rendered = reproject::render(&r.view, file.dims(), file.voxels().to_vec());
+    let rep = reproject::compare(&rendered, &photo.to_rgba8());
+    let reprojection_secs = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_file(&out);
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    eprintln!(
+        "reconstruct 512x512 -> {}x{}x{}: median {median:.2} s over {} runs {times:.2?}; \
+         rendering it back at 512x512 (exact, CPU): {reprojection_secs:.2} s, mean {:.2}/255",
+        r.dims[0],
+        r.dims[1],
+        r.dims[2],
+        times.len(),
+        rep.mae_255
+    );
+    Ok(ReconstructBench {
+        photo: [512, 512],
+        dims: r.dims,
+        runs_secs: times,
+        median_secs: median,
+        reprojection_secs,
+    })
+}

@@ -137,7 +137,7 @@ pub fn best_offset(img: &Luma<'_>, deg: f64) -> Line {
 
 /// The best mirror line of `img`: angle and offset across it, coarse then fine.
 pub fn find(img: &Luma<'_>) -> Line {
-    let stride = (img.width.max(img.height) / 96).max(1);
+    let stride = (img.width.max(img.height) / 64).max(1);
     let t_max = max_offset(img);
     let mut best = (f64::MAX, 0.0, 0.0f32);
     for i in 0..90 {

@@ -335,19 +335,22 @@ pub fn reconstruct(
     ];
 
     // 4. Axis: the mirror line, and the centre moved onto it.
+    // The search runs on a copy of at most AXIS_WORK pixels a side: the angle does not need
+    // more, and the cost stays bounded at any size.
     progress("finding the symmetry axis");
-    let luma = target.luminance();
+    let ka = w.max(h).div_ceil(AXIS_WORK).max(1);
+    let small = block_mean(&target.luminance(), w, h, ka);
     let luma = axis::Luma {
-        width: w,
-        height: h,
-        luma: &luma,
-        centre: centre_px,
+        width: w.div_ceil(ka),
+        height: h.div_ceil(ka),
+        luma: &small,
+        centre: centre_px.map(|c| c / ka as f32),
     };
     let line = match opts.axis_deg {
         Some(a) => axis::best_offset(&luma, axis::normalize(a)),
         None => axis::find(&luma),
     };
-    let (axis_deg, centre_px) = (line.deg, line.centre);
+    let (axis_deg, centre_px) = (line.deg, line.centre.map(|c| c * ka as f32));
     log::info!(
         "axis at {axis_deg:.1}°, inclination {}°",
         opts.inclination_deg
@@ -399,6 +402,31 @@ pub fn reconstruct(
         centre_local,
         sky,
     })
+}
+
+/// Longest side of the axis search's copy of the image.
+const AXIS_WORK: usize = 128;
+/// Most samples across the axis in the Abel rows; larger volumes solve on a coarser grid
+/// and interpolate (the line-of-sight scaling restores the photograph's detail).
+const ABEL_WORK: usize = 96;
+
+/// Means of `k × k` blocks of a grid (partial blocks at the edges).
+fn block_mean(v: &[f32], w: usize, h: usize, k: usize) -> Vec<f32> {
+    let (bw, bh) = (w.div_ceil(k), h.div_ceil(k));
+    let mut out = vec![0.0; bw * bh];
+    for r in 0..bh {
+        for c in 0..bw {
+            let (mut s, mut n) = (0.0, 0.0);
+            for rr in r * k..((r + 1) * k).min(h) {
+                for cc in c * k..((c + 1) * k).min(w) {
+                    s += v[rr * w + cc];
+                    n += 1.0;
+                }
+            }
+            out[r * bw + c] = s / n;
+        }
+    }
+    out
 }
 
 /// Per-channel median of the outer frame (a twentieth of the shorter side, at least one
@@ -478,9 +506,11 @@ fn resample(img: &Plane, w: usize, h: usize, ppv: f64, origin: [f64; 2]) -> Plan
 /// channel. Rows are one voxel apart along the axis, samples one voxel apart across it.
 fn abel_rows(target: &Plane, g: &Geometry) -> Profile {
     let (a0, a1, r1) = g.extent(0.0);
+    // Samples `step` voxels apart; the profile is resampled to unit spacing at the end.
+    let step = (r1 / ABEL_WORK as f32).ceil().max(1.0);
     let a_min = a0.floor();
-    let na = (a1.ceil() - a_min) as usize + 1;
-    let nr = (r1.ceil() as usize + 2).max(2);
+    let na = ((a1.ceil() - a_min) / step).ceil() as usize + 1;
+    let nr = ((r1 / step).ceil() as usize + 2).max(2);
     let solver = abel::AbelSolver::new(nr, 2e-3);
     let u = [g.axis[0], g.axis[1]];
     // Across the axis: u turned by −90° on screen.
@@ -488,10 +518,10 @@ fn abel_rows(target: &Plane, g: &Geometry) -> Profile {
     let rows: Vec<Vec<[f32; 3]>> = (0..na)
         .into_par_iter()
         .map(|ia| {
-            let a = a_min + ia as f32;
+            let a = a_min + ia as f32 * step;
             let mut p = vec![[0.0f32; 3]; nr];
             for (i, pi) in p.iter_mut().enumerate() {
-                let b = i as f32;
+                let b = i as f32 * step;
                 let at = |s: f32| {
                     let x = a * u[0] + s * b * v[0];
                     let y = a * u[1] + s * b * v[1];
@@ -503,20 +533,34 @@ fn abel_rows(target: &Plane, g: &Geometry) -> Profile {
             let mut out = vec![[0.0f32; 3]; nr];
             for c in 0..3 {
                 let pc: Vec<f32> = p.iter().map(|x| x[c]).collect();
+                // The solve is in units of one sample: a profile value per sample length,
+                // per voxel length it is 1/step of that.
                 let f = solver.solve(&pc);
                 for (o, fv) in out.iter_mut().zip(f) {
-                    o[c] = fv;
+                    o[c] = fv / step;
                 }
             }
             out
         })
         .collect();
-    Profile {
-        a_min,
+    let coarse = Profile {
+        a_min: 0.0,
         na,
         nr,
         data: rows.into_iter().flatten().collect(),
+    };
+    if step == 1.0 {
+        return Profile { a_min, ..coarse };
     }
+    let fna = (a1.ceil() - a_min) as usize + 1;
+    let fnr = r1.ceil() as usize + 2;
+    let mut full = Profile::zeros(a_min, fna, fnr);
+    for ia in 0..fna {
+        for ir in 0..fnr {
+            full.data[ia * fnr + ir] = coarse.at(ia as f32 / step, ir as f32 / step);
+        }
+    }
+    full
 }
 
 /// A line of sight whose revolved model explains less than this fraction of its pixel gets
