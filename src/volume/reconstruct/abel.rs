@@ -133,12 +133,12 @@ impl AbelSolver {
         }
         // q = Lᵀ p
         let mut q = vec![0.0f32; n];
-        for i in 0..n {
-            if p[i] == 0.0 {
+        for (row, &pi) in self.l.chunks_exact(n).zip(p) {
+            if pi == 0.0 {
                 continue;
             }
-            for j in 0..n {
-                q[j] += self.l[i * n + j] * p[i];
+            for (qj, lij) in q.iter_mut().zip(row) {
+                *qj += lij * pi;
             }
         }
         let step = 1.0 / self.lipschitz;
