@@ -8,15 +8,19 @@ use glam::{DQuat, DVec3};
 
 use crate::render::{Camera, NebulaPlacement};
 
-/// The thesis's three views of a nebula.
+/// The thesis's three views of a nebula, and the view from Earth.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum View {
     Far,
     Near,
     Inside,
+    /// From the Sun's direction, framed as the nebula's photograph: the box's x–y face
+    /// (which a reconstructed nebula's photograph fills) fills the field's height.
+    Earth,
 }
 
 impl View {
+    /// The thesis's three views (the goldens' set).
     pub const ALL: [View; 3] = [View::Far, View::Near, View::Inside];
 
     pub fn name(self) -> &'static str {
@@ -24,6 +28,7 @@ impl View {
             View::Far => "far",
             View::Near => "near",
             View::Inside => "inside",
+            View::Earth => "earth",
         }
     }
 }
@@ -33,8 +38,9 @@ impl std::str::FromStr for View {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Self::ALL
             .into_iter()
+            .chain([View::Earth])
             .find(|v| v.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| format!("unknown view {s:?}; expected far, near or inside"))
+            .ok_or_else(|| format!("unknown view {s:?}; expected far, near, inside or earth"))
     }
 }
 
@@ -63,12 +69,38 @@ pub fn nebula_camera(
 ) -> Camera {
     let max = dims.into_iter().max().unwrap_or(1).max(1) as f64;
     let shortest_half_edge = dims.into_iter().min().unwrap_or(1) as f64 / max;
+    if view == View::Earth {
+        return earth_camera(placement, dims[1] as f64 / max, distance_ly, fov_y_rad);
+    }
     let distance = distance_ly.unwrap_or(match view {
         View::Far => FAR_RADII * placement.radius_ly,
         View::Near => NEAR_RADII * placement.radius_ly,
         View::Inside => INSIDE_FRACTION * shortest_half_edge * placement.radius_ly,
+        View::Earth => unreachable!("handled above"),
     });
     let q: DQuat = placement.orientation;
     let eye = placement.center_ly + q * view_direction_local() * distance;
     Camera::look_at(eye, placement.center_ly, q * DVec3::Y, fov_y_rad)
+}
+
+/// The view from Earth: on the line from the nebula to the Sun (the universe's origin), far
+/// enough that the box's half-height `half_height` (box units) fills half the field, with
+/// the box's +y as up where it is across the line of sight (celestial north otherwise).
+fn earth_camera(
+    placement: &NebulaPlacement,
+    half_height: f64,
+    distance_ly: Option<f64>,
+    fov_y_rad: f64,
+) -> Camera {
+    let centre = placement.center_ly;
+    let to_sun = (-centre).try_normalize().unwrap_or(placement.orientation * DVec3::Z);
+    let distance = distance_ly
+        .unwrap_or(half_height * placement.radius_ly / (0.5 * fov_y_rad).tan().max(1e-9));
+    let across = |v: DVec3| (v - to_sun * v.dot(to_sun)).try_normalize();
+    // The celestial pole in the universe frame (δ = 90°).
+    let north = crate::catalog::astro::universe_from_equatorial(0.0, 90.0, 1.0);
+    let up = across(placement.orientation * DVec3::Y)
+        .or_else(|| across(north))
+        .unwrap_or(DVec3::Y);
+    Camera::look_at(centre + to_sun * distance, centre, up, fov_y_rad)
 }

@@ -88,7 +88,8 @@ impl Universe {
     /// their next load (`--regenerate`).
     pub fn forget_generated_volumes(&self) {
         for loc in self.volumes.values() {
-            if let VolumeLocation::Generated { path, .. } = loc
+            if let VolumeLocation::Generated { path, .. } | VolumeLocation::Reconstructed { path, .. } =
+                loc
                 && path.exists()
             {
                 match std::fs::remove_file(path) {
@@ -119,6 +120,14 @@ impl Universe {
         match self.volumes.get(&id)? {
             VolumeLocation::File(p) => VolumeFile::open(p).ok().map(|f| f.dims()),
             VolumeLocation::Generated { preset, size, .. } => Some(preset.dims(*size)),
+            // The depth follows from the photograph's symmetry: reconstructed on first use.
+            loc @ VolumeLocation::Reconstructed { .. } => match loc.materialize() {
+                Ok(()) => VolumeFile::open(loc.path()).ok().map(|f| f.dims()),
+                Err(e) => {
+                    log::warn!("{e}");
+                    None
+                }
+            },
         }
     }
 

@@ -44,6 +44,18 @@ pub enum VolumeLocation {
         size: u32,
         path: PathBuf,
     },
+    /// A demo volume reconstructed on first use into `path` from a photograph in
+    /// `assets/images/` (the nebulae that have one; see [`reconstruct`]).
+    Reconstructed {
+        image: PathBuf,
+        size: u32,
+        path: PathBuf,
+    },
+}
+
+/// The folder of the bundled photographs (`assets/images/`).
+pub fn bundled_image_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/images"))
 }
 
 impl VolumeLocation {
@@ -51,6 +63,48 @@ impl VolumeLocation {
         match self {
             VolumeLocation::File(p) => p,
             VolumeLocation::Generated { path, .. } => path,
+            VolumeLocation::Reconstructed { path, .. } => path,
+        }
+    }
+
+    /// Makes a generated or reconstructed demo volume if it is not in the cache yet
+    /// (atomically: a temporary file renamed into place); a file location is left alone.
+    pub fn materialize(&self) -> Result<(), String> {
+        if self.path().exists() {
+            return Ok(());
+        }
+        let path = self.path();
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+        match self {
+            VolumeLocation::File(_) => Ok(()),
+            VolumeLocation::Generated { preset, size, path } => {
+                log::info!(
+                    "generating the demo volume {} at {size} voxels into {}",
+                    preset.name(),
+                    path.display()
+                );
+                generate::generate_to_file(*preset, *size, path, false)
+                    .map(|_| ())
+                    .map_err(|e| format!("cannot generate {}: {e}: {}", preset.name(), path.display()))
+            }
+            VolumeLocation::Reconstructed { image, size, path } => {
+                log::info!(
+                    "reconstructing the demo volume from {} at {size} voxels into {}",
+                    image.display(),
+                    path.display()
+                );
+                let photo = reconstruct::photo::load(image).map_err(|e| e.to_string())?;
+                let opts = reconstruct::Options {
+                    size: *size,
+                    ..reconstruct::Options::default()
+                };
+                let r = reconstruct::reconstruct(&photo, &opts, &|_| {})
+                    .map_err(|e| format!("{e}: {}", image.display()))?;
+                reconstruct::write_atomic(path, r.dims, &r.voxels)
+                    .map_err(|e| format!("cannot write {}: {e}", path.display()))
+            }
         }
     }
 
@@ -70,6 +124,25 @@ impl VolumeLocation {
             .file_stem()
             .and_then(|s| s.to_str())
             .and_then(Preset::from_name);
+        // A demo nebula with a photograph is reconstructed from it.
+        let image = mesh
+            .file_stem()
+            .map(|stem| bundled_image_dir().join(stem).with_extension("png"))
+            .filter(|p| p.exists());
+        if let (Some(image), true) = (image, in_demo) {
+            let stem = image.file_stem().and_then(|s| s.to_str()).unwrap_or("nebula");
+            let path = cache_dir()
+                .join(format!(
+                    "photo-v{}-{demo_size}",
+                    reconstruct::RECONSTRUCTION_VERSION
+                ))
+                .join(format!("{stem}.vol"));
+            return VolumeLocation::Reconstructed {
+                image,
+                size: demo_size,
+                path,
+            };
+        }
         match preset {
             Some(preset) if in_demo => VolumeLocation::Generated {
                 preset,

@@ -515,24 +515,8 @@ fn run_job(ctx: &GpuContext, renderer: &FrameRenderer, job: Job) -> JobResult {
         return JobResult::Cancelled { id };
     }
     let started = Instant::now();
-    if let VolumeLocation::Generated { preset, size, path } = &job.source.location
-        && !path.exists()
-    {
-        log::info!(
-            "generating the demo volume {} at {size} voxels into {}",
-            preset.name(),
-            path.display()
-        );
-        let made = path
-            .parent()
-            .map_or(Ok(()), std::fs::create_dir_all)
-            .and_then(|()| super::generate::generate_to_file(*preset, *size, path, false));
-        if let Err(e) = made {
-            return JobResult::Failed {
-                id,
-                error: format!("cannot generate {}: {e}: {}", preset.name(), path.display()),
-            };
-        }
+    if let Err(error) = job.source.location.materialize() {
+        return JobResult::Failed { id, error };
     }
     let file = match VolumeFile::open(job.source.location.path()) {
         Ok(f) => f,

@@ -1,0 +1,115 @@
+//! Issue 12: the four demo nebulae with photographs are reconstructed from them and placed
+//! on the sky from the photographs' footprints, so that the view from Earth looks like the
+//! photograph.
+
+mod common;
+
+use glam::DVec3;
+use nebulon::catalog::astro::universe_from_equatorial;
+use nebulon::render::RenderSettings;
+use nebulon::scene::{View, nebula_camera};
+use nebulon::universe::Universe;
+use nebulon::volume::VolumeLocation;
+
+use common::gpu;
+
+/// Name, photograph, distance (ly) and the footprint as `assets/images/CREDITS.md` gives it:
+/// two corners (RA°, Dec°) and how to read them. For three the two corners are opposite
+/// (bottom-left, top-right); NGC 6826's two are its left edge (bottom-left, top-left):
+/// read as opposite corners they would put the catalog's star outside the field, while the
+/// photograph shows its central star at the centre.
+const FOOTPRINTS: [(&str, &str, f64, [f64; 2], [f64; 2], bool); 4] = [
+    ("Calabash Nebula", "calabash", 5000.0, [115.5796, -14.726], [115.5594, -14.7066], true),
+    ("Red Rectangle", "red-rectangle", 2300.0, [94.9968, -10.6414], [94.9886, -10.6334], true),
+    ("NGC 6826", "ngc6826", 2000.0, [296.2032, 50.519], [296.2108, 50.5269], false),
+    ("NGC 7009", "ngc7009", 3000.0, [316.0661, -11.3837], [316.0249, -11.3433], true),
+];
+
+/// The photograph's up direction on the sky (degrees from north towards east) and its
+/// side (degrees), from the footprint.
+fn footprint(c1: [f64; 2], c2: [f64; 2], diagonal: bool) -> (f64, f64) {
+    let dec = 0.5 * (c1[1] + c2[1]);
+    // (west, north) in degrees on the tangent plane.
+    let west = -(c2[0] - c1[0]) * dec.to_radians().cos();
+    let north = c2[1] - c1[1];
+    let angle = north.atan2(west).to_degrees();
+    let len = west.hypot(north);
+    if diagonal {
+        // Image right turned by `angle − 45°` from west; up the same from north.
+        (angle - 45.0, len / 2f64.sqrt())
+    } else {
+        (angle - 90.0, len)
+    }
+}
+
+#[test]
+fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
+    let universe = Universe::load(&[], Some(48)).expect("demo catalog");
+    for (name, stem, distance, c1, c2, diagonal) in FOOTPRINTS {
+        let id = universe.catalog.find(name).expect(name);
+        match &universe.volumes[&id] {
+            VolumeLocation::Reconstructed { image, .. } => {
+                assert!(image.ends_with(format!("assets/images/{stem}.png")), "{image:?}")
+            }
+            other => panic!("{name}: {other:?}"),
+        }
+        let o = universe.catalog.get(id).expect("id");
+        let q = o.orientation();
+        let to_sun = -o.position_ly.normalize();
+        let z = q * DVec3::Z;
+        assert!(z.angle_between(to_sun).to_degrees() < 0.05, "{name}: +z {z} vs {to_sun}");
+        // +y: celestial north on the sky, turned by the footprint's rotation.
+        let (turn, side_deg) = footprint(c1, c2, diagonal);
+        let pole = universe_from_equatorial(0.0, 90.0, 1.0);
+        let north = (pole - to_sun * pole.dot(to_sun)).normalize();
+        let west = north.cross(to_sun);
+        let t = turn.to_radians();
+        let up = -west * t.sin() + north * t.cos();
+        let y = q * DVec3::Y;
+        assert!(y.angle_between(up).to_degrees() < 0.05, "{name}: +y {y} vs {up}");
+        // The box's half-edge is half the photograph's field at the catalog distance.
+        let radius = distance * (0.5 * side_deg).to_radians().tan();
+        assert!((o.radius_ly / radius - 1.0).abs() < 2e-3, "{name}: {} vs {radius}", o.radius_ly);
+    }
+    // The other four keep their presets.
+    let generated = universe
+        .volumes
+        .values()
+        .filter(|l| matches!(l, VolumeLocation::Generated { .. }))
+        .count();
+    assert_eq!(generated, 4);
+}
+
+#[test]
+fn issue_12_the_view_from_earth_looks_like_the_photograph() {
+    let universe = Universe::load(&[], Some(64)).expect("demo catalog");
+    for (name, stem, ..) in FOOTPRINTS {
+        let path = format!("{}/assets/images/{stem}.png", env!("CARGO_MANIFEST_DIR"));
+        let photo = image::open(&path).expect("photo").to_rgba8();
+        let size = [photo.width(), photo.height()];
+        let id = universe.catalog.find(name).expect(name);
+        let placement = universe.placement(id).expect("placement");
+        let dims = universe.volume_dims(id).expect("reconstructed dims");
+        let camera = nebula_camera(&placement, dims, View::Earth, None, 45f64.to_radians());
+        let img = universe
+            .render_shot(
+                gpu(),
+                &camera,
+                size,
+                |i| RenderSettings {
+                    intensity: universe.catalog_intensity(i),
+                    ..RenderSettings::default()
+                },
+                false,
+            )
+            .expect("render");
+        let d = common::diff(&img, &photo);
+        eprintln!("{name}: from Earth vs the photograph: mean {:.2}/255, max {}", d.mean, d.max);
+        // A 45° perspective view from 2.4 radii is not the photograph's parallel one (the
+        // box's front is magnified 1.7× against its back), and the volume has 64 voxels a
+        // side, but the picture is the same. Measured: Calabash 7.5, Red Rectangle 3.7,
+        // NGC 6826 11.2 (its halo fills the whole box's depth); a nebula turned or shifted
+        // on the sky by a few degrees or pixels is far off these.
+        assert!(d.mean < 12.0, "{name}: {d:?}");
+    }
+}
