@@ -17,7 +17,7 @@ Nebula "Calabash Nebula:OH 231.8+04.2:Rotten Egg Nebula"
 {
 	Type      "Protoplanetary"
 	Mesh      "calabash.vol"
-	Intensity 21.6       # Nebulon extension: starting intensity (the reconstruction's)
+	Intensity 1          # Nebulon extension: times the intensity that reproduces the photograph
 	RA        7.7047
 	Dec       -14.7139
 	Distance  5000
@@ -33,7 +33,7 @@ Nebula "Red Rectangle:HD 44179"
 {
 	Type      "Protoplanetary"
 	Mesh      "red-rectangle.vol"
-	Intensity 10.1       # Nebulon extension: starting intensity (the reconstruction's)
+	Intensity 1          # Nebulon extension: times the intensity that reproduces the photograph
 	RA        6.3328
 	Dec       -10.6375
 	Distance  2300
@@ -103,7 +103,7 @@ Nebula "NGC 6826:Blinking Planetary"
 {
 	Type      "Planetary"
 	Mesh      "ngc6826.vol"
-	Intensity 11.4       # Nebulon extension: starting intensity (the reconstruction's)
+	Intensity 1          # Nebulon extension: times the intensity that reproduces the photograph
 	RA        19.7467
 	Dec       50.5250
 	Distance  2000
@@ -119,7 +119,7 @@ Nebula "NGC 7009:Saturn Nebula"
 {
 	Type      "Planetary"
 	Mesh      "ngc7009.vol"
-	Intensity 28.0       # Nebulon extension: starting intensity (the reconstruction's)
+	Intensity 1          # Nebulon extension: times the intensity that reproduces the photograph
 	RA        21.0697
 	Dec       -11.3633
 	Distance  3000

@@ -30,6 +30,8 @@ pub struct Universe {
     /// Catalog index → where its volume comes from, for every nebula with a Mesh.
     pub volumes: HashMap<usize, VolumeLocation>,
     pub reports: Vec<LoadReport>,
+    /// Reconstructed volumes' intensities, read once from beside the cached volume.
+    reconstructed_intensity: std::sync::Mutex<HashMap<usize, f32>>,
 }
 
 /// The bundled demo catalog.
@@ -81,6 +83,7 @@ impl Universe {
             octree,
             volumes,
             reports,
+            reconstructed_intensity: Default::default(),
         }
     }
 
@@ -96,6 +99,8 @@ impl Universe {
                     Ok(()) => log::info!("removed {} to regenerate it", path.display()),
                     Err(e) => log::warn!("cannot remove {} ({e})", path.display()),
                 }
+                // Best effort: a stale intensity is rewritten with the volume anyway.
+                let _ = std::fs::remove_file(crate::volume::intensity_path(path));
             }
         }
     }
@@ -107,11 +112,32 @@ impl Universe {
     }
 
     /// The intensity nebula `id` starts with: its catalog `Intensity` (Nebulon's extension),
-    /// 1 for anything else.
+    /// 1 for anything else. For a volume reconstructed from a photograph it is a factor on
+    /// the intensity that reproduces the photograph (which depends on the volume's size and
+    /// is kept beside the cached volume), once that volume exists.
     pub fn catalog_intensity(&self, id: usize) -> f32 {
-        match self.catalog.get(id).map(|o| &o.kind) {
+        let base = match self.catalog.get(id).map(|o| &o.kind) {
             Some(ObjectKind::Nebula { intensity, .. }) => *intensity,
             _ => 1.0,
+        };
+        match self.volumes.get(&id) {
+            Some(VolumeLocation::Reconstructed { path, .. }) => {
+                let mut known = self
+                    .reconstructed_intensity
+                    .lock()
+                    .expect("intensity cache lock is never poisoned");
+                if let Some(k) = known.get(&id) {
+                    return (base * k).clamp(1e-3, 1e3);
+                }
+                match crate::volume::reconstructed_intensity(path) {
+                    Some(k) => {
+                        known.insert(id, k);
+                        (base * k).clamp(1e-3, 1e3)
+                    }
+                    None => base,
+                }
+            }
+            _ => base,
         }
     }
 

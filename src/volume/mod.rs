@@ -53,6 +53,17 @@ pub enum VolumeLocation {
     },
 }
 
+/// Where a reconstructed demo volume's intensity is kept: `NAME.vol` → `NAME.intensity`.
+pub fn intensity_path(vol: &Path) -> PathBuf {
+    vol.with_extension("intensity")
+}
+
+/// The intensity a reconstruction wrote beside its volume, if it is there and valid.
+pub fn reconstructed_intensity(vol: &Path) -> Option<f32> {
+    let text = std::fs::read_to_string(intensity_path(vol)).ok()?;
+    text.trim().parse::<f32>().ok().filter(|k| k.is_finite() && *k > 0.0)
+}
+
 /// The folder of the bundled photographs (`assets/images/`).
 pub fn bundled_image_dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/images"))
@@ -70,7 +81,13 @@ impl VolumeLocation {
     /// Makes a generated or reconstructed demo volume if it is not in the cache yet
     /// (atomically: a temporary file renamed into place); a file location is left alone.
     pub fn materialize(&self) -> Result<(), String> {
-        if self.path().exists() {
+        let complete = match self {
+            VolumeLocation::Reconstructed { path, .. } => {
+                path.exists() && reconstructed_intensity(path).is_some()
+            }
+            other => other.path().exists(),
+        };
+        if complete {
             return Ok(());
         }
         let path = self.path();
@@ -102,6 +119,11 @@ impl VolumeLocation {
                 };
                 let r = reconstruct::reconstruct(&photo, &opts, &|_| {})
                     .map_err(|e| format!("{e}: {}", image.display()))?;
+                // The intensity that reproduces the photograph goes beside the volume, before
+                // it: the volume's presence is what says the entry is complete.
+                let side = intensity_path(path);
+                std::fs::write(&side, format!("{}\n", r.view.intensity))
+                    .map_err(|e| format!("cannot write {}: {e}", side.display()))?;
                 reconstruct::write_atomic(path, r.dims, &r.voxels)
                     .map_err(|e| format!("cannot write {}: {e}", path.display()))
             }
