@@ -93,7 +93,9 @@ fn earth_camera(
     fov_y_rad: f64,
 ) -> Camera {
     let centre = placement.center_ly;
-    let to_sun = (-centre).try_normalize().unwrap_or(placement.orientation * DVec3::Z);
+    let to_sun = (-centre)
+        .try_normalize()
+        .unwrap_or(placement.orientation * DVec3::Z);
     let distance = distance_ly
         .unwrap_or(half_height * placement.radius_ly / (0.5 * fov_y_rad).tan().max(1e-9));
     let across = |v: DVec3| (v - to_sun * v.dot(to_sun)).try_normalize();

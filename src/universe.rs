@@ -91,8 +91,8 @@ impl Universe {
     /// their next load (`--regenerate`).
     pub fn forget_generated_volumes(&self) {
         for loc in self.volumes.values() {
-            if let VolumeLocation::Generated { path, .. } | VolumeLocation::Reconstructed { path, .. } =
-                loc
+            if let VolumeLocation::Generated { path, .. }
+            | VolumeLocation::Reconstructed { path, .. } = loc
                 && path.exists()
             {
                 match std::fs::remove_file(path) {

@@ -18,11 +18,40 @@ use common::gpu;
 /// (bottom-left, top-right); NGC 6826's two are its left edge (bottom-left, top-left):
 /// read as opposite corners they would put the catalog's star outside the field, while the
 /// photograph shows its central star at the centre.
-const FOOTPRINTS: [(&str, &str, f64, [f64; 2], [f64; 2], bool); 4] = [
-    ("Calabash Nebula", "calabash", 5000.0, [115.5796, -14.726], [115.5594, -14.7066], true),
-    ("Red Rectangle", "red-rectangle", 2300.0, [94.9968, -10.6414], [94.9886, -10.6334], true),
-    ("NGC 6826", "ngc6826", 2000.0, [296.2032, 50.519], [296.2108, 50.5269], false),
-    ("NGC 7009", "ngc7009", 3000.0, [316.0661, -11.3837], [316.0249, -11.3433], true),
+type Footprint = (&'static str, &'static str, f64, [f64; 2], [f64; 2], bool);
+const FOOTPRINTS: [Footprint; 4] = [
+    (
+        "Calabash Nebula",
+        "calabash",
+        5000.0,
+        [115.5796, -14.726],
+        [115.5594, -14.7066],
+        true,
+    ),
+    (
+        "Red Rectangle",
+        "red-rectangle",
+        2300.0,
+        [94.9968, -10.6414],
+        [94.9886, -10.6334],
+        true,
+    ),
+    (
+        "NGC 6826",
+        "ngc6826",
+        2000.0,
+        [296.2032, 50.519],
+        [296.2108, 50.5269],
+        false,
+    ),
+    (
+        "NGC 7009",
+        "ngc7009",
+        3000.0,
+        [316.0661, -11.3837],
+        [316.0249, -11.3433],
+        true,
+    ),
 ];
 
 /// The photograph's up direction on the sky (degrees from north towards east) and its
@@ -49,7 +78,10 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
         let id = universe.catalog.find(name).expect(name);
         match &universe.volumes[&id] {
             VolumeLocation::Reconstructed { image, .. } => {
-                assert!(image.ends_with(format!("assets/images/{stem}.png")), "{image:?}")
+                assert!(
+                    image.ends_with(format!("assets/images/{stem}.png")),
+                    "{image:?}"
+                )
             }
             other => panic!("{name}: {other:?}"),
         }
@@ -57,7 +89,10 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
         let q = o.orientation();
         let to_sun = -o.position_ly.normalize();
         let z = q * DVec3::Z;
-        assert!(z.angle_between(to_sun).to_degrees() < 0.05, "{name}: +z {z} vs {to_sun}");
+        assert!(
+            z.angle_between(to_sun).to_degrees() < 0.05,
+            "{name}: +z {z} vs {to_sun}"
+        );
         // +y: celestial north on the sky, turned by the footprint's rotation.
         let (turn, side_deg) = footprint(c1, c2, diagonal);
         let pole = universe_from_equatorial(0.0, 90.0, 1.0);
@@ -66,10 +101,17 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
         let t = turn.to_radians();
         let up = -west * t.sin() + north * t.cos();
         let y = q * DVec3::Y;
-        assert!(y.angle_between(up).to_degrees() < 0.05, "{name}: +y {y} vs {up}");
+        assert!(
+            y.angle_between(up).to_degrees() < 0.05,
+            "{name}: +y {y} vs {up}"
+        );
         // The box's half-edge is half the photograph's field at the catalog distance.
         let radius = distance * (0.5 * side_deg).to_radians().tan();
-        assert!((o.radius_ly / radius - 1.0).abs() < 2e-3, "{name}: {} vs {radius}", o.radius_ly);
+        assert!(
+            (o.radius_ly / radius - 1.0).abs() < 2e-3,
+            "{name}: {} vs {radius}",
+            o.radius_ly
+        );
     }
     // The other four keep their presets.
     let generated = universe
@@ -104,7 +146,10 @@ fn issue_12_the_view_from_earth_looks_like_the_photograph() {
             )
             .expect("render");
         let d = common::diff(&img, &photo);
-        eprintln!("{name}: from Earth vs the photograph: mean {:.2}/255, max {}", d.mean, d.max);
+        eprintln!(
+            "{name}: from Earth vs the photograph: mean {:.2}/255, max {}",
+            d.mean, d.max
+        );
         // A 45° perspective view from 2.4 radii is not the photograph's parallel one (the
         // box's front is magnified 1.7× against its back), and the volume has 64 voxels a
         // side, but the picture is the same. Measured: Calabash 7.5, Red Rectangle 3.7,

@@ -61,7 +61,10 @@ pub fn intensity_path(vol: &Path) -> PathBuf {
 /// The intensity a reconstruction wrote beside its volume, if it is there and valid.
 pub fn reconstructed_intensity(vol: &Path) -> Option<f32> {
     let text = std::fs::read_to_string(intensity_path(vol)).ok()?;
-    text.trim().parse::<f32>().ok().filter(|k| k.is_finite() && *k > 0.0)
+    text.trim()
+        .parse::<f32>()
+        .ok()
+        .filter(|k| k.is_finite() && *k > 0.0)
 }
 
 /// The folder of the bundled photographs (`assets/images/`).
@@ -92,7 +95,8 @@ impl VolumeLocation {
         }
         let path = self.path();
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         }
         match self {
             VolumeLocation::File(_) => Ok(()),
@@ -104,7 +108,9 @@ impl VolumeLocation {
                 );
                 generate::generate_to_file(*preset, *size, path, false)
                     .map(|_| ())
-                    .map_err(|e| format!("cannot generate {}: {e}: {}", preset.name(), path.display()))
+                    .map_err(|e| {
+                        format!("cannot generate {}: {e}: {}", preset.name(), path.display())
+                    })
             }
             VolumeLocation::Reconstructed { image, size, path } => {
                 log::info!(
@@ -152,7 +158,10 @@ impl VolumeLocation {
             .map(|stem| bundled_image_dir().join(stem).with_extension("png"))
             .filter(|p| p.exists());
         if let (Some(image), true) = (image, in_demo) {
-            let stem = image.file_stem().and_then(|s| s.to_str()).unwrap_or("nebula");
+            let stem = image
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("nebula");
             let path = cache_dir()
                 .join(format!(
                     "photo-v{}-{demo_size}",
