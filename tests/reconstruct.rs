@@ -20,15 +20,26 @@ fn tmp(name: &str) -> PathBuf {
 /// here from its formula, independently of the reconstruction: a lopsided prolate shell
 /// (the +a lobe brighter, so only one mirror line fits) plus `extra(x, y, z)`.
 fn body(n: u32, pa: f64, extra: impl Fn(f32, f32, f32) -> f32) -> Vec<u8> {
-    let [ux, uy] = axis::direction(pa).map(|v| v as f32);
+    inclined_body(n, pa, 0.0, extra)
+}
+
+/// [`body`] with its axis tilted `incl` degrees out of the sky plane towards the viewer.
+fn inclined_body(n: u32, pa: f64, incl: f64, extra: impl Fn(f32, f32, f32) -> f32) -> Vec<u8> {
+    let [dx, dy] = axis::direction(pa).map(|v| v as f32);
+    let (si, ci) = (
+        incl.to_radians().sin() as f32,
+        incl.to_radians().cos() as f32,
+    );
+    let (ux, uy, uz) = (dx * ci, dy * ci, si);
     let c = n as f32 / 2.0;
     let mut v = Vec::with_capacity(3 * (n * n * n) as usize);
     for k in 0..n {
         for j in 0..n {
             for i in 0..n {
                 let (x, y, z) = (i as f32 + 0.5 - c, j as f32 + 0.5 - c, k as f32 + 0.5 - c);
-                let a = x * ux + y * uy;
-                let rho = ((x - a * ux).powi(2) + (y - a * uy).powi(2) + z * z).sqrt();
+                let a = x * ux + y * uy + z * uz;
+                let rho =
+                    ((x - a * ux).powi(2) + (y - a * uy).powi(2) + (z - a * uz).powi(2)).sqrt();
                 let r =
                     ((a / (0.42 * n as f32)).powi(2) + (rho / (0.22 * n as f32)).powi(2)).sqrt();
                 let lobe = if a > 0.0 { 1.0 } else { 0.6 };
@@ -111,7 +122,9 @@ fn issue_12_round_trip_of_a_known_axisymmetric_volume() {
     }
     let rel = diff / total;
     eprintln!("volume: relative L1 error {rel:.3}, totals {total:.1} vs {total_r:.1}");
-    assert!(rel < 0.30, "relative L1 error {rel}");
+    // Measured: 0.135 (the shell's thin limb is smoothed by the regularisation), totals
+    // within 0.01 %; reprojection mean 0.41/255, max 16.
+    assert!(rel < 0.2, "relative L1 error {rel}");
     assert!((total_r / total - 1.0).abs() < 0.05, "{total_r} vs {total}");
     // Its reprojection against the photograph.
     let back = reproject::render(&r.view, r.dims, r.voxels.clone());
@@ -119,6 +132,50 @@ fn issue_12_round_trip_of_a_known_axisymmetric_volume() {
     eprintln!("reprojection {rep:?}");
     assert!(rep.mae_255 < 0.6, "{rep:?}");
     assert!(rep.max_255 <= 20, "{rep:?}");
+}
+
+#[test]
+fn issue_12_round_trip_with_an_inclined_axis() {
+    let n = 48u32;
+    let (pa, incl) = (0.0, 35.0);
+    let original = inclined_body(n, pa, incl, |_, _, _| 0.0);
+    let view = cube_view(96, 4.0);
+    let photo = reproject::render(&view, [n; 3], original.clone());
+    let opts = |i: f64| Options {
+        size: n,
+        axis_deg: Some(pa),
+        inclination_deg: i,
+    };
+    let r =
+        reconstruct::reconstruct(&plane_of(&photo), &opts(incl), &|_| {}).expect("reconstructs");
+    assert_eq!(r.dims, [n, n, n]);
+    let l1 = |rec: &reconstruct::Reconstruction| {
+        let (mut diff, mut total) = (0.0f64, 0.0f64);
+        for k in 0..n as usize {
+            let z = k as f32 + 0.5 - n as f32 / 2.0;
+            for j in 0..n as usize {
+                for i in 0..n as usize {
+                    let o = emission([n; 3], &original, view.intensity, i, j, z);
+                    let e = emission(rec.dims, &rec.voxels, rec.view.intensity, i, j, z);
+                    diff += (o - e).abs() as f64;
+                    total += o as f64;
+                }
+            }
+        }
+        diff / total
+    };
+    let rel = l1(&r);
+    // The same photograph read with the axis in the sky plane revolves the wrong body.
+    let flat = reconstruct::reconstruct(&plane_of(&photo), &opts(0.0), &|_| {}).expect("flat");
+    let rel_flat = l1(&flat);
+    eprintln!("inclined: relative L1 error {rel:.3}; read as side-on {rel_flat:.3}");
+    // Measured: 0.338 inclined against 0.783 when read side-on; reprojection mean 0.41/255.
+    assert!(rel < 0.45, "relative L1 error {rel}");
+    assert!(rel < 0.8 * rel_flat, "{rel} vs side-on {rel_flat}");
+    let back = reproject::render(&r.view, r.dims, r.voxels.clone());
+    let rep = reproject::compare(&back, &photo);
+    eprintln!("inclined reprojection {rep:?}");
+    assert!(rep.mae_255 < 0.6, "{rep:?}");
 }
 
 #[test]

@@ -104,6 +104,11 @@ pub fn normalize(deg: f64) -> f64 {
     if a >= 180.0 - 1e-9 { 0.0 } else { a }
 }
 
+/// An angle found on the search's 0.1° grid, rounded to it (so that 13.1 prints as 13.1).
+fn on_grid(deg: f64) -> f64 {
+    normalize((deg * 10.0).round() / 10.0)
+}
+
 /// A mirror line: its position angle and the point of it nearest the starting centre.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Line {
@@ -161,7 +166,7 @@ pub fn find(img: &Luma<'_>) -> Line {
             }
         }
     }
-    let a = normalize(fine.1);
+    let a = on_grid(fine.1);
     let line = Line {
         deg: a,
         centre: img.shifted(fine.1, fine.2),
