@@ -187,7 +187,9 @@ pub fn remove(img: &mut Plane) -> Stars {
 
     if let Some((cx, cy, cr, peak)) = central_w {
         if peak > 0.5 {
-            for (angle, length) in find_spikes(&work.luma, ww, wh, [cx, cy], cr + 2.0, sigma) {
+            let r1 = 0.45 * ww.min(wh) as f32;
+            for (angle, length) in find_spikes(&work.luma, ww, wh, [cx, cy], cr + 2.0, r1, sigma, 3)
+            {
                 erase_spike(
                     img,
                     [cx * kf, cy * kf],
@@ -201,8 +203,29 @@ pub fn remove(img: &mut Plane) -> Stars {
         }
     }
     for s in &found {
+        let mut s = *s;
         if !s.4 {
-            continue;
+            // A bright star with diffraction spikes fails the all-round fall-off within the
+            // median's window (its spikes cross the ring). It is still a field star if it
+            // stands on dark sky (its excess is most of its peak; the nebula's bright knots
+            // sit on bright gas), three quarters of the ring fall off within the window,
+            // and everything, spikes included, within three windows: the disc painted out
+            // then reaches over the spikes. (Spikes of the central star are found as a
+            // cross instead; see the module docs.)
+            let (x, y) = (s.0, s.1);
+            let excess = s.3 - median[(y as usize) * ww + x as usize];
+            // Only outside the middle of the field, where the nebula's own bright, compact
+            // features (NGC 7009's ansae) are not.
+            let outer = ((x - centroid_w[0]).powi(2) + (y - centroid_w[1]).powi(2)).sqrt()
+                > 0.3 * ww.min(wh) as f32;
+            let core = (1..=radius)
+                .any(|rr| ring_quantile(&resid, ww, wh, x, y, rr as f32, 0.75) < 0.25 * excess);
+            let fade = (1..=3 * radius)
+                .find(|&rr| ring_max(&resid, ww, wh, x, y, rr as f32) < 0.25 * excess);
+            match fade {
+                Some(rr) if s.3 > 0.5 && excess >= 0.5 * s.3 && core && outer => s.2 = rr as f32,
+                _ => continue,
+            }
         }
         // Nothing inside the central star's own disc is a field star.
         if let Some(c) = central_w
@@ -365,10 +388,11 @@ fn find_spikes(
     h: usize,
     centre: [f32; 2],
     r0: f32,
+    r1: f32,
     sigma: f32,
+    min_arms: usize,
 ) -> Vec<(f32, f32)> {
     let at = |x: f32, y: f32| sample_with(w, h, x, y, |c, r| luma[r * w + c], 0.0);
-    let r1 = 0.45 * w.min(h) as f32;
     // Ridge profile of one arm: the pixel against its neighbours 2.5 px either side.
     let profile = |deg: f32| -> Vec<f32> {
         let (s, c) = deg.to_radians().sin_cos();
@@ -427,10 +451,10 @@ fn find_spikes(
             arms.push((angle, length));
         }
     }
-    // A diffraction cross has (at least) three of its four arms: two opposite arms alone
-    // are a straight feature of the nebula through its centre (a jet, the Calabash's
-    // outflow), which stays.
-    if arms.len() < 3 {
+    // Around the central star a diffraction cross needs three of its four arms: two
+    // opposite arms alone are a straight feature of the nebula through its centre (a jet,
+    // the Calabash's outflow), which stays. Around a field star two will do.
+    if arms.len() < min_arms {
         arms.clear();
     }
     arms
