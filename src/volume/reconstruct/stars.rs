@@ -188,8 +188,7 @@ pub fn remove(img: &mut Plane) -> Stars {
     if let Some((cx, cy, cr, peak)) = central_w {
         if peak > 0.5 {
             let r1 = 0.45 * ww.min(wh) as f32;
-            for (angle, length) in find_spikes(&work.luma, ww, wh, [cx, cy], cr + 2.0, r1, sigma, 3)
-            {
+            for (angle, length) in find_spikes(&work.luma, ww, wh, [cx, cy], cr + 2.0, r1, sigma) {
                 erase_spike(
                     img,
                     [cx * kf, cy * kf],
@@ -390,7 +389,6 @@ fn find_spikes(
     r0: f32,
     r1: f32,
     sigma: f32,
-    min_arms: usize,
 ) -> Vec<(f32, f32)> {
     let at = |x: f32, y: f32| sample_with(w, h, x, y, |c, r| luma[r * w + c], 0.0);
     // Ridge profile of one arm: the pixel against its neighbours 2.5 px either side.
@@ -451,10 +449,10 @@ fn find_spikes(
             arms.push((angle, length));
         }
     }
-    // Around the central star a diffraction cross needs three of its four arms: two
-    // opposite arms alone are a straight feature of the nebula through its centre (a jet,
-    // the Calabash's outflow), which stays. Around a field star two will do.
-    if arms.len() < min_arms {
+    // A diffraction cross needs three of its four arms: two opposite arms alone are a
+    // straight feature of the nebula through its centre (a jet, the Calabash's outflow),
+    // which stays.
+    if arms.len() < 3 {
         arms.clear();
     }
     arms
