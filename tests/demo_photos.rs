@@ -158,3 +158,36 @@ fn issue_12_the_view_from_earth_looks_like_the_photograph() {
         assert!(d.mean < 12.0, "{name}: {d:?}");
     }
 }
+
+#[test]
+fn issue_12_a_reconstructed_demo_volume_is_made_once_with_its_intensity() {
+    let dir = std::env::temp_dir().join(format!("nebulon-issue12-cache-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let path = dir.join("photo-v1-32").join("ngc6826.vol");
+    let loc = VolumeLocation::Reconstructed {
+        image: nebulon::volume::bundled_image_dir().join("ngc6826.png"),
+        size: 32,
+        path: path.clone(),
+    };
+    loc.materialize().expect("reconstructs into the cache");
+    let file = nebulon::volume::VolumeFile::open(&path).expect("a valid volume");
+    assert_eq!(&file.dims()[..2], &[32, 32]);
+    let k = nebulon::volume::reconstructed_intensity(&path).expect("intensity beside it");
+    assert!(k > 0.0 && k < 1e3, "{k}");
+    // A second use finds it complete and leaves it alone.
+    let made = std::fs::metadata(&path)
+        .and_then(|m| m.modified())
+        .expect("mtime");
+    loc.materialize().expect("cached");
+    assert_eq!(
+        std::fs::metadata(&path)
+            .and_then(|m| m.modified())
+            .expect("mtime"),
+        made
+    );
+    // Without its intensity the entry is incomplete and is made again.
+    std::fs::remove_file(nebulon::volume::intensity_path(&path)).expect("remove");
+    loc.materialize().expect("remade");
+    assert!(nebulon::volume::reconstructed_intensity(&path).is_some());
+    let _ = std::fs::remove_dir_all(&dir);
+}
