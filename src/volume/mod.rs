@@ -1,5 +1,6 @@
 //! Emission volumes: the `.vol` format ([`format`]), the procedural generator for the
-//! thesis's eight nebulae and the analytic test volumes ([`generate`]), the occupancy grid
+//! thesis's eight nebulae and the analytic test volumes ([`generate`]), the reconstruction
+//! of a volume from a photograph ([`reconstruct`]), the occupancy grid
 //! for empty-space skipping ([`occupancy`]) and GPU residency within 250 ly
 //! ([`residency`]). Uploading to the GPU lives in `render::volume_texture`.
 

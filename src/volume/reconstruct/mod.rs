@@ -25,7 +25,7 @@
 //! field of view that frames the photograph in the box's central plane; so far out that the
 //! rays are parallel to z within a quarter of a percent, and a pixel's integral is its
 //! voxel column's sum (the renderer's trilinear field integrated along z is the bilinear
-//! interpolation of the column sums: see the test `column_sums_are_the_renderers_integral`).
+//! interpolation of the column sums: see `tests/reconstruct.rs`, `issue_12_column_sums_are_the_renderers_integral`).
 //!
 //! Everything is deterministic: rows and columns run in parallel but each result depends
 //! only on its own index, and nothing is summed across threads.

@@ -6,7 +6,10 @@
 //! does see the nebula under it), that is bright against the image's noise, and whose
 //! excess falls off within a few pixels (a knot of the nebula does not). Each is replaced
 //! by a smooth fill from the ring of pixels around it (inverse-distance weights), so the
-//! nebula under it carries on.
+//! nebula under it carries on. A bright star with its own diffraction spikes fails the
+//! all-round fall-off (the spikes cross the ring); away from the middle of the field, on
+//! dark sky, it is taken when three quarters of the ring fall off, and painted out over a
+//! disc that reaches past its spikes.
 //!
 //! The *central star* is the nebula's own: the brightest point source near the nebula's
 //! centre (the flux centroid of the median image) is kept, and the axis passes through it.
