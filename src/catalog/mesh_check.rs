@@ -32,12 +32,9 @@ pub fn classify(mesh: &Path) -> MeshKind {
     if extension != "vol" && extension != "cmod" {
         return MeshKind::NotAVolume { extension };
     }
-    if mesh.exists()
-        || matches!(
-            VolumeLocation::resolve(mesh, 1),
-            VolumeLocation::Generated { .. }
-        )
-    {
+    // A demo volume made on first use (a generated preset, a reconstruction from a
+    // photograph) counts as there.
+    if mesh.exists() || !matches!(VolumeLocation::resolve(mesh, 1), VolumeLocation::File(_)) {
         MeshKind::Volume
     } else {
         MeshKind::Missing

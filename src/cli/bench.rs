@@ -37,6 +37,14 @@ pub enum BenchCommand {
     },
     /// Error against run time of every method and step.
     Accuracy(AccuracyArgs),
+    /// A 512×512 photograph into a 256³ volume (`vol reconstruct`), timed.
+    Reconstruct {
+        /// Runs (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        frames: usize,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Args, Debug)]
@@ -119,6 +127,10 @@ pub fn run(command: BenchCommand) -> anyhow::Result<ExitCode> {
             let report = render(&args)?;
             report.print_table();
             print_json(args.json, &report)?;
+        }
+        BenchCommand::Reconstruct { frames, json } => {
+            let report = super::reconstruct::bench(frames)?;
+            print_json(json, &report)?;
         }
         BenchCommand::Accuracy(args) => {
             let report = accuracy(&args)?;

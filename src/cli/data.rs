@@ -60,6 +60,8 @@ pub(super) enum VolCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Reconstruct a volume from a photograph of a planetary nebula (axial symmetry).
+    Reconstruct(super::reconstruct::ReconstructArgs),
 }
 
 fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
@@ -274,5 +276,6 @@ pub(super) fn vol(command: VolCommand) -> anyhow::Result<ExitCode> {
             out,
             json,
         } => vol_from_cmod(&model, size, &out, json),
+        VolCommand::Reconstruct(args) => super::reconstruct::run(args),
     }
 }

@@ -1,10 +1,12 @@
 //! The `nebulon` command line (SPEC §6). `--json` output is one JSON document on stdout;
 //! human text and progress go to stderr. Exit status: 0 success, 1 invalid input, 2 usage.
 //! This file holds the top-level commands and the parsers they share; [`render`] has
-//! `fly`, `shot` and `tour`, [`data`] `catalog` and `vol`, [`bench`] the measurements.
+//! `fly`, `shot` and `tour`, [`data`] `catalog` and `vol`, [`reconstruct`] `vol
+//! reconstruct`, [`bench`] the measurements.
 
 mod bench;
 mod data;
+mod reconstruct;
 mod render;
 
 use std::process::ExitCode;

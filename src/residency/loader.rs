@@ -1,5 +1,5 @@
-//! The real loader behind [`Residency`]: it makes a generated demo volume on first use,
-//! opens the `.vol` file and streams it, slab by slab, into a GPU texture with
+//! The real loader behind [`Residency`]: it makes a derived volume on first use
+//! ([`crate::volume::VolumeLocation::materialize`]), opens the `.vol` file and streams it, slab by slab, into a GPU texture with
 //! [`GpuVolume::upload`], reporting progress and honouring cancellation between slabs.
 
 use std::sync::Arc;
@@ -9,7 +9,7 @@ use std::time::Instant;
 use super::{LoadJob, LoadOutcome, Residency, ResidencySettings, Resident};
 use crate::gpu::volume_texture::Upload;
 use crate::gpu::{FrameRenderer, GpuContext, GpuVolume, RenderError};
-use crate::volume::{VolumeFile, VolumeLocation, cmod, generate};
+use crate::volume::VolumeFile;
 
 /// Residency of GPU volumes.
 pub type GpuResidency = Residency<GpuVolume>;
@@ -33,37 +33,13 @@ pub fn gpu_residency(
     Residency::new(settings, move |job| load_to_gpu(&ctx, &renderer, job))
 }
 
-/// Makes sure the file behind `location` exists: a demo volume is generated, and a Celestia
-/// sprite model converted, into the cache the first time it is needed.
-pub fn materialize(location: &VolumeLocation) -> Result<(), String> {
-    if let VolumeLocation::Cmod { model, size, path } = location {
-        return cmod::splat::ensure_cached(model, *size, path)
-            .map(|_| ())
-            .map_err(|e| format!("cannot convert the sprite model: {e}"));
-    }
-    if let VolumeLocation::Generated { preset, size, path } = location
-        && !path.exists()
-    {
-        log::info!(
-            "generating the demo volume {} at {size} voxels into {}",
-            preset.name(),
-            path.display()
-        );
-        path.parent()
-            .map_or(Ok(()), std::fs::create_dir_all)
-            .and_then(|()| generate::generate_to_file(*preset, *size, path, false))
-            .map_err(|e| format!("cannot generate {}: {e}: {}", preset.name(), path.display()))?;
-    }
-    Ok(())
-}
-
 fn load_to_gpu(
     ctx: &GpuContext,
     renderer: &FrameRenderer,
     job: &LoadJob,
 ) -> LoadOutcome<GpuVolume> {
     let started = Instant::now();
-    if let Err(e) = materialize(&job.source.location) {
+    if let Err(e) = job.source.location.materialize() {
         return LoadOutcome::Failed(e);
     }
     let file = match VolumeFile::open(job.source.location.path()) {

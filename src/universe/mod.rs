@@ -21,7 +21,7 @@ use crate::octree::{Frustum, Octree};
 use crate::raymarch::NebulaView;
 use crate::residency::{GpuResidency, VolumeSource};
 use crate::tour::{Timeline, Tour, TourError, TourSettings, TourWorld};
-use crate::view::{Camera, NebulaPlacement, RenderSettings};
+use crate::view::{Camera, Intensity, NebulaPlacement, RenderSettings};
 use crate::volume::{DEFAULT_DEMO_SIZE, VolumeFile, VolumeLocation};
 
 #[derive(Debug)]
@@ -31,9 +31,9 @@ pub struct Universe {
     /// Catalog index → where its volume comes from, for every nebula with a Mesh.
     pub volumes: HashMap<usize, VolumeLocation>,
     pub reports: Vec<LoadReport>,
-    /// Catalog index → the intensity a converted `.cmod` needs to look as bright as in
-    /// Celestia, once its conversion exists (read from the cache's JSON).
-    model_intensity: std::sync::Mutex<HashMap<usize, f32>>,
+    /// Catalog index → the intensity a derived volume needs (a reconstruction: its
+    /// photograph's; a `.cmod`: Celestia's look), read once from beside its cached volume.
+    stored_intensity: std::sync::Mutex<HashMap<usize, f32>>,
 }
 
 /// The bundled demo catalog.
@@ -89,22 +89,15 @@ impl Universe {
             octree,
             volumes,
             reports,
-            model_intensity: Default::default(),
+            stored_intensity: Default::default(),
         }
     }
 
-    /// Deletes the cached demo volumes of this universe, so they are generated afresh on
-    /// their next load (`--regenerate`).
+    /// Deletes the cached derived volumes of this universe (and their side files), so they
+    /// are made afresh on their next load (`--regenerate`).
     pub fn forget_generated_volumes(&self) {
         for loc in self.volumes.values() {
-            let paths = match loc {
-                VolumeLocation::Generated { path, .. } => vec![path.clone()],
-                VolumeLocation::Cmod { path, .. } => {
-                    vec![path.clone(), crate::volume::cmod::splat::info_path(path)]
-                }
-                VolumeLocation::File(_) => Vec::new(),
-            };
-            for path in paths.iter().filter(|p| p.exists()) {
+            for path in loc.cache_files().iter().filter(|p| p.exists()) {
                 match std::fs::remove_file(path) {
                     Ok(()) => log::info!("removed {} to regenerate it", path.display()),
                     Err(e) => log::warn!("cannot remove {} ({e})", path.display()),
@@ -120,39 +113,41 @@ impl Universe {
     }
 
     /// The intensity nebula `id` starts with: its catalog `Intensity` (Nebulon's extension),
-    /// 1 for anything else.
-    /// A converted `.cmod` multiplies it by the intensity that matches Celestia's look.
+    /// 1 for anything else. For a derived volume (a reconstruction, a converted `.cmod`) it
+    /// is a factor on the intensity stored beside the cached volume, which makes it look as
+    /// its source does, once that volume exists.
     pub fn catalog_intensity(&self, id: usize) -> f32 {
         let own = match self.catalog.get(id).map(|o| &o.kind) {
             Some(ObjectKind::Nebula { intensity, .. }) => *intensity,
             _ => 1.0,
         };
-        own * self.model_intensity(id)
+        Intensity::clamped(own * self.stored_intensity(id), own).get()
     }
 
-    /// 1 unless nebula `id` is a `.cmod` whose conversion is in the cache.
-    fn model_intensity(&self, id: usize) -> f32 {
-        let Some(VolumeLocation::Cmod { path, .. }) = self.volumes.get(&id) else {
+    /// 1 unless nebula `id`'s volume is derived and already made.
+    fn stored_intensity(&self, id: usize) -> f32 {
+        let Some(loc) = self.volumes.get(&id) else {
             return 1.0;
         };
         let mut known = self
-            .model_intensity
+            .stored_intensity
             .lock()
-            .unwrap_or_else(|e| e.into_inner());
-        if let Some(&i) = known.get(&id) {
-            return i;
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(&k) = known.get(&id) {
+            return k;
         }
-        match crate::volume::cmod::splat::read_info(path) {
-            Some(c) => {
-                known.insert(id, c.celestia_intensity);
-                c.celestia_intensity
+        match loc.stored_intensity() {
+            Some(k) => {
+                known.insert(id, k);
+                k
             }
-            // Not converted yet: nothing is drawn from it before it is.
+            // Not made yet: nothing is drawn from it before it is.
             None => 1.0,
         }
     }
 
-    /// The dimensions of nebula `id`'s volume without loading it (the header only).
+    /// The dimensions of nebula `id`'s volume without loading it (the header only; a
+    /// derived volume whose shape only its making decides is made here, once).
     pub fn volume_dims(&self, id: usize) -> Option<[u32; 3]> {
         match self.volumes.get(&id)? {
             VolumeLocation::File(p) => VolumeFile::open(p).ok().map(|f| f.dims()),
@@ -161,6 +156,14 @@ impl Universe {
                 .ok()
                 .map(|f| f.dims())
                 .or_else(|| crate::volume::cmod::splat::dims_of(model, *size)),
+            // The depth follows from the photograph's symmetry: reconstructed on first use.
+            loc @ VolumeLocation::Reconstructed { .. } => match loc.materialize() {
+                Ok(()) => VolumeFile::open(loc.path()).ok().map(|f| f.dims()),
+                Err(e) => {
+                    log::warn!("{e}");
+                    None
+                }
+            },
         }
     }
 

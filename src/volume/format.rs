@@ -346,6 +346,15 @@ pub fn write(path: &Path, dims: [u32; 3], voxels: &[u8]) -> std::io::Result<()> 
     file.flush()
 }
 
+/// Writes a whole volume to `path` atomically (see [`write_atomically`]).
+pub fn write_atomic(path: &Path, dims: [u32; 3], voxels: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    write_atomically(path, |f| {
+        f.write_all(&encode_header(dims))?;
+        f.write_all(voxels)
+    })
+}
+
 /// Writes through `fill` into a hidden temporary file beside `path`, then renames it into
 /// place, so a crash or a full disk never leaves a truncated file where a loader looks; an
 /// existing file at `path` is replaced only once the new one is complete. The temporary

@@ -1,15 +1,17 @@
 //! Emission volumes as data, with no device: the `.vol` format ([`format`]), the
 //! procedural generator for the thesis's eight nebulae and the analytic test volumes
-//! ([`generate`]), the occupancy grid for empty-space skipping ([`occupancy`], which owns
-//! the brick size), the box filter that halves an oversized volume ([`reduce`]), Celestia's
-//! own sprite nebulae (`.cmod` models) turned into volumes ([`cmod`]) and where a nebula's
-//! volume comes from ([`VolumeLocation`]). Uploading to the GPU is
-//! `crate::gpu::volume_texture`; keeping volumes resident is `crate::residency`.
+//! ([`generate`]), the reconstruction of a volume from a photograph ([`reconstruct`]),
+//! Celestia's own sprite nebulae (`.cmod` models) turned into volumes ([`cmod`]), the
+//! occupancy grid for empty-space skipping ([`occupancy`], which owns the brick size), the
+//! box filter that halves an oversized volume ([`reduce`]) and where a nebula's volume
+//! comes from ([`VolumeLocation`]), made on first use where it is derived. Uploading to the
+//! GPU is `crate::gpu::volume_texture`; keeping volumes resident is `crate::residency`.
 
 pub mod cmod;
 pub mod format;
 pub mod generate;
 pub mod occupancy;
+pub mod reconstruct;
 pub mod reduce;
 
 use std::path::{Path, PathBuf};
@@ -56,6 +58,32 @@ pub enum VolumeLocation {
         size: u32,
         path: PathBuf,
     },
+    /// A demo volume reconstructed on first use into `path` from a photograph in
+    /// `assets/images/` (the nebulae that have one; see [`reconstruct`]).
+    Reconstructed {
+        image: PathBuf,
+        size: u32,
+        path: PathBuf,
+    },
+}
+
+/// Where a reconstructed demo volume's intensity is kept: `NAME.vol` → `NAME.intensity`.
+pub fn intensity_path(vol: &Path) -> PathBuf {
+    vol.with_extension("intensity")
+}
+
+/// The intensity a reconstruction wrote beside its volume, if it is there and valid.
+pub fn reconstructed_intensity(vol: &Path) -> Option<f32> {
+    let text = std::fs::read_to_string(intensity_path(vol)).ok()?;
+    text.trim()
+        .parse::<f32>()
+        .ok()
+        .filter(|k| k.is_finite() && *k > 0.0)
+}
+
+/// The folder of the bundled photographs (`assets/images/`).
+pub fn bundled_image_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/images"))
 }
 
 impl VolumeLocation {
@@ -64,6 +92,94 @@ impl VolumeLocation {
             VolumeLocation::File(p) => p,
             VolumeLocation::Generated { path, .. } => path,
             VolumeLocation::Cmod { path, .. } => path,
+            VolumeLocation::Reconstructed { path, .. } => path,
+        }
+    }
+
+    /// The files a derived volume keeps in the cache: the volume and its side file (the
+    /// intensity that makes it look right). Empty for a plain file.
+    pub fn cache_files(&self) -> Vec<PathBuf> {
+        match self {
+            VolumeLocation::File(_) => Vec::new(),
+            VolumeLocation::Generated { path, .. } => vec![path.clone()],
+            VolumeLocation::Cmod { path, .. } => vec![path.clone(), cmod::splat::info_path(path)],
+            VolumeLocation::Reconstructed { path, .. } => {
+                vec![path.clone(), intensity_path(path)]
+            }
+        }
+    }
+
+    /// The intensity a derived volume needs to look as its source does (a reconstruction:
+    /// the photograph; a sprite model: Celestia's rendering), stored beside it once it has
+    /// been made. `None` for the others, or before it exists.
+    pub fn stored_intensity(&self) -> Option<f32> {
+        match self {
+            VolumeLocation::Cmod { path, .. } => {
+                cmod::splat::read_info(path).map(|c| c.celestia_intensity)
+            }
+            VolumeLocation::Reconstructed { path, .. } => reconstructed_intensity(path),
+            VolumeLocation::File(_) | VolumeLocation::Generated { .. } => None,
+        }
+    }
+
+    /// Makes a derived volume (a generated preset, a reconstruction, a converted sprite
+    /// model) if it is not in the cache yet, atomically; a file location is left alone.
+    /// The one place every loader and header query goes through.
+    pub fn materialize(&self) -> Result<(), String> {
+        if let VolumeLocation::Cmod { model, size, path } = self {
+            return cmod::splat::ensure_cached(model, *size, path)
+                .map(|_| ())
+                .map_err(|e| format!("cannot convert the sprite model: {e}"));
+        }
+        let complete = match self {
+            VolumeLocation::Reconstructed { path, .. } => {
+                path.exists() && reconstructed_intensity(path).is_some()
+            }
+            other => other.path().exists(),
+        };
+        if complete {
+            return Ok(());
+        }
+        let path = self.path();
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+        match self {
+            VolumeLocation::File(_) | VolumeLocation::Cmod { .. } => Ok(()),
+            VolumeLocation::Generated { preset, size, path } => {
+                log::info!(
+                    "generating the demo volume {} at {size} voxels into {}",
+                    preset.name(),
+                    path.display()
+                );
+                generate::generate_to_file(*preset, *size, path, false)
+                    .map(|_| ())
+                    .map_err(|e| {
+                        format!("cannot generate {}: {e}: {}", preset.name(), path.display())
+                    })
+            }
+            VolumeLocation::Reconstructed { image, size, path } => {
+                log::info!(
+                    "reconstructing the demo volume from {} at {size} voxels into {}",
+                    image.display(),
+                    path.display()
+                );
+                let photo = reconstruct::photo::load(image).map_err(|e| e.to_string())?;
+                let opts = reconstruct::Options {
+                    size: *size,
+                    ..reconstruct::Options::default()
+                };
+                let r = reconstruct::reconstruct(&photo, &opts, &|_| {})
+                    .map_err(|e| format!("{e}: {}", image.display()))?;
+                // The intensity that reproduces the photograph goes beside the volume, before
+                // it: the volume's presence is what says the entry is complete.
+                let side = intensity_path(path);
+                std::fs::write(&side, format!("{}\n", r.view.intensity))
+                    .map_err(|e| format!("cannot write {}: {e}", side.display()))?;
+                format::write_atomic(path, r.dims, &r.voxels)
+                    .map_err(|e| format!("cannot write {}: {e}", path.display()))
+            }
         }
     }
 
@@ -92,6 +208,28 @@ impl VolumeLocation {
             .file_stem()
             .and_then(|s| s.to_str())
             .and_then(Preset::from_name);
+        // A demo nebula with a photograph is reconstructed from it.
+        let image = mesh
+            .file_stem()
+            .map(|stem| bundled_image_dir().join(stem).with_extension("png"))
+            .filter(|p| p.exists());
+        if let (Some(image), true) = (image, in_demo) {
+            let stem = image
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("nebula");
+            let path = cache_dir()
+                .join(format!(
+                    "photo-v{}-{demo_size}",
+                    reconstruct::RECONSTRUCTION_VERSION
+                ))
+                .join(format!("{stem}.vol"));
+            return VolumeLocation::Reconstructed {
+                image,
+                size: demo_size,
+                path,
+            };
+        }
         match preset {
             Some(preset) if in_demo => VolumeLocation::Generated {
                 preset,
