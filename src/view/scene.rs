@@ -65,15 +65,15 @@ pub fn nebula_camera(
 ) -> Camera {
     let max = dims.into_iter().max().unwrap_or(1).max(1) as f64;
     let shortest_half_edge = dims.into_iter().min().unwrap_or(1) as f64 / max;
-    if view == View::Earth {
-        return earth_camera(placement, dims[1] as f64 / max, distance_ly, fov_y_rad);
-    }
-    let distance = distance_ly.unwrap_or(match view {
+    let distance = match view {
+        View::Earth => {
+            return earth_camera(placement, dims[1] as f64 / max, distance_ly, fov_y_rad);
+        }
         View::Far => FAR_RADII * placement.radius_ly,
         View::Near => NEAR_RADII * placement.radius_ly,
         View::Inside => INSIDE_FRACTION * shortest_half_edge * placement.radius_ly,
-        View::Earth => unreachable!("handled above"),
-    });
+    };
+    let distance = distance_ly.unwrap_or(distance);
     let q: DQuat = placement.orientation;
     let eye = placement.center_ly + q * view_direction_local() * distance;
     Camera::look_at(eye, placement.center_ly, q * DVec3::Y, fov_y_rad)
