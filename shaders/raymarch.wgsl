@@ -48,6 +48,17 @@ struct Nebula {
 // field is exactly zero everywhere a sample in that brick can reach.
 @group(0) @binding(2) var occupancy: texture_3d<u32>;
 
+// Lattice-space box around every occupied brick (one per volume, written at upload; see
+// `OccupiedUniforms` in src/raymarch/gpu_data.rs). The field is zero outside it, so with
+// skipping on a ray marches only through it. ±BIG on a side whose bricks reach the edge;
+// lo > hi when the volume holds no emission.
+struct Occupied {
+    lo: vec3<f32>,
+    hi: vec3<f32>,
+}
+
+@group(0) @binding(3) var<uniform> occupied_box: Occupied;
+
 const METHOD_RIEMANN: u32 = 0u;
 const METHOD_RIEMANN_LAST: u32 = 1u;
 const METHOD_MIDPOINT: u32 = 2u;
@@ -125,6 +136,28 @@ fn intersect_box(o: vec3<f32>, d: vec3<f32>, h: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(t_near, t_far);
 }
 
+// One axis of the closed range [lo, hi] along o + t·d: (t_near, t_far), empty if far < near.
+fn range_slab(o: f32, d: f32, lo: f32, hi: f32) -> vec2<f32> {
+    if abs(d) < PARALLEL_EPS {
+        if o < lo || o > hi {
+            return vec2<f32>(BIG, -BIG);
+        }
+        return vec2<f32>(-BIG, BIG);
+    }
+    let t1 = (lo - o) / d;
+    let t2 = (hi - o) / d;
+    return vec2<f32>(min(t1, t2), max(t1, t2));
+}
+
+// The part of the lattice-space ray g0 + s·dg inside the box [lo, hi] (no s >= 0 clamp:
+// the caller intersects with the ray's span in the volume box).
+fn intersect_range(g0: vec3<f32>, dg: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> vec2<f32> {
+    let x = range_slab(g0.x, dg.x, lo.x, hi.x);
+    let y = range_slab(g0.y, dg.y, lo.y, hi.y);
+    let z = range_slab(g0.z, dg.z, lo.z, hi.z);
+    return vec2<f32>(max(max(x.x, y.x), z.x), min(min(x.y, y.y), z.y));
+}
+
 fn voxel(i: vec3<i32>) -> vec3<f32> {
     return textureLoad(volume, i, 0).rgb;
 }
@@ -176,13 +209,19 @@ fn saturated(sum: vec3<f32>) -> bool {
 // riemann: sample at the left end of each step, weight Δ (the last, partial step is
 // over-weighted). riemann-last: the same samples, the last weighted by its true length.
 // midpoint: sample at the middle of each step (the last at the middle of its partial step).
-fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, method: u32) -> vec3<f32> {
+// Only the samples in [m0, m1] ⊆ [s0, s1] are taken: outside it the field is zero. The
+// lattice and the weights still follow [s0, s1], so the sum is the full span's.
+fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32, method: u32) -> vec3<f32> {
     let step = nebula.step;
     let length = s1 - s0;
     let cap = nebula.max_samples;
     let flags = nebula.flags;
+    let offset = select(0.0, 0.5 * step, method == METHOD_MIDPOINT);
+    // The last sample that can be non-zero, relative to s0.
+    let last = m1 - s0;
     var sum = vec3<f32>(0.0);
-    var k = 0u;
+    // Start one lattice point early: a sample before m0 reads zero, one missed would not.
+    var k = u32(clamp(floor((m0 - s0 - offset) / step) - 1.0, 0.0, 4.0e9));
     var samples = 0u;
     // Samples before this (relative) position lie in a brick already known to hold
     // emission, so they need no occupancy lookup.
@@ -201,13 +240,15 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, method: u32) 
             s = 0.5 * (a + b);
             weight = b - a;
         }
+        if s > last {
+            break;
+        }
         let g = g0 + (s0 + s) * dg;
         if (flags & FLAG_SKIP_EMPTY) != 0u && s >= occupied_until {
             let brick = brick_exit(g, dg);
             if brick.y == 0.0 {
                 // Every lattice sample up to the brick exit reads zero: jump past the last
                 // one at or before it, so the lattice itself is unchanged.
-                let offset = select(0.0, 0.5 * step, method == METHOD_MIDPOINT);
                 let k_exit = u32(clamp(floor((s + brick.x - offset) / step), 0.0, 4.0e9));
                 k = max(k + 1u, k_exit + 1u);
                 samples += 1u;
@@ -225,23 +266,55 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, method: u32) 
     return sum;
 }
 
-// The exact integral of the trilinear field (SPEC §3): walk the lattice cells the ray
-// crosses (Amanatides–Woo); inside a cell the field along the ray is a cubic in s, which
-// Simpson's rule integrates exactly. The field is continuous, so cell ends can be
-// evaluated from either side.
+// The trilinear field inside one lattice cell from its 8 corner values, at the cell-local
+// position w ∈ [0, 1]³ measured from the ray's entry side (corner cABC: A, B, C = 1 on the
+// far side along x, y, z).
+fn trilinear(
+    c000: vec3<f32>, c100: vec3<f32>, c010: vec3<f32>, c110: vec3<f32>,
+    c001: vec3<f32>, c101: vec3<f32>, c011: vec3<f32>, c111: vec3<f32>,
+    w: vec3<f32>,
+) -> vec3<f32> {
+    let x00 = mix(c000, c100, w.x);
+    let x10 = mix(c010, c110, w.x);
+    let x01 = mix(c001, c101, w.x);
+    let x11 = mix(c011, c111, w.x);
+    return mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z);
+}
+
+// The exact integral of the trilinear field (SPEC §3) over [s0, s1]: walk the lattice
+// cells the ray crosses (Amanatides–Woo). Inside a cell the field along the ray is a cubic
+// in s, which two-point Gauss–Legendre integrates exactly, from the cell's 8 corner values
+// held in registers. Consecutive cells share the face the ray crosses, so a step loads
+// only the 4 voxels of the new far face. Corners are indexed from the ray's entry side, so
+// the face to keep is always the far one whatever the direction.
 fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
     let cap = nebula.max_samples;
     let flags = nebula.flags;
-    let g_start = g0 + s0 * dg;
-    var cell = floor(g_start);
+    let hi = vec3<i32>(nebula.dims) - vec3<i32>(1);
     let step = sign(dg);
+    let negative = step < vec3<f32>(0.0);
     let parallel = abs(dg) < vec3<f32>(PARALLEL_EPS);
     let safe_dg = select(dg, vec3<f32>(1.0), parallel);
+    // Lattice offset of the near and far corner on each axis.
+    let near = select(vec3<i32>(0), vec3<i32>(1), negative);
+    let far = vec3<i32>(1) - near;
+    // Gauss–Legendre nodes at mid ± half/√3.
+    let node = 0.5773502691896258;
+    var cell = floor(g0 + s0 * dg);
     // s at which the ray reaches the next integer plane on each axis.
     var t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
     var s = s0;
-    var f_s = vec3<f32>(0.0);
-    var have_f_s = false;
+    var have = false;
+    var c000 = vec3<f32>(0.0);
+    var c100 = vec3<f32>(0.0);
+    var c010 = vec3<f32>(0.0);
+    var c110 = vec3<f32>(0.0);
+    var c001 = vec3<f32>(0.0);
+    var c101 = vec3<f32>(0.0);
+    var c011 = vec3<f32>(0.0);
+    var c111 = vec3<f32>(0.0);
+    // Cells whose middle lies before this s are in a brick known to hold emission.
+    var occupied_until = -BIG;
     var sum = vec3<f32>(0.0);
     var cells = 0u;
     loop {
@@ -256,32 +329,52 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> 
         if t_max.z < s_next { axis = 2u; s_next = t_max.z; }
         let s_end = min(s_next, s1);
         if s_end > s {
+            let mid = 0.5 * (s + s_end);
             var skip = false;
-            if (flags & FLAG_SKIP_EMPTY) != 0u {
-                let mid = 0.5 * (s + s_end);
+            if (flags & FLAG_SKIP_EMPTY) != 0u && mid >= occupied_until {
+                // A cell lies inside one brick (brick faces are lattice planes).
                 let brick = brick_exit(g0 + mid * dg, dg);
-                skip = brick.y == 0.0;
                 let s_exit = mid + brick.x;
-                if skip && s_exit > s_end {
-                    // The empty brick goes on past this cell: restart the walk at its exit.
-                    s = min(s_exit, s1);
-                    cell = floor(g0 + s * dg);
-                    t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
-                    have_f_s = false;
-                    continue;
+                if brick.y == 0.0 {
+                    skip = true;
+                    if s_exit > s_end {
+                        // The empty brick goes on past this cell: restart the walk at its exit.
+                        s = min(s_exit, s1);
+                        cell = floor(g0 + s * dg);
+                        t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
+                        have = false;
+                        continue;
+                    }
+                } else {
+                    occupied_until = s_exit;
                 }
             }
             if skip {
-                have_f_s = false;
+                have = false;
             } else {
-                if !have_f_s {
-                    f_s = field(g0 + s * dg);
+                let ci = vec3<i32>(cell);
+                if !have {
+                    let n = clamp(ci + near, vec3<i32>(0), hi);
+                    let f = clamp(ci + far, vec3<i32>(0), hi);
+                    c000 = voxel(vec3<i32>(n.x, n.y, n.z));
+                    c100 = voxel(vec3<i32>(f.x, n.y, n.z));
+                    c010 = voxel(vec3<i32>(n.x, f.y, n.z));
+                    c110 = voxel(vec3<i32>(f.x, f.y, n.z));
+                    c001 = voxel(vec3<i32>(n.x, n.y, f.z));
+                    c101 = voxel(vec3<i32>(f.x, n.y, f.z));
+                    c011 = voxel(vec3<i32>(n.x, f.y, f.z));
+                    c111 = voxel(vec3<i32>(f.x, f.y, f.z));
+                    have = true;
                 }
-                let f_mid = field(g0 + (0.5 * (s + s_end)) * dg);
-                let f_end = field(g0 + s_end * dg);
-                sum += (s_end - s) / 6.0 * (f_s + 4.0 * f_mid + f_end);
-                f_s = f_end;
-                have_f_s = true;
+                let half = 0.5 * (s_end - s);
+                // Cell-local positions from the entry side.
+                let la = g0 + (mid - node * half) * dg - cell;
+                let lb = g0 + (mid + node * half) * dg - cell;
+                let wa = select(la, vec3<f32>(1.0) - la, negative);
+                let wb = select(lb, vec3<f32>(1.0) - lb, negative);
+                let fa = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wa);
+                let fb = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wb);
+                sum += half * (fa + fb);
                 if (flags & FLAG_EARLY_EXIT) != 0u && saturated(sum) {
                     break;
                 }
@@ -289,16 +382,44 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> 
             s = s_end;
         }
         // Step into the next cell on the axis whose plane came first; recomputing t_max
-        // from the integer cell index keeps the walk free of accumulated drift.
+        // from the integer cell index keeps the walk free of accumulated drift. The old
+        // far face becomes the new near face; only the new far face is loaded.
         if axis == 0u {
             cell.x += step.x;
             t_max.x = (cell.x + max(step.x, 0.0) - g0.x) / safe_dg.x;
+            if have {
+                c000 = c100; c010 = c110; c001 = c101; c011 = c111;
+                let n = clamp(vec3<i32>(cell) + near, vec3<i32>(0), hi);
+                let f = clamp(vec3<i32>(cell) + far, vec3<i32>(0), hi);
+                c100 = voxel(vec3<i32>(f.x, n.y, n.z));
+                c110 = voxel(vec3<i32>(f.x, f.y, n.z));
+                c101 = voxel(vec3<i32>(f.x, n.y, f.z));
+                c111 = voxel(vec3<i32>(f.x, f.y, f.z));
+            }
         } else if axis == 1u {
             cell.y += step.y;
             t_max.y = (cell.y + max(step.y, 0.0) - g0.y) / safe_dg.y;
+            if have {
+                c000 = c010; c100 = c110; c001 = c011; c101 = c111;
+                let n = clamp(vec3<i32>(cell) + near, vec3<i32>(0), hi);
+                let f = clamp(vec3<i32>(cell) + far, vec3<i32>(0), hi);
+                c010 = voxel(vec3<i32>(n.x, f.y, n.z));
+                c110 = voxel(vec3<i32>(f.x, f.y, n.z));
+                c011 = voxel(vec3<i32>(n.x, f.y, f.z));
+                c111 = voxel(vec3<i32>(f.x, f.y, f.z));
+            }
         } else {
             cell.z += step.z;
             t_max.z = (cell.z + max(step.z, 0.0) - g0.z) / safe_dg.z;
+            if have {
+                c000 = c001; c100 = c101; c010 = c011; c110 = c111;
+                let n = clamp(vec3<i32>(cell) + near, vec3<i32>(0), hi);
+                let f = clamp(vec3<i32>(cell) + far, vec3<i32>(0), hi);
+                c001 = voxel(vec3<i32>(n.x, n.y, f.z));
+                c101 = voxel(vec3<i32>(f.x, n.y, f.z));
+                c011 = voxel(vec3<i32>(n.x, f.y, f.z));
+                c111 = voxel(vec3<i32>(f.x, f.y, f.z));
+            }
         }
     }
     return sum;
@@ -314,12 +435,22 @@ fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
     let vpu = nebula.voxels_per_unit;
     let g0 = origin * vpu + 0.5 * (vec3<f32>(nebula.dims) - vec3<f32>(1.0));
     let dg = dir * vpu;
+    // With skipping on, only the part of the span inside the occupied bricks' box can
+    // carry emission: the march starts and ends there.
+    var m = span;
+    if (nebula.flags & FLAG_SKIP_EMPTY) != 0u {
+        let occ = intersect_range(g0, dg, occupied_box.lo, occupied_box.hi);
+        m = vec2<f32>(max(span.x, occ.x), min(span.y, occ.y));
+        if m.y < m.x {
+            return vec3<f32>(0.0);
+        }
+    }
     let method = nebula.method;
     var sum: vec3<f32>;
     if method == METHOD_EXACT {
-        sum = integrate_exact(g0, dg, span.x, span.y);
+        sum = integrate_exact(g0, dg, m.x, m.y);
     } else {
-        sum = integrate_steps(g0, dg, span.x, span.y, method);
+        sum = integrate_steps(g0, dg, span.x, span.y, m.x, m.y, method);
     }
     return sum * nebula.intensity;
 }

@@ -7,7 +7,7 @@ use std::mem::{offset_of, size_of};
 
 use naga::{Expression, Literal, Module, TypeInner};
 use nebulon::gpu::points::{PointInstance, PointsUniforms};
-use nebulon::raymarch::gpu_data::{self as gd, NebulaUniforms};
+use nebulon::raymarch::gpu_data::{self as gd, NebulaUniforms, OccupiedUniforms};
 
 fn parse(source: &str) -> Module {
     naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)))
@@ -73,6 +73,14 @@ fn issue_10_nebula_uniforms_match_the_wgsl_struct() {
         viewport_px, tan_half_fov, aspect, dims, max_samples, intensity, method, flags, brick);
     assert_eq!(members, rust, "WGSL `Nebula` against `NebulaUniforms`");
     assert_eq!(size as usize, size_of::<NebulaUniforms>());
+}
+
+#[test]
+fn issue_13_occupied_box_matches_the_wgsl_struct() {
+    let module = parse(nebulon::raymarch::SHADER_SOURCE);
+    let (members, size) = wgsl_struct(&module, "Occupied");
+    assert_eq!(members, rust_offsets!(OccupiedUniforms; lo, hi));
+    assert_eq!(size as usize, size_of::<OccupiedUniforms>());
 }
 
 #[test]

@@ -7,7 +7,7 @@
 use std::collections::HashMap;
 use std::sync::Mutex;
 
-use crate::raymarch::gpu_data::BOX_VERTICES;
+use crate::raymarch::gpu_data::{BOX_VERTICES, OccupiedUniforms};
 use crate::raymarch::{NebulaUniforms, NebulaView, SHADER_SOURCE};
 use crate::view::Pass;
 
@@ -56,6 +56,18 @@ impl VolumeRenderer {
                 },
                 texture_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
                 texture_entry(2, wgpu::TextureSampleType::Uint),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<OccupiedUniforms>() as u64,
+                        ),
+                    },
+                    count: None,
+                },
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -144,6 +156,8 @@ pub struct GpuVolume {
     pub texture: wgpu::Texture,
     pub occupancy: wgpu::Texture,
     pub uniforms: wgpu::Buffer,
+    /// The occupied bricks' box (`OccupiedUniforms`), written once at upload.
+    pub occupied: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
     /// GPU bytes held (volume + occupancy).
     pub bytes: u64,

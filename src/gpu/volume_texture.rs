@@ -13,6 +13,7 @@ use super::RenderError;
 use super::context::GpuContext;
 use super::volume_renderer::{GpuVolume, VolumeRenderer};
 use crate::raymarch::NebulaUniforms;
+use crate::raymarch::gpu_data::OccupiedUniforms;
 use crate::volume::occupancy::{BRICK, Occupancy, OccupancyBuilder};
 use crate::volume::reduce::BoxReducer;
 
@@ -243,6 +244,17 @@ impl GpuVolume {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let occupied = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("VolumeRenderer::occupied_box"),
+            size: std::mem::size_of::<OccupiedUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        ctx.queue.write_buffer(
+            &occupied,
+            0,
+            bytemuck::bytes_of(&OccupiedUniforms::new(occupancy)),
+        );
         let volume_view = texture.create_view(&Default::default());
         let occ_view = occ.create_view(&Default::default());
         let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -261,6 +273,10 @@ impl GpuVolume {
                     binding: 2,
                     resource: wgpu::BindingResource::TextureView(&occ_view),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: occupied.as_entire_binding(),
+                },
             ],
         });
         Self {
@@ -270,6 +286,7 @@ impl GpuVolume {
             texture,
             occupancy: occ,
             uniforms,
+            occupied,
             bind_group,
             bytes: gpu_bytes(dims),
         }

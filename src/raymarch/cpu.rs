@@ -3,12 +3,14 @@
 //! test and is what `nebulon shot --cpu` renders. Keep the two in step: a change to one
 //! function in the shader is the same change here.
 
-use glam::{Mat4, UVec3, Vec3};
+use std::cell::Cell;
+
+use glam::{IVec3, Mat4, UVec3, Vec3};
 use rayon::prelude::*;
 
 use super::gpu_data::{
     BIG, FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, METHOD_EXACT, METHOD_MIDPOINT, METHOD_RIEMANN_LAST,
-    NebulaUniforms, NebulaView, PARALLEL_EPS,
+    NebulaUniforms, NebulaView, OccupiedUniforms, PARALLEL_EPS,
 };
 use crate::view::Pass;
 use crate::volume::occupancy::Occupancy;
@@ -19,6 +21,8 @@ pub struct CpuVolume {
     pub dims: [u32; 3],
     pub voxels: Vec<u8>,
     pub occupancy: Occupancy,
+    /// The occupied bricks' box, as the GPU volume's second uniform block holds it.
+    pub occupied: OccupiedUniforms,
 }
 
 impl CpuVolume {
@@ -29,10 +33,12 @@ impl CpuVolume {
             "voxel count does not match the dimensions"
         );
         let occupancy = Occupancy::from_rgb(dims, &voxels);
+        let occupied = OccupiedUniforms::new(&occupancy);
         Self {
             dims,
             voxels,
             occupancy,
+            occupied,
         }
     }
 
@@ -48,11 +54,35 @@ impl CpuVolume {
     }
 }
 
+/// What one ray's march did, counted by the CPU reference walking exactly the shader's
+/// loop (`nebulon bench render` reports these beside the GPU's frame times).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    /// Field evaluations (fixed step: samples; exact: cells integrated).
+    pub evaluated: u64,
+    /// Of those, the ones where the field (exact: any corner of the cell) is non-zero.
+    pub nonzero: u64,
+    /// Voxel loads (textureLoad of the volume).
+    pub loads: u64,
+    /// Occupancy lookups (bricks visited).
+    pub bricks: u64,
+}
+
+impl std::ops::AddAssign for RayCounts {
+    fn add_assign(&mut self, o: Self) {
+        self.evaluated += o.evaluated;
+        self.nonzero += o.nonzero;
+        self.loads += o.loads;
+        self.bricks += o.bricks;
+    }
+}
+
 /// The shader's uniforms, unpacked once.
 struct Uniforms<'a> {
     u: &'a NebulaUniforms,
     vol: &'a CpuVolume,
     dims: UVec3,
+    counts: Cell<RayCounts>,
 }
 
 fn mix(a: Vec3, b: Vec3, t: f32) -> Vec3 {
@@ -68,6 +98,18 @@ impl Uniforms<'_> {
         Vec3::new(x, y, -1.0).normalize()
     }
 
+    fn count(&self, f: impl FnOnce(&mut RayCounts)) {
+        let mut c = self.counts.get();
+        f(&mut c);
+        self.counts.set(c);
+    }
+
+    // fn voxel
+    fn voxel(&self, i: IVec3) -> Vec3 {
+        self.count(|c| c.loads += 1);
+        self.vol.voxel(i.to_array())
+    }
+
     // fn field
     fn field(&self, g: Vec3) -> Vec3 {
         let hi = (self.dims - UVec3::ONE).as_vec3();
@@ -76,7 +118,7 @@ impl Uniforms<'_> {
         let f = gc - base;
         let i0 = base.as_ivec3();
         let i1 = (i0 + 1).min(self.dims.as_ivec3() - 1);
-        let v = |x: i32, y: i32, z: i32| self.vol.voxel([x, y, z]);
+        let v = |x: i32, y: i32, z: i32| self.voxel(IVec3::new(x, y, z));
         let c00 = mix(v(i0.x, i0.y, i0.z), v(i1.x, i0.y, i0.z), f.x);
         let c10 = mix(v(i0.x, i1.y, i0.z), v(i1.x, i1.y, i0.z), f.x);
         let c01 = mix(v(i0.x, i0.y, i1.z), v(i1.x, i0.y, i1.z), f.x);
@@ -86,6 +128,7 @@ impl Uniforms<'_> {
 
     // fn brick_exit
     fn brick_exit(&self, g: Vec3, dg: Vec3) -> [f32; 2] {
+        self.count(|c| c.bricks += 1);
         let brick_size = self.u.brick as f32;
         let hi = (self.dims - UVec3::ONE).as_vec3();
         let gc = g.clamp(Vec3::ZERO, hi);
@@ -119,13 +162,29 @@ impl Uniforms<'_> {
     }
 
     // fn integrate_steps
-    fn integrate_steps(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32, method: u32) -> Vec3 {
+    #[allow(clippy::too_many_arguments)]
+    fn integrate_steps(
+        &self,
+        g0: Vec3,
+        dg: Vec3,
+        s0: f32,
+        s1: f32,
+        m0: f32,
+        m1: f32,
+        method: u32,
+    ) -> Vec3 {
         let step = self.u.step;
         let length = s1 - s0;
         let cap = self.u.max_samples;
         let flags = self.u.flags;
+        let offset = if method == METHOD_MIDPOINT {
+            0.5 * step
+        } else {
+            0.0
+        };
+        let last = m1 - s0;
         let mut sum = Vec3::ZERO;
-        let mut k = 0u32;
+        let mut k = (((m0 - s0 - offset) / step).floor() - 1.0).clamp(0.0, 4.0e9) as u32;
         let mut samples = 0u32;
         let mut occupied_until = -1.0f32;
         loop {
@@ -142,15 +201,13 @@ impl Uniforms<'_> {
                 s = 0.5 * (a + b);
                 weight = b - a;
             }
+            if s > last {
+                break;
+            }
             let g = g0 + (s0 + s) * dg;
             if flags & FLAG_SKIP_EMPTY != 0 && s >= occupied_until {
                 let brick = self.brick_exit(g, dg);
                 if brick[1] == 0.0 {
-                    let offset = if method == METHOD_MIDPOINT {
-                        0.5 * step
-                    } else {
-                        0.0
-                    };
                     let k_exit = ((s + brick[0] - offset) / step).floor().clamp(0.0, 4.0e9) as u32;
                     k = (k + 1).max(k_exit.saturating_add(1));
                     samples += 1;
@@ -158,7 +215,12 @@ impl Uniforms<'_> {
                 }
                 occupied_until = s + brick[0];
             }
-            sum += self.field(g) * weight;
+            let f = self.field(g);
+            self.count(|c| {
+                c.evaluated += 1;
+                c.nonzero += u64::from(f != Vec3::ZERO);
+            });
+            sum += f * weight;
             samples += 1;
             k += 1;
             if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
@@ -168,23 +230,41 @@ impl Uniforms<'_> {
         sum
     }
 
+    /// The 8 corners of the cell with integer index `ci` (clamped to the lattice), from
+    /// the ray's entry side: bit 0, 1, 2 of the index = the far side along x, y, z.
+    fn load_corners(&self, ci: IVec3, near: IVec3, far: IVec3, c: &mut [Vec3; 8]) {
+        let hi = self.dims.as_ivec3() - 1;
+        let n = (ci + near).clamp(IVec3::ZERO, hi);
+        let f = (ci + far).clamp(IVec3::ZERO, hi);
+        for (bits, corner) in c.iter_mut().enumerate() {
+            let pick = |a: usize| if bits & (1 << a) != 0 { f[a] } else { n[a] };
+            *corner = self.voxel(IVec3::new(pick(0), pick(1), pick(2)));
+        }
+    }
+
     // fn integrate_exact
     fn integrate_exact(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32) -> Vec3 {
         let cap = self.u.max_samples;
         let flags = self.u.flags;
-        let g_start = g0 + s0 * dg;
-        let mut cell = g_start.floor();
+        let hi = self.dims.as_ivec3() - 1;
         let step = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
+        let negative = step.cmplt(Vec3::ZERO);
         let parallel = dg.abs().cmplt(Vec3::splat(PARALLEL_EPS));
         let safe_dg = Vec3::select(parallel, Vec3::ONE, dg);
+        let near = IVec3::select(negative, IVec3::ONE, IVec3::ZERO);
+        let far = IVec3::ONE - near;
+        let node = 0.577_350_26_f32;
+        let mut cell = (g0 + s0 * dg).floor();
         let mut t_max = Vec3::select(
             parallel,
             Vec3::splat(BIG),
             (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
         );
         let mut s = s0;
-        let mut f_s = Vec3::ZERO;
-        let mut have_f_s = false;
+        let mut have = false;
+        // c[bits]: bit 0, 1, 2 = far side along x, y, z (the shader's cXYZ).
+        let mut c = [Vec3::ZERO; 8];
+        let mut occupied_until = -BIG;
         let mut sum = Vec3::ZERO;
         let mut cells = 0u32;
         loop {
@@ -204,44 +284,68 @@ impl Uniforms<'_> {
             }
             let s_end = s_next.min(s1);
             if s_end > s {
+                let mid = 0.5 * (s + s_end);
                 let mut skip = false;
-                if flags & FLAG_SKIP_EMPTY != 0 {
-                    let mid = 0.5 * (s + s_end);
+                if flags & FLAG_SKIP_EMPTY != 0 && mid >= occupied_until {
                     let brick = self.brick_exit(g0 + mid * dg, dg);
-                    skip = brick[1] == 0.0;
                     let s_exit = mid + brick[0];
-                    if skip && s_exit > s_end {
-                        // The empty brick goes on past this cell: restart the walk at its exit.
-                        s = s_exit.min(s1);
-                        cell = (g0 + s * dg).floor();
-                        t_max = Vec3::select(
-                            parallel,
-                            Vec3::splat(BIG),
-                            (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
-                        );
-                        have_f_s = false;
-                        continue;
+                    if brick[1] == 0.0 {
+                        skip = true;
+                        if s_exit > s_end {
+                            // The empty brick goes on past this cell: restart the walk at its exit.
+                            s = s_exit.min(s1);
+                            cell = (g0 + s * dg).floor();
+                            t_max = Vec3::select(
+                                parallel,
+                                Vec3::splat(BIG),
+                                (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
+                            );
+                            have = false;
+                            continue;
+                        }
+                    } else {
+                        occupied_until = s_exit;
                     }
                 }
                 if skip {
-                    have_f_s = false;
+                    have = false;
                 } else {
-                    if !have_f_s {
-                        f_s = self.field(g0 + s * dg);
+                    if !have {
+                        self.load_corners(cell.as_ivec3(), near, far, &mut c);
+                        have = true;
                     }
-                    let f_mid = self.field(g0 + (0.5 * (s + s_end)) * dg);
-                    let f_end = self.field(g0 + s_end * dg);
-                    sum += (s_end - s) / 6.0 * (f_s + 4.0 * f_mid + f_end);
-                    f_s = f_end;
-                    have_f_s = true;
+                    let half = 0.5 * (s_end - s);
+                    let la = g0 + (mid - node * half) * dg - cell;
+                    let lb = g0 + (mid + node * half) * dg - cell;
+                    let wa = Vec3::select(negative, Vec3::ONE - la, la);
+                    let wb = Vec3::select(negative, Vec3::ONE - lb, lb);
+                    let fa = trilinear(&c, wa);
+                    let fb = trilinear(&c, wb);
+                    self.count(|n| {
+                        n.evaluated += 1;
+                        n.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
+                    });
+                    sum += half * (fa + fb);
                     if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
                         break;
                     }
                 }
                 s = s_end;
             }
+            // The old far face along `axis` becomes the new near face; only the new far
+            // face is loaded (the shader's three branches, written once for any axis).
             cell[axis] += step[axis];
             t_max[axis] = (cell[axis] + step[axis].max(0.0) - g0[axis]) / safe_dg[axis];
+            if have {
+                let bit = 1 << axis;
+                let n = (cell.as_ivec3() + near).clamp(IVec3::ZERO, hi);
+                let f = (cell.as_ivec3() + far).clamp(IVec3::ZERO, hi);
+                for bits in (0..8).filter(|b| b & bit != 0) {
+                    c[bits & !bit] = c[bits];
+                    let pick = |a: usize| if bits & (1 << a) != 0 { f[a] } else { n[a] };
+                    c[bits] = self.voxel(IVec3::new(pick(0), pick(1), pick(2)));
+                }
+            }
         }
         sum
     }
@@ -255,11 +359,20 @@ impl Uniforms<'_> {
         let vpu = self.u.voxels_per_unit;
         let g0 = origin * vpu + 0.5 * (self.dims.as_vec3() - Vec3::ONE);
         let dg = dir * vpu;
+        let mut m = span;
+        if self.u.flags & FLAG_SKIP_EMPTY != 0 {
+            let occ = self.vol.occupied;
+            let r = intersect_range(g0, dg, Vec3::from_array(occ.lo), Vec3::from_array(occ.hi));
+            m = [span[0].max(r[0]), span[1].min(r[1])];
+            if m[1] < m[0] {
+                return Vec3::ZERO;
+            }
+        }
         let method = self.u.method;
         let sum = if method == METHOD_EXACT {
-            self.integrate_exact(g0, dg, span[0], span[1])
+            self.integrate_exact(g0, dg, m[0], m[1])
         } else {
-            self.integrate_steps(g0, dg, span[0], span[1], method)
+            self.integrate_steps(g0, dg, span[0], span[1], m[0], m[1], method)
         };
         sum * self.u.intensity
     }
@@ -278,6 +391,36 @@ fn slab(o: f32, d: f32, h: f32) -> [f32; 2] {
     [t1.min(t2), t1.max(t2)]
 }
 
+// fn trilinear (the corners as an array: c[bits], bit 0, 1, 2 = far along x, y, z)
+fn trilinear(c: &[Vec3; 8], w: Vec3) -> Vec3 {
+    let x00 = mix(c[0], c[1], w.x);
+    let x10 = mix(c[2], c[3], w.x);
+    let x01 = mix(c[4], c[5], w.x);
+    let x11 = mix(c[6], c[7], w.x);
+    mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z)
+}
+
+// fn range_slab
+fn range_slab(o: f32, d: f32, lo: f32, hi: f32) -> [f32; 2] {
+    if d.abs() < PARALLEL_EPS {
+        if o < lo || o > hi {
+            return [BIG, -BIG];
+        }
+        return [-BIG, BIG];
+    }
+    let t1 = (lo - o) / d;
+    let t2 = (hi - o) / d;
+    [t1.min(t2), t1.max(t2)]
+}
+
+// fn intersect_range
+fn intersect_range(g0: Vec3, dg: Vec3, lo: Vec3, hi: Vec3) -> [f32; 2] {
+    let x = range_slab(g0.x, dg.x, lo.x, hi.x);
+    let y = range_slab(g0.y, dg.y, lo.y, hi.y);
+    let z = range_slab(g0.z, dg.z, lo.z, hi.z);
+    [x[0].max(y[0]).max(z[0]), x[1].min(y[1]).min(z[1])]
+}
+
 // fn intersect_box
 /// The part of the ray in front of its origin and inside the box `[-h, h]`: `[s0, s1]`,
 /// empty when `s1 <= s0`.
@@ -293,22 +436,33 @@ pub fn intersect_box(o: Vec3, d: Vec3, h: Vec3) -> [f32; 2] {
 /// The intensity-scaled, unclamped emission of one pixel (centre at `pixel`, in framebuffer
 /// coordinates: (i + 0.5, j + 0.5)), as `fs_main` computes it before the clamp.
 pub fn shade_pixel(view: &NebulaView, volume: &CpuVolume, pixel: [f32; 2]) -> Vec3 {
+    shade_pixel_counted(view, volume, pixel).0
+}
+
+/// [`shade_pixel`] and what its ray's march did.
+pub fn shade_pixel_counted(
+    view: &NebulaView,
+    volume: &CpuVolume,
+    pixel: [f32; 2],
+) -> (Vec3, RayCounts) {
     let u = Uniforms {
         u: &view.uniforms,
         vol: volume,
         dims: UVec3::from_array([volume.dims[0], volume.dims[1], volume.dims[2]]),
+        counts: Cell::new(RayCounts::default()),
     };
     if view.pass == Pass::Front && view.camera_in_raster_box {
         // From inside no face of the rasterized box faces the camera: the front pass
         // draws nothing.
-        return Vec3::ZERO;
+        return (Vec3::ZERO, RayCounts::default());
     }
     let box_from_view = Mat4::from_cols_array_2d(&view.uniforms.box_from_view);
     let dir = box_from_view
         .mul_vec4(u.view_dir(pixel).extend(0.0))
         .truncate()
         .normalize();
-    u.integrate(Vec3::from_array(view.uniforms.camera_box), dir)
+    let c = u.integrate(Vec3::from_array(view.uniforms.camera_box), dir);
+    (c, u.counts.get())
 }
 
 /// Renders the sum of several nebulae into linear RGB `f32` (unclamped), row-major from

@@ -8,7 +8,7 @@
 use glam::{DMat4, DVec3};
 
 use crate::view::{Camera, NebulaPlacement, Pass, PassMode, RenderSettings};
-use crate::volume::occupancy::BRICK;
+use crate::volume::occupancy::{BRICK, Occupancy};
 
 /// The uniform block of `shaders/raymarch.wgsl`. Keep in sync with `struct Nebula` there.
 /// Scalars align to 4 bytes, so each `vec3` is followed by the scalar that fills its slot
@@ -62,6 +62,61 @@ pub const PARALLEL_EPS: f32 = 1.0e-12;
 pub const RASTER_INFLATE: f32 = 1.01;
 /// Vertices of the rasterized box: 12 triangles.
 pub const BOX_VERTICES: u32 = 36;
+
+/// The second uniform block of `shaders/raymarch.wgsl` (`struct Occupied`), one per
+/// volume and written once at upload: the lattice-space box that holds every occupied
+/// brick. Outside it the trilinear field is zero (every brick there is empty), so a ray
+/// with skipping on marches only the part of its span inside this box. A side whose
+/// bricks reach the volume's edge is open (±[`BIG`]): the clamped field goes on beyond the
+/// outer voxel centres. A volume without emission has `lo > hi`, and no ray marches at all.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct OccupiedUniforms {
+    pub lo: [f32; 3],
+    pub _pad0: f32,
+    pub hi: [f32; 3],
+    pub _pad1: f32,
+}
+
+const _: () = assert!(std::mem::size_of::<OccupiedUniforms>() == 32);
+
+impl OccupiedUniforms {
+    /// The box around the occupied bricks of `occupancy`, in lattice coordinates (voxel
+    /// centres at integers; brick b spans `[BRICK·b, BRICK·(b + 1)]` on each axis).
+    pub fn new(occupancy: &Occupancy) -> Self {
+        match occupancy.occupied_range() {
+            None => Self {
+                lo: [BIG; 3],
+                _pad0: 0.0,
+                hi: [-BIG; 3],
+                _pad1: 0.0,
+            },
+            Some((first, last)) => {
+                let brick = BRICK as f32;
+                let lo = std::array::from_fn(|a| {
+                    if first[a] == 0 {
+                        -BIG
+                    } else {
+                        first[a] as f32 * brick
+                    }
+                });
+                let hi = std::array::from_fn(|a| {
+                    if last[a] + 1 >= occupancy.bricks[a] {
+                        BIG
+                    } else {
+                        (last[a] + 1) as f32 * brick
+                    }
+                });
+                Self {
+                    lo,
+                    _pad0: 0.0,
+                    hi,
+                    _pad1: 0.0,
+                }
+            }
+        }
+    }
+}
 
 /// The shader's id of a method.
 pub fn method_id(method: crate::view::Method) -> u32 {

@@ -32,6 +32,23 @@ impl Occupancy {
         self.data[(brick[0] + bx * (brick[1] + by * brick[2])) as usize]
     }
 
+    /// The first and last brick index per axis over all bricks that hold emission, or
+    /// `None` when none does.
+    pub fn occupied_range(&self) -> Option<([u32; 3], [u32; 3])> {
+        let [bx, by, _] = self.bricks;
+        let mut range: Option<([u32; 3], [u32; 3])> = None;
+        for (i, _) in self.data.iter().enumerate().filter(|(_, v)| **v != 0) {
+            let i = i as u32;
+            let b = [i % bx, (i / bx) % by, i / (bx * by)];
+            let (lo, hi) = range.get_or_insert((b, b));
+            for a in 0..3 {
+                lo[a] = lo[a].min(b[a]);
+                hi[a] = hi[a].max(b[a]);
+            }
+        }
+        range
+    }
+
     /// Fraction of bricks that are empty.
     pub fn empty_fraction(&self) -> f64 {
         self.data.iter().filter(|&&v| v == 0).count() as f64 / self.data.len().max(1) as f64
