@@ -285,11 +285,17 @@ fn trilinear(
 // cells the ray crosses (Amanatides–Woo). Inside a cell the field along the ray is a cubic
 // in s, which two-point Gauss–Legendre integrates exactly, from the cell's 8 corner values
 // held in registers. Consecutive cells share the face the ray crosses, so a step loads
-// only the 4 voxels of the new far face. Corners are indexed from the ray's entry side, so
-// the face to keep is always the far one whatever the direction.
+// only the 4 voxels of the new far face. Corners are indexed from the ray's entry side
+// (cABC: A, B, C = 1 on the far side along x, y, z), so the face kept is always the far one.
+//
+// Every iteration does the same work, exactly one 4-voxel face load included: on a SIMD
+// rasterizer (llvmpipe) both sides of a branch run, so work in a branch costs everyone.
+// A fresh cell (the ray's first, or the first past a skipped empty brick) is filled by
+// two iterations that load its near and its far x face and integrate nothing (`pending`).
 fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
     let cap = nebula.max_samples;
     let flags = nebula.flags;
+    let skip_empty = (flags & FLAG_SKIP_EMPTY) != 0u;
     let hi = vec3<i32>(nebula.dims) - vec3<i32>(1);
     let step = sign(dg);
     let negative = step < vec3<f32>(0.0);
@@ -304,7 +310,8 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> 
     // s at which the ray reaches the next integer plane on each axis.
     var t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
     var s = s0;
-    var have = false;
+    // Face loads still needed before the corners are valid.
+    var pending = 2u;
     var c000 = vec3<f32>(0.0);
     var c100 = vec3<f32>(0.0);
     var c010 = vec3<f32>(0.0);
@@ -313,113 +320,100 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> 
     var c101 = vec3<f32>(0.0);
     var c011 = vec3<f32>(0.0);
     var c111 = vec3<f32>(0.0);
-    // Cells whose middle lies before this s are in a brick known to hold emission.
-    var occupied_until = -BIG;
     var sum = vec3<f32>(0.0);
     var cells = 0u;
     loop {
         if s >= s1 || cells >= cap {
             break;
         }
-        // The cap counts cells walked, so it cuts GPU and CPU rays at the same plane.
+        // The cap counts iterations, so it cuts GPU and CPU rays at the same place.
         cells += 1u;
         var axis = 0u;
         var s_next = t_max.x;
         if t_max.y < s_next { axis = 1u; s_next = t_max.y; }
         if t_max.z < s_next { axis = 2u; s_next = t_max.z; }
         let s_end = min(s_next, s1);
-        if s_end > s {
-            let mid = 0.5 * (s + s_end);
-            var skip = false;
-            if (flags & FLAG_SKIP_EMPTY) != 0u && mid >= occupied_until {
-                // A cell lies inside one brick (brick faces are lattice planes).
-                let brick = brick_exit(g0 + mid * dg, dg);
-                let s_exit = mid + brick.x;
-                if brick.y == 0.0 {
-                    skip = true;
-                    if s_exit > s_end {
-                        // The empty brick goes on past this cell: restart the walk at its exit.
-                        s = min(s_exit, s1);
-                        cell = floor(g0 + s * dg);
-                        t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
-                        have = false;
-                        continue;
-                    }
-                } else {
-                    occupied_until = s_exit;
-                }
-            }
-            if skip {
-                have = false;
-            } else {
-                let ci = vec3<i32>(cell);
-                if !have {
-                    let n = clamp(ci + near, vec3<i32>(0), hi);
-                    let f = clamp(ci + far, vec3<i32>(0), hi);
-                    c000 = voxel(vec3<i32>(n.x, n.y, n.z));
-                    c100 = voxel(vec3<i32>(f.x, n.y, n.z));
-                    c010 = voxel(vec3<i32>(n.x, f.y, n.z));
-                    c110 = voxel(vec3<i32>(f.x, f.y, n.z));
-                    c001 = voxel(vec3<i32>(n.x, n.y, f.z));
-                    c101 = voxel(vec3<i32>(f.x, n.y, f.z));
-                    c011 = voxel(vec3<i32>(n.x, f.y, f.z));
-                    c111 = voxel(vec3<i32>(f.x, f.y, f.z));
-                    have = true;
-                }
-                let half = 0.5 * (s_end - s);
-                // Cell-local positions from the entry side.
-                let la = g0 + (mid - node * half) * dg - cell;
-                let lb = g0 + (mid + node * half) * dg - cell;
-                let wa = select(la, vec3<f32>(1.0) - la, negative);
-                let wb = select(lb, vec3<f32>(1.0) - lb, negative);
-                let fa = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wa);
-                let fb = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wb);
-                sum += half * (fa + fb);
-                if (flags & FLAG_EARLY_EXIT) != 0u && saturated(sum) {
-                    break;
-                }
-            }
-            s = s_end;
+        let mid = 0.5 * (s + s_end);
+        let ready = pending == 0u;
+        // A cell lies inside one brick (brick faces are lattice planes). When that brick
+        // is empty and goes on past this cell, the walk restarts at its exit.
+        var restart = false;
+        var s_exit = 0.0;
+        if skip_empty {
+            let brick = brick_exit(g0 + mid * dg, dg);
+            s_exit = mid + brick.x;
+            restart = ready && s_end > s && brick.y == 0.0 && s_exit > s_end;
         }
-        // Step into the next cell on the axis whose plane came first; recomputing t_max
-        // from the integer cell index keeps the walk free of accumulated drift. The old
-        // far face becomes the new near face; only the new far face is loaded.
-        if axis == 0u {
-            cell.x += step.x;
-            t_max.x = (cell.x + max(step.x, 0.0) - g0.x) / safe_dg.x;
-            if have {
+        let half = 0.5 * (s_end - s);
+        // Cell-local positions of the two nodes, from the entry side.
+        let la = g0 + (mid - node * half) * dg - cell;
+        let lb = g0 + (mid + node * half) * dg - cell;
+        let wa = select(la, vec3<f32>(1.0) - la, negative);
+        let wb = select(lb, vec3<f32>(1.0) - lb, negative);
+        let fa = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wa);
+        let fb = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wb);
+        // The face loaded at the end of this iteration: along `face_axis`, far side or not.
+        var face_axis = 0u;
+        var face_far = pending == 1u;
+        if ready && !restart {
+            if s_end > s {
+                sum += half * (fa + fb);
+                s = s_end;
+            }
+            // Step into the next cell on the axis whose plane came first; recomputing
+            // t_max from the integer cell index keeps the walk free of accumulated drift.
+            // The old far face becomes the new near face.
+            if axis == 0u {
+                cell.x += step.x;
+                t_max.x = (cell.x + max(step.x, 0.0) - g0.x) / safe_dg.x;
                 c000 = c100; c010 = c110; c001 = c101; c011 = c111;
-                let n = clamp(vec3<i32>(cell) + near, vec3<i32>(0), hi);
-                let f = clamp(vec3<i32>(cell) + far, vec3<i32>(0), hi);
-                c100 = voxel(vec3<i32>(f.x, n.y, n.z));
-                c110 = voxel(vec3<i32>(f.x, f.y, n.z));
-                c101 = voxel(vec3<i32>(f.x, n.y, f.z));
-                c111 = voxel(vec3<i32>(f.x, f.y, f.z));
-            }
-        } else if axis == 1u {
-            cell.y += step.y;
-            t_max.y = (cell.y + max(step.y, 0.0) - g0.y) / safe_dg.y;
-            if have {
+            } else if axis == 1u {
+                cell.y += step.y;
+                t_max.y = (cell.y + max(step.y, 0.0) - g0.y) / safe_dg.y;
                 c000 = c010; c100 = c110; c001 = c011; c101 = c111;
-                let n = clamp(vec3<i32>(cell) + near, vec3<i32>(0), hi);
-                let f = clamp(vec3<i32>(cell) + far, vec3<i32>(0), hi);
-                c010 = voxel(vec3<i32>(n.x, f.y, n.z));
-                c110 = voxel(vec3<i32>(f.x, f.y, n.z));
-                c011 = voxel(vec3<i32>(n.x, f.y, f.z));
-                c111 = voxel(vec3<i32>(f.x, f.y, f.z));
-            }
-        } else {
-            cell.z += step.z;
-            t_max.z = (cell.z + max(step.z, 0.0) - g0.z) / safe_dg.z;
-            if have {
+            } else {
+                cell.z += step.z;
+                t_max.z = (cell.z + max(step.z, 0.0) - g0.z) / safe_dg.z;
                 c000 = c001; c100 = c101; c010 = c011; c110 = c111;
-                let n = clamp(vec3<i32>(cell) + near, vec3<i32>(0), hi);
-                let f = clamp(vec3<i32>(cell) + far, vec3<i32>(0), hi);
-                c001 = voxel(vec3<i32>(n.x, n.y, f.z));
-                c101 = voxel(vec3<i32>(f.x, n.y, f.z));
-                c011 = voxel(vec3<i32>(n.x, f.y, f.z));
-                c111 = voxel(vec3<i32>(f.x, f.y, f.z));
             }
+            face_axis = axis;
+            face_far = true;
+        }
+        if restart {
+            s = min(s_exit, s1);
+            cell = floor(g0 + s * dg);
+            t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
+            pending = 2u;
+        } else if !ready {
+            pending -= 1u;
+        }
+        // The face's 4 voxels: corner bits are `face_far` on the face axis and (p, q) on
+        // the other two, in x, y, z order.
+        let ci = vec3<i32>(cell);
+        let n = clamp(ci + near, vec3<i32>(0), hi);
+        let f = clamp(ci + far, vec3<i32>(0), hi);
+        let ax = vec3<bool>(face_axis == 0u, face_axis == 1u, face_axis == 2u);
+        // (p, q) run over the two other axes in order: y then z for an x face.
+        let p_is_y = face_axis == 0u;
+        for (var j = 0u; j < 4u; j += 1u) {
+            let p = (j & 1u) != 0u;
+            let q = (j & 2u) != 0u;
+            let bx = select(p, face_far, ax.x);
+            let by = select(select(q, p, p_is_y), face_far, ax.y);
+            let bz = select(q, face_far, ax.z);
+            let v = voxel(vec3<i32>(select(n.x, f.x, bx), select(n.y, f.y, by), select(n.z, f.z, bz)));
+            let k = select(0u, 1u, bx) | select(0u, 2u, by) | select(0u, 4u, bz);
+            c000 = select(c000, v, k == 0u);
+            c100 = select(c100, v, k == 1u);
+            c010 = select(c010, v, k == 2u);
+            c110 = select(c110, v, k == 3u);
+            c001 = select(c001, v, k == 4u);
+            c101 = select(c101, v, k == 5u);
+            c011 = select(c011, v, k == 6u);
+            c111 = select(c111, v, k == 7u);
+        }
+        if (flags & FLAG_EARLY_EXIT) != 0u && saturated(sum) {
+            break;
         }
     }
     return sum;

@@ -230,22 +230,11 @@ impl Uniforms<'_> {
         sum
     }
 
-    /// The 8 corners of the cell with integer index `ci` (clamped to the lattice), from
-    /// the ray's entry side: bit 0, 1, 2 of the index = the far side along x, y, z.
-    fn load_corners(&self, ci: IVec3, near: IVec3, far: IVec3, c: &mut [Vec3; 8]) {
-        let hi = self.dims.as_ivec3() - 1;
-        let n = (ci + near).clamp(IVec3::ZERO, hi);
-        let f = (ci + far).clamp(IVec3::ZERO, hi);
-        for (bits, corner) in c.iter_mut().enumerate() {
-            let pick = |a: usize| if bits & (1 << a) != 0 { f[a] } else { n[a] };
-            *corner = self.voxel(IVec3::new(pick(0), pick(1), pick(2)));
-        }
-    }
-
     // fn integrate_exact
     fn integrate_exact(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32) -> Vec3 {
         let cap = self.u.max_samples;
         let flags = self.u.flags;
+        let skip_empty = flags & FLAG_SKIP_EMPTY != 0;
         let hi = self.dims.as_ivec3() - 1;
         let step = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
         let negative = step.cmplt(Vec3::ZERO);
@@ -261,10 +250,9 @@ impl Uniforms<'_> {
             (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
         );
         let mut s = s0;
-        let mut have = false;
+        let mut pending = 2u32;
         // c[bits]: bit 0, 1, 2 = far side along x, y, z (the shader's cXYZ).
         let mut c = [Vec3::ZERO; 8];
-        let mut occupied_until = -BIG;
         let mut sum = Vec3::ZERO;
         let mut cells = 0u32;
         loop {
@@ -283,42 +271,24 @@ impl Uniforms<'_> {
                 s_next = t_max.z;
             }
             let s_end = s_next.min(s1);
-            if s_end > s {
-                let mid = 0.5 * (s + s_end);
-                let mut skip = false;
-                if flags & FLAG_SKIP_EMPTY != 0 && mid >= occupied_until {
-                    let brick = self.brick_exit(g0 + mid * dg, dg);
-                    let s_exit = mid + brick[0];
-                    if brick[1] == 0.0 {
-                        skip = true;
-                        if s_exit > s_end {
-                            // The empty brick goes on past this cell: restart the walk at its exit.
-                            s = s_exit.min(s1);
-                            cell = (g0 + s * dg).floor();
-                            t_max = Vec3::select(
-                                parallel,
-                                Vec3::splat(BIG),
-                                (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
-                            );
-                            have = false;
-                            continue;
-                        }
-                    } else {
-                        occupied_until = s_exit;
-                    }
-                }
-                if skip {
-                    have = false;
-                } else {
-                    if !have {
-                        self.load_corners(cell.as_ivec3(), near, far, &mut c);
-                        have = true;
-                    }
-                    let half = 0.5 * (s_end - s);
-                    let la = g0 + (mid - node * half) * dg - cell;
-                    let lb = g0 + (mid + node * half) * dg - cell;
-                    let wa = Vec3::select(negative, Vec3::ONE - la, la);
-                    let wb = Vec3::select(negative, Vec3::ONE - lb, lb);
+            let mid = 0.5 * (s + s_end);
+            let ready = pending == 0;
+            let mut restart = false;
+            let mut s_exit = 0.0;
+            if skip_empty {
+                let brick = self.brick_exit(g0 + mid * dg, dg);
+                s_exit = mid + brick[0];
+                restart = ready && s_end > s && brick[1] == 0.0 && s_exit > s_end;
+            }
+            let half = 0.5 * (s_end - s);
+            let la = g0 + (mid - node * half) * dg - cell;
+            let lb = g0 + (mid + node * half) * dg - cell;
+            let wa = Vec3::select(negative, Vec3::ONE - la, la);
+            let wb = Vec3::select(negative, Vec3::ONE - lb, lb);
+            let mut face_axis = 0;
+            let mut face_far = pending == 1;
+            if ready && !restart {
+                if s_end > s {
                     let fa = trilinear(&c, wa);
                     let fb = trilinear(&c, wb);
                     self.count(|n| {
@@ -326,25 +296,40 @@ impl Uniforms<'_> {
                         n.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
                     });
                     sum += half * (fa + fb);
-                    if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
-                        break;
-                    }
+                    s = s_end;
                 }
-                s = s_end;
-            }
-            // The old far face along `axis` becomes the new near face; only the new far
-            // face is loaded (the shader's three branches, written once for any axis).
-            cell[axis] += step[axis];
-            t_max[axis] = (cell[axis] + step[axis].max(0.0) - g0[axis]) / safe_dg[axis];
-            if have {
+                cell[axis] += step[axis];
+                t_max[axis] = (cell[axis] + step[axis].max(0.0) - g0[axis]) / safe_dg[axis];
+                // The old far face becomes the new near face.
                 let bit = 1 << axis;
-                let n = (cell.as_ivec3() + near).clamp(IVec3::ZERO, hi);
-                let f = (cell.as_ivec3() + far).clamp(IVec3::ZERO, hi);
-                for bits in (0..8).filter(|b| b & bit != 0) {
-                    c[bits & !bit] = c[bits];
-                    let pick = |a: usize| if bits & (1 << a) != 0 { f[a] } else { n[a] };
-                    c[bits] = self.voxel(IVec3::new(pick(0), pick(1), pick(2)));
+                for k in (0..8).filter(|k| k & bit != 0) {
+                    c[k & !bit] = c[k];
                 }
+                face_axis = axis;
+                face_far = true;
+            }
+            if restart {
+                s = s_exit.min(s1);
+                cell = (g0 + s * dg).floor();
+                t_max = Vec3::select(
+                    parallel,
+                    Vec3::splat(BIG),
+                    (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
+                );
+                pending = 2;
+            } else if !ready {
+                pending -= 1;
+            }
+            // The face's 4 voxels into the corners whose bit `face_axis` is `face_far`.
+            let ci = cell.as_ivec3();
+            let n = (ci + near).clamp(IVec3::ZERO, hi);
+            let f = (ci + far).clamp(IVec3::ZERO, hi);
+            for k in (0..8usize).filter(|k| (k & (1 << face_axis) != 0) == face_far) {
+                let pick = |a: usize| if k & (1 << a) != 0 { f[a] } else { n[a] };
+                c[k] = self.voxel(IVec3::new(pick(0), pick(1), pick(2)));
+            }
+            if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
+                break;
             }
         }
         sum
