@@ -181,23 +181,23 @@ fn field(g: vec3<f32>) -> vec3<f32> {
 // g's occupancy brick: x = how far along the ray from lattice position g the ray stays
 // inside it, y = 1 when it holds emission, 0 when the field is zero throughout. The
 // outermost bricks extend to infinity because the clamped field is constant beyond the
-// outer voxel centres.
-fn brick_exit(g: vec3<f32>, dg: vec3<f32>) -> vec2<f32> {
+// outer voxel centres. `inv_dg` is 1 / dg per axis, 0 on an axis the ray runs parallel to
+// (it never leaves the brick that way). No branches: on a SIMD rasterizer both sides run.
+fn brick_exit(g: vec3<f32>, inv_dg: vec3<f32>) -> vec2<f32> {
     let brick_size = f32(nebula.brick);
+    // A power of two: multiplying by its reciprocal is exact.
+    let per_brick = 1.0 / brick_size;
     let hi = vec3<f32>(nebula.dims - vec3<u32>(1u));
-    let gc = clamp(g, vec3<f32>(0.0), hi);
-    let brick = floor(gc / brick_size);
+    let brick = floor(clamp(g, vec3<f32>(0.0), hi) * per_brick);
     let occupied = textureLoad(occupancy, vec3<i32>(brick), 0).r != 0u;
-    let last = floor(hi / brick_size);
-    let lo = select(brick * brick_size, vec3<f32>(-BIG), brick <= vec3<f32>(0.0));
-    let up = select((brick + 1.0) * brick_size, vec3<f32>(BIG), brick >= last);
-    var exit = BIG;
-    if dg.x > PARALLEL_EPS { exit = min(exit, (up.x - g.x) / dg.x); }
-    if dg.x < -PARALLEL_EPS { exit = min(exit, (lo.x - g.x) / dg.x); }
-    if dg.y > PARALLEL_EPS { exit = min(exit, (up.y - g.y) / dg.y); }
-    if dg.y < -PARALLEL_EPS { exit = min(exit, (lo.y - g.y) / dg.y); }
-    if dg.z > PARALLEL_EPS { exit = min(exit, (up.z - g.z) / dg.z); }
-    if dg.z < -PARALLEL_EPS { exit = min(exit, (lo.z - g.z) / dg.z); }
+    let last = floor(hi * per_brick);
+    let ahead = inv_dg > vec3<f32>(0.0);
+    // The face ahead on each axis, at infinity beyond an outermost brick or along an axis
+    // the ray runs parallel to.
+    let open = select(brick <= vec3<f32>(0.0), brick >= last, ahead) | (inv_dg == vec3<f32>(0.0));
+    let face = (brick + select(vec3<f32>(0.0), vec3<f32>(1.0), ahead)) * brick_size;
+    let t = select((face - g) * inv_dg, vec3<f32>(BIG), open);
+    let exit = min(min(t.x, t.y), t.z);
     return vec2<f32>(max(exit, 0.0), select(0.0, 1.0, occupied));
 }
 
@@ -211,7 +211,7 @@ fn saturated(sum: vec3<f32>) -> bool {
 // midpoint: sample at the middle of each step (the last at the middle of its partial step).
 // Only the samples in [m0, m1] ⊆ [s0, s1] are taken: outside it the field is zero. The
 // lattice and the weights still follow [s0, s1], so the sum is the full span's.
-fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32, method: u32) -> vec3<f32> {
+fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32, method: u32) -> vec3<f32> {
     let step = nebula.step;
     let length = s1 - s0;
     let cap = nebula.max_samples;
@@ -245,7 +245,7 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: 
         }
         let g = g0 + (s0 + s) * dg;
         if (flags & FLAG_SKIP_EMPTY) != 0u && s >= occupied_until {
-            let brick = brick_exit(g, dg);
+            let brick = brick_exit(g, inv_dg);
             if brick.y == 0.0 {
                 // Every lattice sample up to the brick exit reads zero: jump past the last
                 // one at or before it, so the lattice itself is unchanged.
@@ -288,29 +288,30 @@ fn trilinear(
 // only the 4 voxels of the new far face. Corners are indexed from the ray's entry side
 // (cABC: A, B, C = 1 on the far side along x, y, z), so the face kept is always the far one.
 //
-// Every iteration does the same work, exactly one 4-voxel face load included: on a SIMD
-// rasterizer (llvmpipe) both sides of a branch run, so work in a branch costs everyone.
-// A fresh cell (the ray's first, or the first past a skipped empty brick) is filled by
-// two iterations that load its near and its far x face and integrate nothing (`pending`).
-fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
+// Every iteration does the same work, exactly one 4-voxel face load included, and has no
+// branch around work: on a SIMD rasterizer (llvmpipe) both sides of a branch run, so work
+// in a branch costs every ray. A fresh cell (the ray's first, or the first past a skipped
+// empty brick) takes one more iteration: its near x face is loaded into the far x corners
+// as if it were the far face of the cell before, and the next iteration steps "into" it.
+fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
     let cap = nebula.max_samples;
     let flags = nebula.flags;
     let skip_empty = (flags & FLAG_SKIP_EMPTY) != 0u;
     let hi = vec3<i32>(nebula.dims) - vec3<i32>(1);
     let step = sign(dg);
     let negative = step < vec3<f32>(0.0);
-    let parallel = abs(dg) < vec3<f32>(PARALLEL_EPS);
-    let safe_dg = select(dg, vec3<f32>(1.0), parallel);
+    let parallel = inv_dg == vec3<f32>(0.0);
     // Lattice offset of the near and far corner on each axis.
     let near = select(vec3<i32>(0), vec3<i32>(1), negative);
     let far = vec3<i32>(1) - near;
+    let ahead = max(step, vec3<f32>(0.0));
     // Gauss–Legendre nodes at mid ± half/√3.
     let node = 0.5773502691896258;
     var cell = floor(g0 + s0 * dg);
     // s at which the ray reaches the next integer plane on each axis.
-    var t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
+    var t_max = select((cell + ahead - g0) * inv_dg, vec3<f32>(BIG), parallel);
     var s = s0;
-    // Face loads still needed before the corners are valid.
+    // 2: the cell's near x face is still to load; 1: its far x face; 0: corners valid.
     var pending = 2u;
     var c000 = vec3<f32>(0.0);
     var c100 = vec3<f32>(0.0);
@@ -328,21 +329,21 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> 
         }
         // The cap counts iterations, so it cuts GPU and CPU rays at the same place.
         cells += 1u;
-        var axis = 0u;
-        var s_next = t_max.x;
-        if t_max.y < s_next { axis = 1u; s_next = t_max.y; }
-        if t_max.z < s_next { axis = 2u; s_next = t_max.z; }
+        let s_next = min(min(t_max.x, t_max.y), t_max.z);
+        // The axis whose plane comes first (x before y before z on a tie).
+        let axis = select(select(2u, 1u, t_max.y == s_next), 0u, t_max.x == s_next);
         let s_end = min(s_next, s1);
         let mid = 0.5 * (s + s_end);
         let ready = pending == 0u;
+        let proper = ready && s_end > s;
         // A cell lies inside one brick (brick faces are lattice planes). When that brick
         // is empty and goes on past this cell, the walk restarts at its exit.
         var restart = false;
         var s_exit = 0.0;
         if skip_empty {
-            let brick = brick_exit(g0 + mid * dg, dg);
+            let brick = brick_exit(g0 + mid * dg, inv_dg);
             s_exit = mid + brick.x;
-            restart = ready && s_end > s && brick.y == 0.0 && s_exit > s_end;
+            restart = proper && brick.y == 0.0 && s_exit > s_end;
         }
         let half = 0.5 * (s_end - s);
         // Cell-local positions of the two nodes, from the entry side.
@@ -352,66 +353,60 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> 
         let wb = select(lb, vec3<f32>(1.0) - lb, negative);
         let fa = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wa);
         let fb = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wb);
-        // The face loaded at the end of this iteration: along `face_axis`, far side or not.
-        var face_axis = 0u;
-        var face_far = pending == 1u;
-        if ready && !restart {
-            if s_end > s {
-                sum += half * (fa + fb);
-                s = s_end;
-            }
-            // Step into the next cell on the axis whose plane came first; recomputing
-            // t_max from the integer cell index keeps the walk free of accumulated drift.
-            // The old far face becomes the new near face.
-            if axis == 0u {
-                cell.x += step.x;
-                t_max.x = (cell.x + max(step.x, 0.0) - g0.x) / safe_dg.x;
-                c000 = c100; c010 = c110; c001 = c101; c011 = c111;
-            } else if axis == 1u {
-                cell.y += step.y;
-                t_max.y = (cell.y + max(step.y, 0.0) - g0.y) / safe_dg.y;
-                c000 = c010; c100 = c110; c001 = c011; c101 = c111;
-            } else {
-                cell.z += step.z;
-                t_max.z = (cell.z + max(step.z, 0.0) - g0.z) / safe_dg.z;
-                c000 = c001; c100 = c101; c010 = c011; c110 = c111;
-            }
-            face_axis = axis;
-            face_far = true;
-        }
+        sum += select(vec3<f32>(0.0), half * (fa + fb), proper && !restart);
+        s = select(s, s_end, proper && !restart);
+        // Step into the next cell on `axis` (ready, no restart), or restart at the empty
+        // brick's exit; recomputing t_max from the integer cell index keeps the walk free
+        // of accumulated drift.
+        let stepping = ready && !restart;
+        let on_axis = vec3<bool>(axis == 0u, axis == 1u, axis == 2u) & vec3<bool>(stepping);
+        cell += select(vec3<f32>(0.0), step, on_axis);
+        t_max = select(t_max, (cell + ahead - g0) * inv_dg, on_axis & !parallel);
         if restart {
             s = min(s_exit, s1);
             cell = floor(g0 + s * dg);
-            t_max = select((cell + max(step, vec3<f32>(0.0)) - g0) / safe_dg, vec3<f32>(BIG), parallel);
-            pending = 2u;
-        } else if !ready {
-            pending -= 1u;
+            t_max = select((cell + ahead - g0) * inv_dg, vec3<f32>(BIG), parallel);
         }
-        // The face's 4 voxels: corner bits are `face_far` on the face axis and (p, q) on
-        // the other two, in x, y, z order.
+        // This iteration's face: the far face along `axis` of the cell stepped into, or,
+        // for a fresh cell, its near x face (restart or pending 2) then its far x face.
+        let load_near = restart || pending == 2u;
+        let a = select(0u, axis, stepping);
+        pending = select(select(0u, pending - 1u, pending > 0u), 1u, restart);
         let ci = vec3<i32>(cell);
         let n = clamp(ci + near, vec3<i32>(0), hi);
         let f = clamp(ci + far, vec3<i32>(0), hi);
-        let ax = vec3<bool>(face_axis == 0u, face_axis == 1u, face_axis == 2u);
-        // (p, q) run over the two other axes in order: y then z for an x face.
-        let p_is_y = face_axis == 0u;
-        for (var j = 0u; j < 4u; j += 1u) {
-            let p = (j & 1u) != 0u;
-            let q = (j & 2u) != 0u;
-            let bx = select(p, face_far, ax.x);
-            let by = select(select(q, p, p_is_y), face_far, ax.y);
-            let bz = select(q, face_far, ax.z);
-            let v = voxel(vec3<i32>(select(n.x, f.x, bx), select(n.y, f.y, by), select(n.z, f.z, bz)));
-            let k = select(0u, 1u, bx) | select(0u, 2u, by) | select(0u, 4u, bz);
-            c000 = select(c000, v, k == 0u);
-            c100 = select(c100, v, k == 1u);
-            c010 = select(c010, v, k == 2u);
-            c110 = select(c110, v, k == 3u);
-            c001 = select(c001, v, k == 4u);
-            c101 = select(c101, v, k == 5u);
-            c011 = select(c011, v, k == 6u);
-            c111 = select(c111, v, k == 7u);
-        }
+        let face = select(f, n, vec3<bool>(load_near));
+        // (p, q) run over the two other axes in order; the face axis takes `face`.
+        let ax = a == 0u;
+        let ay = a == 1u;
+        let az = a == 2u;
+        let x0 = select(n.x, face.x, ax);
+        let x1 = select(f.x, face.x, ax);
+        let y0 = select(n.y, face.y, ay);
+        let y1 = select(f.y, face.y, ay);
+        let z0 = select(n.z, face.z, az);
+        let z1 = select(f.z, face.z, az);
+        // Corner j = p + 2q: the p axis is y for an x face, else x; q is z unless a z face.
+        let v0 = voxel(vec3<i32>(x0, y0, z0));
+        let v1 = voxel(vec3<i32>(select(x1, x0, ax), select(y0, y1, ax), z0));
+        let v2 = voxel(vec3<i32>(x0, select(y0, y1, az), select(z1, z0, az)));
+        let v3 = voxel(vec3<i32>(select(x1, x0, ax), select(select(y0, y1, az), y1, ax), select(z1, z0, az)));
+        // Shift the far face along `a` to the near one and put the new face far.
+        let o100 = c100;
+        let o010 = c010;
+        let o110 = c110;
+        let o001 = c001;
+        let o101 = c101;
+        let o011 = c011;
+        let o111 = c111;
+        c000 = select(select(o001, o010, ay), o100, ax);
+        c100 = select(select(o101, o110, ay), v0, ax);
+        c010 = select(select(o011, v0, ay), o110, ax);
+        c110 = select(o111, v1, !az);
+        c001 = select(select(v0, o011, ay), o101, ax);
+        c101 = select(select(v1, o111, ay), v2, ax);
+        c011 = select(v2, o111, ax);
+        c111 = v3;
         if (flags & FLAG_EARLY_EXIT) != 0u && saturated(sum) {
             break;
         }
@@ -429,6 +424,7 @@ fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
     let vpu = nebula.voxels_per_unit;
     let g0 = origin * vpu + 0.5 * (vec3<f32>(nebula.dims) - vec3<f32>(1.0));
     let dg = dir * vpu;
+    let inv_dg = select(vec3<f32>(1.0) / dg, vec3<f32>(0.0), abs(dg) < vec3<f32>(PARALLEL_EPS));
     // With skipping on, only the part of the span inside the occupied bricks' box can
     // carry emission: the march starts and ends there.
     var m = span;
@@ -442,9 +438,9 @@ fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
     let method = nebula.method;
     var sum: vec3<f32>;
     if method == METHOD_EXACT {
-        sum = integrate_exact(g0, dg, m.x, m.y);
+        sum = integrate_exact(g0, dg, inv_dg, m.x, m.y);
     } else {
-        sum = integrate_steps(g0, dg, span.x, span.y, m.x, m.y, method);
+        sum = integrate_steps(g0, dg, inv_dg, span.x, span.y, m.x, m.y, method);
     }
     return sum * nebula.intensity;
 }

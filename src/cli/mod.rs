@@ -765,12 +765,14 @@ fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::Rend
     let renderer = FrameRenderer::new(&ctx);
     let fov = args.pose.fov_rad()?;
     if let Some(path) = &args.vol {
-        let (_, volume) = upload_file(&ctx, &renderer, path)?;
+        let (file, volume) = upload_file(&ctx, &renderer, path)?;
+        let cpu = CpuVolume::new(file.dims(), file.voxels().to_vec());
         let scene = BenchScene {
             name: path.display().to_string(),
             volume: &volume,
             placement: args.pose.vol_placement(),
             camera: args.pose.vol_camera()?,
+            cpu: Some(&cpu),
         };
         return run(&ctx, &renderer, &[scene], size, &settings, args.frames);
     }
@@ -810,6 +812,7 @@ fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::Rend
                 volume,
                 placement: *placement,
                 camera: nebula_camera(placement, volume.dims, view, None, fov),
+                cpu: None,
             });
         }
     }

@@ -127,33 +127,20 @@ impl Uniforms<'_> {
     }
 
     // fn brick_exit
-    fn brick_exit(&self, g: Vec3, dg: Vec3) -> [f32; 2] {
+    fn brick_exit(&self, g: Vec3, inv_dg: Vec3) -> [f32; 2] {
         self.count(|c| c.bricks += 1);
         let brick_size = self.u.brick as f32;
+        let per_brick = 1.0 / brick_size;
         let hi = (self.dims - UVec3::ONE).as_vec3();
-        let gc = g.clamp(Vec3::ZERO, hi);
-        let brick = (gc / brick_size).floor();
+        let brick = (g.clamp(Vec3::ZERO, hi) * per_brick).floor();
         let occupied = self.vol.occupancy.get(brick.as_uvec3().to_array()) != 0;
-        let last = (hi / brick_size).floor();
-        let lo = Vec3::select(
-            brick.cmple(Vec3::ZERO),
-            Vec3::splat(-BIG),
-            brick * brick_size,
-        );
-        let up = Vec3::select(
-            brick.cmpge(last),
-            Vec3::splat(BIG),
-            (brick + 1.0) * brick_size,
-        );
-        let mut exit = BIG;
-        for a in 0..3 {
-            if dg[a] > PARALLEL_EPS {
-                exit = exit.min((up[a] - g[a]) / dg[a]);
-            }
-            if dg[a] < -PARALLEL_EPS {
-                exit = exit.min((lo[a] - g[a]) / dg[a]);
-            }
-        }
+        let last = (hi * per_brick).floor();
+        let ahead = inv_dg.cmpgt(Vec3::ZERO);
+        let (at_last, at_first) = (brick.cmpge(last), brick.cmple(Vec3::ZERO));
+        let open = (ahead & at_last) | (!ahead & at_first) | inv_dg.cmpeq(Vec3::ZERO);
+        let face = (brick + Vec3::select(ahead, Vec3::ONE, Vec3::ZERO)) * brick_size;
+        let t = Vec3::select(open, Vec3::splat(BIG), (face - g) * inv_dg);
+        let exit = t.x.min(t.y).min(t.z);
         [exit.max(0.0), if occupied { 1.0 } else { 0.0 }]
     }
 
@@ -167,6 +154,7 @@ impl Uniforms<'_> {
         &self,
         g0: Vec3,
         dg: Vec3,
+        inv_dg: Vec3,
         s0: f32,
         s1: f32,
         m0: f32,
@@ -206,7 +194,7 @@ impl Uniforms<'_> {
             }
             let g = g0 + (s0 + s) * dg;
             if flags & FLAG_SKIP_EMPTY != 0 && s >= occupied_until {
-                let brick = self.brick_exit(g, dg);
+                let brick = self.brick_exit(g, inv_dg);
                 if brick[1] == 0.0 {
                     let k_exit = ((s + brick[0] - offset) / step).floor().clamp(0.0, 4.0e9) as u32;
                     k = (k + 1).max(k_exit.saturating_add(1));
@@ -231,25 +219,22 @@ impl Uniforms<'_> {
     }
 
     // fn integrate_exact
-    fn integrate_exact(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32) -> Vec3 {
+    fn integrate_exact(&self, g0: Vec3, dg: Vec3, inv_dg: Vec3, s0: f32, s1: f32) -> Vec3 {
         let cap = self.u.max_samples;
         let flags = self.u.flags;
         let skip_empty = flags & FLAG_SKIP_EMPTY != 0;
         let hi = self.dims.as_ivec3() - 1;
         let step = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
         let negative = step.cmplt(Vec3::ZERO);
-        let parallel = dg.abs().cmplt(Vec3::splat(PARALLEL_EPS));
-        let safe_dg = Vec3::select(parallel, Vec3::ONE, dg);
+        let parallel = inv_dg.cmpeq(Vec3::ZERO);
         let near = IVec3::select(negative, IVec3::ONE, IVec3::ZERO);
         let far = IVec3::ONE - near;
+        let ahead = step.max(Vec3::ZERO);
         let node = 0.577_350_26_f32;
         let mut cell = (g0 + s0 * dg).floor();
-        let mut t_max = Vec3::select(
-            parallel,
-            Vec3::splat(BIG),
-            (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
-        );
+        let mut t_max = Vec3::select(parallel, Vec3::splat(BIG), (cell + ahead - g0) * inv_dg);
         let mut s = s0;
+        // 2: the cell's near x face is still to load; 1: its far x face; 0: corners valid.
         let mut pending = 2u32;
         // c[bits]: bit 0, 1, 2 = far side along x, y, z (the shader's cXYZ).
         let mut c = [Vec3::ZERO; 8];
@@ -260,72 +245,74 @@ impl Uniforms<'_> {
                 break;
             }
             cells += 1;
-            let mut axis = 0;
-            let mut s_next = t_max.x;
-            if t_max.y < s_next {
-                axis = 1;
-                s_next = t_max.y;
-            }
-            if t_max.z < s_next {
-                axis = 2;
-                s_next = t_max.z;
-            }
+            let s_next = t_max.x.min(t_max.y).min(t_max.z);
+            let axis = if t_max.x == s_next {
+                0
+            } else if t_max.y == s_next {
+                1
+            } else {
+                2
+            };
             let s_end = s_next.min(s1);
             let mid = 0.5 * (s + s_end);
             let ready = pending == 0;
+            let proper = ready && s_end > s;
             let mut restart = false;
             let mut s_exit = 0.0;
             if skip_empty {
-                let brick = self.brick_exit(g0 + mid * dg, dg);
+                let brick = self.brick_exit(g0 + mid * dg, inv_dg);
                 s_exit = mid + brick[0];
-                restart = ready && s_end > s && brick[1] == 0.0 && s_exit > s_end;
+                restart = proper && brick[1] == 0.0 && s_exit > s_end;
             }
-            let half = 0.5 * (s_end - s);
-            let la = g0 + (mid - node * half) * dg - cell;
-            let lb = g0 + (mid + node * half) * dg - cell;
-            let wa = Vec3::select(negative, Vec3::ONE - la, la);
-            let wb = Vec3::select(negative, Vec3::ONE - lb, lb);
-            let mut face_axis = 0;
-            let mut face_far = pending == 1;
-            if ready && !restart {
-                if s_end > s {
-                    let fa = trilinear(&c, wa);
-                    let fb = trilinear(&c, wb);
-                    self.count(|n| {
-                        n.evaluated += 1;
-                        n.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
-                    });
-                    sum += half * (fa + fb);
-                    s = s_end;
-                }
+            if proper && !restart {
+                let half = 0.5 * (s_end - s);
+                let la = g0 + (mid - node * half) * dg - cell;
+                let lb = g0 + (mid + node * half) * dg - cell;
+                let wa = Vec3::select(negative, Vec3::ONE - la, la);
+                let wb = Vec3::select(negative, Vec3::ONE - lb, lb);
+                let fa = trilinear(&c, wa);
+                let fb = trilinear(&c, wb);
+                self.count(|n| {
+                    n.evaluated += 1;
+                    n.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
+                });
+                sum += half * (fa + fb);
+                s = s_end;
+            }
+            let stepping = ready && !restart;
+            if stepping {
                 cell[axis] += step[axis];
-                t_max[axis] = (cell[axis] + step[axis].max(0.0) - g0[axis]) / safe_dg[axis];
-                // The old far face becomes the new near face.
-                let bit = 1 << axis;
-                for k in (0..8).filter(|k| k & bit != 0) {
-                    c[k & !bit] = c[k];
+                if inv_dg[axis] != 0.0 {
+                    t_max[axis] = (cell[axis] + ahead[axis] - g0[axis]) * inv_dg[axis];
                 }
-                face_axis = axis;
-                face_far = true;
             }
             if restart {
                 s = s_exit.min(s1);
                 cell = (g0 + s * dg).floor();
-                t_max = Vec3::select(
-                    parallel,
-                    Vec3::splat(BIG),
-                    (cell + step.max(Vec3::ZERO) - g0) / safe_dg,
-                );
-                pending = 2;
-            } else if !ready {
-                pending -= 1;
+                t_max = Vec3::select(parallel, Vec3::splat(BIG), (cell + ahead - g0) * inv_dg);
             }
-            // The face's 4 voxels into the corners whose bit `face_axis` is `face_far`.
+            // This iteration's face: the far face along `axis` of the cell stepped into, or,
+            // for a fresh cell, its near x face (restart or pending 2) then its far x face.
+            let load_near = restart || pending == 2;
+            let a = if stepping { axis } else { 0 };
+            pending = if restart { 1 } else { pending.saturating_sub(1) };
             let ci = cell.as_ivec3();
             let n = (ci + near).clamp(IVec3::ZERO, hi);
             let f = (ci + far).clamp(IVec3::ZERO, hi);
-            for k in (0..8usize).filter(|k| (k & (1 << face_axis) != 0) == face_far) {
-                let pick = |a: usize| if k & (1 << a) != 0 { f[a] } else { n[a] };
+            let face = if load_near { n } else { f };
+            // Shift the far face along `a` to the near one, then load the new far face.
+            let bit = 1 << a;
+            for k in (0..8usize).filter(|k| k & bit != 0) {
+                c[k & !bit] = c[k];
+                let pick = |b: usize| {
+                    if b == a {
+                        face[b]
+                    } else if k & (1 << b) != 0 {
+                        f[b]
+                    } else {
+                        n[b]
+                    }
+                };
                 c[k] = self.voxel(IVec3::new(pick(0), pick(1), pick(2)));
             }
             if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
@@ -344,6 +331,11 @@ impl Uniforms<'_> {
         let vpu = self.u.voxels_per_unit;
         let g0 = origin * vpu + 0.5 * (self.dims.as_vec3() - Vec3::ONE);
         let dg = dir * vpu;
+        let inv_dg = Vec3::select(
+            dg.abs().cmplt(Vec3::splat(PARALLEL_EPS)),
+            Vec3::ZERO,
+            Vec3::ONE / dg,
+        );
         let mut m = span;
         if self.u.flags & FLAG_SKIP_EMPTY != 0 {
             let occ = self.vol.occupied;
@@ -355,9 +347,9 @@ impl Uniforms<'_> {
         }
         let method = self.u.method;
         let sum = if method == METHOD_EXACT {
-            self.integrate_exact(g0, dg, m[0], m[1])
+            self.integrate_exact(g0, dg, inv_dg, m[0], m[1])
         } else {
-            self.integrate_steps(g0, dg, span[0], span[1], m[0], m[1], method)
+            self.integrate_steps(g0, dg, inv_dg, span[0], span[1], m[0], m[1], method)
         };
         sum * self.u.intensity
     }
