@@ -54,7 +54,7 @@ impl VolumeRenderer {
                     },
                     count: None,
                 },
-                texture_entry(1, wgpu::TextureSampleType::Uint),
+                texture_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
                 texture_entry(2, wgpu::TextureSampleType::Uint),
                 wgpu::BindGroupLayoutEntry {
                     binding: 3,

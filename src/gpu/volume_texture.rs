@@ -1,6 +1,4 @@
-//! Uploading a volume: RGB voxels (usually a memory map) → an `Rg32Uint` 3D texture whose
-//! texel holds a voxel's RGB and its +x neighbour's ([`pack_pairs`]: a trilinear sample
-//! then takes 4 loads instead of 8),
+//! Uploading a volume: RGB voxels (usually a memory map) → an `Rgba8Unorm` 3D texture,
 //! streamed in bounded z-slabs so extra host memory stays far under 64 MiB whatever the
 //! volume's size, and never two full copies (SPEC §5, thesis 5.2). A volume larger than
 //! the device's `max_texture_dimension_3d` or the byte budget is halved per axis with a box
@@ -19,38 +17,17 @@ use crate::raymarch::gpu_data::OccupiedUniforms;
 use crate::volume::occupancy::{BRICK, Occupancy, OccupancyBuilder};
 use crate::volume::reduce::BoxReducer;
 
-/// Upper bound on the packed bytes of one slab (plus half as much for its RGBA form, and
-/// as much again inside wgpu's staging).
+/// Upper bound on the RGBA bytes of one slab (plus as much again inside wgpu's staging).
 pub const SLAB_BYTES: usize = 8 << 20;
 
-/// Bytes of one texel of the volume texture: two voxels' RGB in two u32.
-pub const TEXEL_BYTES: u32 = 8;
-
-/// GPU bytes of a volume of `dims` (volume texture + occupancy bricks + the occupied
-/// box's uniform block).
+/// GPU bytes of a volume of `dims` (RGBA8 texture + occupancy bricks).
 pub fn gpu_bytes(dims: [u32; 3]) -> u64 {
     let voxels = dims.iter().map(|&d| d as u64).product::<u64>();
     let bricks = dims
         .iter()
         .map(|&d| d.div_ceil(BRICK) as u64)
         .product::<u64>();
-    voxels * TEXEL_BYTES as u64 + bricks
-}
-
-/// Packs rows of `w` RGBA voxels into texels of voxel x and voxel min(x + 1, w − 1):
-/// bytes R G B of x, then R G B of x + 1, then two zero bytes (little-endian `Rg32Uint`).
-pub fn pack_pairs(rgba: &[u8], w: usize, out: &mut [u8]) {
-    for (src, dst) in rgba
-        .chunks_exact(4 * w)
-        .zip(out.chunks_exact_mut(TEXEL_BYTES as usize * w))
-    {
-        for x in 0..w {
-            let a = &src[4 * x..4 * x + 3];
-            let x1 = (x + 1).min(w - 1);
-            let b = &src[4 * x1..4 * x1 + 3];
-            dst[8 * x..8 * x + 8].copy_from_slice(&[a[0], a[1], a[2], b[0], b[1], b[2], 0, 0]);
-        }
-    }
+    voxels * 4 + bricks
 }
 
 /// The power-of-two reduction that makes `dims` fit both limits, and the dims it gives.
@@ -149,16 +126,14 @@ impl GpuVolume {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::Rg32Uint,
+            format: wgpu::TextureFormat::Rgba8Unorm,
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
 
         let slice_rgba = w as usize * h as usize * 4;
-        let slice_packed = w as usize * h as usize * TEXEL_BYTES as usize;
-        let slices_per_slab = (SLAB_BYTES / slice_packed.max(1)).clamp(1, d as usize) as u32;
+        let slices_per_slab = (SLAB_BYTES / slice_rgba.max(1)).clamp(1, d as usize) as u32;
         let mut slab: Vec<u8> = Vec::with_capacity(slices_per_slab as usize * slice_rgba);
-        let mut packed: Vec<u8> = Vec::with_capacity(slices_per_slab as usize * slice_packed);
         let mut occupancy = OccupancyBuilder::new(out_dims);
         let reducer = (factor > 1).then(|| BoxReducer::new(dims, factor));
         let mut z0 = 0u32;
@@ -196,11 +171,6 @@ impl GpuVolume {
             for (z, plane) in (z0..z1).zip(&planes) {
                 occupancy.add_plane(z, plane);
             }
-            packed.resize((z1 - z0) as usize * slice_packed, 0);
-            packed
-                .par_chunks_mut(slice_packed)
-                .zip(slab.par_chunks(slice_rgba))
-                .for_each(|(dst, src)| pack_pairs(src, w as usize, dst));
             ctx.queue.write_texture(
                 wgpu::TexelCopyTextureInfo {
                     texture: &texture,
@@ -208,10 +178,10 @@ impl GpuVolume {
                     origin: wgpu::Origin3d { x: 0, y: 0, z: z0 },
                     aspect: wgpu::TextureAspect::All,
                 },
-                &packed,
+                &slab,
                 wgpu::TexelCopyBufferLayout {
                     offset: 0,
-                    bytes_per_row: Some(w * TEXEL_BYTES),
+                    bytes_per_row: Some(w * 4),
                     rows_per_image: Some(h),
                 },
                 wgpu::Extent3d {
@@ -328,24 +298,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pairs_hold_each_voxel_and_its_x_neighbour() {
-        // A row of 3 RGBA voxels; the last one's neighbour is itself (clamp to edge).
-        let rgba = [1, 2, 3, 255, 4, 5, 6, 255, 7, 8, 9, 255];
-        let mut out = [0xAA; 24];
-        pack_pairs(&rgba, 3, &mut out);
-        assert_eq!(
-            out,
-            [
-                1, 2, 3, 4, 5, 6, 0, 0, 4, 5, 6, 7, 8, 9, 0, 0, 7, 8, 9, 7, 8, 9, 0, 0
-            ]
-        );
-    }
-
-    #[test]
     fn fit_halves_until_it_fits() {
         assert_eq!(fit([256, 64, 16], 2048, u64::MAX), (1, [256, 64, 16]));
         assert_eq!(fit([300, 10, 10], 128, u64::MAX), (4, [75, 3, 3]));
-        // 64³·8 = 2 MiB; a 300 KiB budget needs 32³ (256 KiB + bricks).
+        // 64³·4 = 1 MiB; a 300 KiB budget needs 32³ (128 KiB + bricks).
         assert_eq!(fit([64, 64, 64], 2048, 300 << 10), (2, [32, 32, 32]));
         assert_eq!(fit([5, 5, 5], 2048, 0), (8, [1, 1, 1]));
     }

@@ -45,7 +45,7 @@ impl CpuVolume {
     fn voxel(&self, i: [i32; 3]) -> Vec3 {
         let [w, h, _] = self.dims;
         let idx = 3 * (i[0] as usize + w as usize * (i[1] as usize + h as usize * i[2] as usize));
-        // The shader unpacks the byte v and divides by 255.
+        // Rgba8Unorm textureLoad returns v / 255.
         Vec3::new(
             self.voxels[idx] as f32 / 255.0,
             self.voxels[idx + 1] as f32 / 255.0,
@@ -104,14 +104,10 @@ impl Uniforms<'_> {
         self.counts.set(c);
     }
 
-    // fn voxel_pair: voxel i and voxel i + x̂ clamped to the lattice, one load.
-    fn voxel_pair(&self, i: IVec3) -> (Vec3, Vec3) {
+    // fn voxel
+    fn voxel(&self, i: IVec3) -> Vec3 {
         self.count(|c| c.loads += 1);
-        let x1 = (i.x + 1).min(self.dims.x as i32 - 1);
-        (
-            self.vol.voxel(i.to_array()),
-            self.vol.voxel([x1, i.y, i.z]),
-        )
+        self.vol.voxel(i.to_array())
     }
 
     // fn field
@@ -122,14 +118,11 @@ impl Uniforms<'_> {
         let f = gc - base;
         let i0 = base.as_ivec3();
         let i1 = (i0 + 1).min(self.dims.as_ivec3() - 1);
-        let p00 = self.voxel_pair(IVec3::new(i0.x, i0.y, i0.z));
-        let p10 = self.voxel_pair(IVec3::new(i0.x, i1.y, i0.z));
-        let p01 = self.voxel_pair(IVec3::new(i0.x, i0.y, i1.z));
-        let p11 = self.voxel_pair(IVec3::new(i0.x, i1.y, i1.z));
-        let c00 = mix(p00.0, p00.1, f.x);
-        let c10 = mix(p10.0, p10.1, f.x);
-        let c01 = mix(p01.0, p01.1, f.x);
-        let c11 = mix(p11.0, p11.1, f.x);
+        let v = |x: i32, y: i32, z: i32| self.voxel(IVec3::new(x, y, z));
+        let c00 = mix(v(i0.x, i0.y, i0.z), v(i1.x, i0.y, i0.z), f.x);
+        let c10 = mix(v(i0.x, i1.y, i0.z), v(i1.x, i1.y, i0.z), f.x);
+        let c01 = mix(v(i0.x, i0.y, i1.z), v(i1.x, i0.y, i1.z), f.x);
+        let c11 = mix(v(i0.x, i1.y, i1.z), v(i1.x, i1.y, i1.z), f.x);
         mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z)
     }
 
@@ -241,6 +234,10 @@ impl Uniforms<'_> {
         let mut cell = (g0 + s0 * dg).floor();
         let mut t_max = Vec3::select(parallel, Vec3::splat(BIG), (cell + ahead - g0) * inv_dg);
         let mut s = s0;
+        // 2: the cell's near x face is still to load; 1: its far x face; 0: corners valid.
+        let mut pending = 2u32;
+        // c[bits]: bit 0, 1, 2 = far side along x, y, z (the shader's cXYZ).
+        let mut c = [Vec3::ZERO; 8];
         let mut sum = Vec3::ZERO;
         let mut cells = 0u32;
         loop {
@@ -258,7 +255,8 @@ impl Uniforms<'_> {
             };
             let s_end = s_next.min(s1);
             let mid = 0.5 * (s + s_end);
-            let proper = s_end > s;
+            let ready = pending == 0;
+            let proper = ready && s_end > s;
             let mut restart = false;
             let mut s_exit = 0.0;
             if skip_empty {
@@ -267,23 +265,6 @@ impl Uniforms<'_> {
                 restart = proper && brick[1] == 0.0 && s_exit > s_end;
             }
             if proper && !restart {
-                // The cell's corners, c[bits] with bit 0, 1, 2 = far side along x, y, z;
-                // below the lattice (cell -1) both x corners are voxel 0.
-                let ci = cell.as_ivec3();
-                let n = (ci + near).clamp(IVec3::ZERO, hi);
-                let f = (ci + far).clamp(IVec3::ZERO, hi);
-                let x = ci.x.clamp(0, hi.x);
-                let mut c = [Vec3::ZERO; 8];
-                for (yz, (y, z)) in [(n.y, n.z), (f.y, n.z), (n.y, f.z), (f.y, f.z)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    let (lo, up) = self.voxel_pair(IVec3::new(x, y, z));
-                    let up = if ci.x < 0 { lo } else { up };
-                    let (near_x, far_x) = if negative.x { (up, lo) } else { (lo, up) };
-                    c[2 * yz] = near_x;
-                    c[2 * yz + 1] = far_x;
-                }
                 let half = 0.5 * (s_end - s);
                 let la = g0 + (mid - node * half) * dg - cell;
                 let lb = g0 + (mid + node * half) * dg - cell;
@@ -291,25 +272,48 @@ impl Uniforms<'_> {
                 let wb = Vec3::select(negative, Vec3::ONE - lb, lb);
                 let fa = trilinear(&c, wa);
                 let fb = trilinear(&c, wb);
-                self.count(|k| {
-                    k.evaluated += 1;
-                    k.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
+                self.count(|n| {
+                    n.evaluated += 1;
+                    n.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
                 });
                 sum += half * (fa + fb);
                 s = s_end;
-            } else {
-                // The shader loads the corners whatever happens.
-                self.count(|k| k.loads += 4);
+            }
+            let stepping = ready && !restart;
+            if stepping {
+                cell[axis] += step[axis];
+                if inv_dg[axis] != 0.0 {
+                    t_max[axis] = (cell[axis] + ahead[axis] - g0[axis]) * inv_dg[axis];
+                }
             }
             if restart {
                 s = s_exit.min(s1);
                 cell = (g0 + s * dg).floor();
                 t_max = Vec3::select(parallel, Vec3::splat(BIG), (cell + ahead - g0) * inv_dg);
-            } else {
-                cell[axis] += step[axis];
-                if inv_dg[axis] != 0.0 {
-                    t_max[axis] = (cell[axis] + ahead[axis] - g0[axis]) * inv_dg[axis];
-                }
+            }
+            // This iteration's face: the far face along `axis` of the cell stepped into, or,
+            // for a fresh cell, its near x face (restart or pending 2) then its far x face.
+            let load_near = restart || pending == 2;
+            let a = if stepping { axis } else { 0 };
+            pending = if restart { 1 } else { pending.saturating_sub(1) };
+            let ci = cell.as_ivec3();
+            let n = (ci + near).clamp(IVec3::ZERO, hi);
+            let f = (ci + far).clamp(IVec3::ZERO, hi);
+            let face = if load_near { n } else { f };
+            // Shift the far face along `a` to the near one, then load the new far face.
+            let bit = 1 << a;
+            for k in (0..8usize).filter(|k| k & bit != 0) {
+                c[k & !bit] = c[k];
+                let pick = |b: usize| {
+                    if b == a {
+                        face[b]
+                    } else if k & (1 << b) != 0 {
+                        f[b]
+                    } else {
+                        n[b]
+                    }
+                };
+                c[k] = self.voxel(IVec3::new(pick(0), pick(1), pick(2)));
             }
             if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
                 break;
