@@ -1,0 +1,202 @@
+//! Issue 13: the skipping structures — rays that start and end at the box around the
+//! occupied bricks, and the exact walk that restarts past an empty brick and refills its
+//! shared corners — leave the image unchanged. Each case renders with skipping on and off
+//! on the GPU and compares with the CPU reference; the CPU walk itself must evaluate every
+//! sample where the field is non-zero (its counts with skipping equal those without).
+
+mod common;
+
+use glam::DVec3;
+use nebulon::raymarch::NebulaView;
+use nebulon::raymarch::cpu::{CpuVolume, RayCounts, shade_pixel_counted};
+use nebulon::raymarch::gpu_data::{BIG, OccupiedUniforms};
+use nebulon::view::{Camera, Method, RenderSettings};
+use nebulon::volume::occupancy::Occupancy;
+
+use common::{assert_close, diff, mean_brightness, render_both, render_gpu, unit_box, volume_from};
+
+/// Odd, so that the centre pixel's ray is the camera's axis.
+const SIZE: [u32; 2] = [81, 61];
+const N: u32 = 32;
+
+/// World position of lattice coordinate `g` on one axis of an N³ volume in the unit box
+/// (box half-extent 0.5 = world 1; g = b·N + (N − 1)/2).
+fn world(g: f64) -> f64 {
+    2.0 * (g - (N as f64 - 1.0) / 2.0) / N as f64
+}
+
+fn cam(eye: [f64; 3], target: [f64; 3]) -> Camera {
+    Camera::look_at(
+        DVec3::from_array(eye),
+        DVec3::from_array(target),
+        DVec3::Z,
+        40f64.to_radians(),
+    )
+}
+
+fn settings(method: Method, skip_empty: bool) -> RenderSettings {
+    RenderSettings {
+        method,
+        intensity: 3.0,
+        skip_empty,
+        early_exit: false,
+        ..Default::default()
+    }
+}
+
+/// Skipping on against off on the GPU, the GPU against the CPU reference, and the CPU's
+/// non-zero evaluations with skipping against those without, ray by ray.
+fn check(what: &str, voxels: &[u8], poses: &[(&str, Camera)], min_brightness: f64) {
+    let dims = [N; 3];
+    let cpu = CpuVolume::new(dims, voxels.to_vec());
+    for (pose, camera) in poses {
+        for method in [Method::Riemann, Method::Midpoint, Method::Exact] {
+            let name = format!("issue_13_{what}_{pose}_{method}");
+            let on = settings(method, true);
+            let off = settings(method, false);
+            let (g_on, c_on) = render_both(SIZE, dims, voxels, camera, &unit_box(), &on);
+            let g_off = render_gpu(SIZE, dims, voxels, camera, &unit_box(), &off);
+            let d = diff(&g_on, &g_off);
+            assert!(
+                d.max <= 1,
+                "{name}: skipping changes the GPU image by {} / 255",
+                d.max
+            );
+            assert_close(&name, &g_on, &c_on);
+            assert!(
+                mean_brightness(&g_off) >= min_brightness,
+                "{name}: the feature is not in view (mean {:.3})",
+                mean_brightness(&g_off)
+            );
+            let v_on = NebulaView::new(camera, SIZE, &unit_box(), dims, &on);
+            let v_off = NebulaView::new(camera, SIZE, &unit_box(), dims, &off);
+            let mut total = RayCounts::default();
+            for j in 0..SIZE[1] {
+                for i in 0..SIZE[0] {
+                    let px = [i as f32 + 0.5, j as f32 + 0.5];
+                    let (a, ca) = shade_pixel_counted(&v_on, &cpu, px);
+                    let (b, cb) = shade_pixel_counted(&v_off, &cpu, px);
+                    assert_eq!(
+                        ca.nonzero, cb.nonzero,
+                        "{name} ({i},{j}): skipping leaves out a non-zero sample"
+                    );
+                    assert!(
+                        (a - b).abs().max_element() <= 1e-4 * b.abs().max_element().max(1.0),
+                        "{name} ({i},{j}): CPU {a} with skipping, {b} without"
+                    );
+                    total += ca;
+                }
+            }
+            assert!(total.nonzero > 0, "{name}: no ray meets the feature");
+        }
+    }
+}
+
+#[test]
+fn issue_13_an_empty_brick_next_to_a_full_one() {
+    // Voxels x < 15 lit: bricks 0 and 1 along x hold emission, 2 and 3 are empty, and
+    // the occupied box ends at the lattice plane x = 16.
+    let voxels = volume_from([N; 3], |i, j, k| {
+        if i < 15 {
+            [120 + (j * 4) as u8, 60 + (k * 5) as u8, 200]
+        } else {
+            [0; 3]
+        }
+    });
+    let occ = OccupiedUniforms::new(&Occupancy::from_rgb([N; 3], &voxels));
+    assert_eq!((occ.lo, occ.hi), ([-BIG; 3], [16.0, BIG, BIG]));
+    let poses = [
+        // From the empty side: every ray crosses the empty bricks first.
+        ("from_empty_side", cam([3.0, 0.4, 0.3], [0.0, 0.0, 0.0])),
+        // Along the boundary, at a slant across it.
+        ("across", cam([0.2, -3.0, 0.5], [-0.1, 0.0, 0.0])),
+        // Inside the empty half, looking into the full one, and inside the full half
+        // looking out through the empty one.
+        ("inside_empty", cam([0.7, 0.1, 0.05], [-1.0, 0.0, 0.0])),
+        ("inside_full", cam([-0.5, 0.1, 0.05], [1.0, 0.2, 0.1])),
+    ];
+    check("empty_next_to_full", &voxels, &poses, 2.0);
+}
+
+#[test]
+fn issue_13_a_one_voxel_feature() {
+    // One voxel on brick boundaries in x, y and z: its apron reaches 2 bricks per axis;
+    // the occupied box is those 8 bricks, everything else is skipped.
+    let at = [16, 8, 23];
+    let voxels = volume_from([N; 3], |i, j, k| {
+        if [i, j, k] == at {
+            [255, 180, 90]
+        } else {
+            [0; 3]
+        }
+    });
+    let occ = Occupancy::from_rgb([N; 3], &voxels);
+    assert_eq!(occ.occupied_range(), Some(([1, 0, 2], [2, 1, 3])));
+    let (x, y, z) = (world(16.0), world(8.0), world(23.0));
+    let poses = [
+        ("outside", cam([3.0, 0.5, 0.4], [x, y, z])),
+        ("along_x", cam([3.0, y, z], [x, y, z])),
+        ("inside", cam([x + 0.3, y - 0.2, z + 0.1], [x, y, z])),
+    ];
+    check("one_voxel", &voxels, &poses, 0.0);
+}
+
+#[test]
+fn issue_13_a_ray_grazing_an_occupied_bricks_edge() {
+    // Voxels with y in 17..=22 and z in 17..=22 lit: only bricks y = 2, z = 2 hold emission,
+    // so the planes y = 16 and z = 16 are faces between an occupied and an empty brick.
+    // Rows of rays run in those planes, along their edge line, and cross them at grazing
+    // angles.
+    let voxels = volume_from([N; 3], |i, j, k| {
+        if (17..=22).contains(&j) && (17..=22).contains(&k) {
+            [200, (i * 6) as u8, 90]
+        } else {
+            [0; 3]
+        }
+    });
+    let face = world(16.0);
+    let poses = [
+        ("in_the_face", cam([3.0, face, 0.1], [-1.0, face, 0.1])),
+        ("along_the_edge", cam([3.0, face, face], [-1.0, face, face])),
+        ("grazing", cam([3.0, face, face], [-1.0, face + 0.02, face + 0.01])),
+        ("inside_grazing", cam([0.9, face - 0.005, face], [-1.0, face + 0.01, face + 0.004])),
+    ];
+    check("grazing", &voxels, &poses, 0.0);
+}
+
+#[test]
+fn issue_13_bricks_in_a_checkerboard() {
+    // Alternating empty and occupied bricks: the exact walk restarts past every empty one
+    // and refills the corners of the first cell after it.
+    let voxels = volume_from([N; 3], |i, j, k| {
+        let b = (i / 8 + j / 8 + k / 8) % 2 == 0;
+        let inner = [i, j, k].iter().all(|&c| (1..7).contains(&(c % 8)));
+        if b && inner {
+            [(40 + i * 5) as u8, (30 + j * 6) as u8, (20 + k * 7) as u8]
+        } else {
+            [0; 3]
+        }
+    });
+    let occ = Occupancy::from_rgb([N; 3], &voxels);
+    assert!(
+        (occ.empty_fraction() - 0.5).abs() < 1e-9,
+        "half the bricks are empty"
+    );
+    let poses = [
+        ("outside", cam([2.5, 1.2, 0.9], [0.0, 0.0, 0.0])),
+        ("inside", cam([0.1, 0.05, 0.15], [-0.2, -1.0, 0.3])),
+    ];
+    check("checkerboard", &voxels, &poses, 1.0);
+}
+
+#[test]
+fn issue_13_a_volume_without_emission_draws_nothing() {
+    let voxels = vec![0u8; (3 * N * N * N) as usize];
+    let occ = OccupiedUniforms::new(&Occupancy::from_rgb([N; 3], &voxels));
+    assert!(occ.lo.iter().zip(&occ.hi).all(|(lo, hi)| lo > hi));
+    let camera = cam([2.0, 0.5, 0.4], [0.0, 0.0, 0.0]);
+    for method in [Method::Riemann, Method::Exact] {
+        let img = render_gpu(SIZE, [N; 3], &voxels, &camera, &unit_box(), &settings(method, true));
+        assert_eq!(mean_brightness(&img), 0.0);
+    }
+}
