@@ -256,6 +256,9 @@ struct BenchArgs {
     /// `render`: time this volume instead of the demo scenes (camera flags as for `shot`).
     #[arg(long)]
     vol: Option<PathBuf>,
+    /// `render --vol`: times only, without the CPU reference's ray counts.
+    #[arg(long)]
+    no_counts: bool,
     #[command(flatten)]
     pose: PoseArgs,
     #[arg(long, default_value = "riemann")]
@@ -766,13 +769,14 @@ fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::Rend
     let fov = args.pose.fov_rad()?;
     if let Some(path) = &args.vol {
         let (file, volume) = upload_file(&ctx, &renderer, path)?;
-        let cpu = CpuVolume::new(file.dims(), file.voxels().to_vec());
+        let cpu =
+            (!args.no_counts).then(|| CpuVolume::new(file.dims(), file.voxels().to_vec()));
         let scene = BenchScene {
             name: path.display().to_string(),
             volume: &volume,
             placement: args.pose.vol_placement(),
             camera: args.pose.vol_camera()?,
-            cpu: Some(&cpu),
+            cpu: cpu.as_ref(),
         };
         return run(&ctx, &renderer, &[scene], size, &settings, args.frames);
     }
