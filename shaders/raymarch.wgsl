@@ -284,15 +284,15 @@ fn trilinear(
 // The exact integral of the trilinear field (SPEC §3) over [s0, s1]: walk the lattice
 // cells the ray crosses (Amanatides–Woo). Inside a cell the field along the ray is a cubic
 // in s, which two-point Gauss–Legendre integrates exactly, from the cell's 8 corner values
-// held in registers. Consecutive cells share the face the ray crosses, so a step loads
-// only the 4 voxels of the new far face. Corners are indexed from the ray's entry side
-// (cABC: A, B, C = 1 on the far side along x, y, z), so the face kept is always the far one.
+// (loaded once per cell, where Simpson's rule on `field` took 16 loads for 2 evaluations).
+// Corners are indexed from the ray's entry side (cABC: A, B, C = 1 on the far side along
+// x, y, z).
 //
-// Every iteration does the same work, exactly one 4-voxel face load included, and has no
-// branch around work: on a SIMD rasterizer (llvmpipe) both sides of a branch run, so work
-// in a branch costs every ray. A fresh cell (the ray's first, or the first past a skipped
-// empty brick) takes one more iteration: its near x face is loaded into the far x corners
-// as if it were the far face of the cell before, and the next iteration steps "into" it.
+// Every iteration does the same work and has no branch around work: on a SIMD rasterizer
+// (llvmpipe) both sides of a branch run, so work in a branch costs every ray. Keeping the
+// shared face of consecutive cells (4 loads a step, not 8) was measured there and lost:
+// choosing the face and shifting the corners cost more arithmetic than 4 Rgba8Unorm
+// loads.
 fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
     let cap = nebula.max_samples;
     let flags = nebula.flags;
@@ -311,31 +311,20 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1:
     // s at which the ray reaches the next integer plane on each axis.
     var t_max = select((cell + ahead - g0) * inv_dg, vec3<f32>(BIG), parallel);
     var s = s0;
-    // 2: the cell's near x face is still to load; 1: its far x face; 0: corners valid.
-    var pending = 2u;
-    var c000 = vec3<f32>(0.0);
-    var c100 = vec3<f32>(0.0);
-    var c010 = vec3<f32>(0.0);
-    var c110 = vec3<f32>(0.0);
-    var c001 = vec3<f32>(0.0);
-    var c101 = vec3<f32>(0.0);
-    var c011 = vec3<f32>(0.0);
-    var c111 = vec3<f32>(0.0);
     var sum = vec3<f32>(0.0);
     var cells = 0u;
     loop {
         if s >= s1 || cells >= cap {
             break;
         }
-        // The cap counts iterations, so it cuts GPU and CPU rays at the same place.
+        // The cap counts cells walked, so it cuts GPU and CPU rays at the same plane.
         cells += 1u;
         let s_next = min(min(t_max.x, t_max.y), t_max.z);
         // The axis whose plane comes first (x before y before z on a tie).
         let axis = select(select(2u, 1u, t_max.y == s_next), 0u, t_max.x == s_next);
         let s_end = min(s_next, s1);
         let mid = 0.5 * (s + s_end);
-        let ready = pending == 0u;
-        let proper = ready && s_end > s;
+        let proper = s_end > s;
         // A cell lies inside one brick (brick faces are lattice planes). When that brick
         // is empty and goes on past this cell, the walk restarts at its exit.
         var restart = false;
@@ -345,6 +334,17 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1:
             s_exit = mid + brick.x;
             restart = proper && brick.y == 0.0 && s_exit > s_end;
         }
+        let ci = vec3<i32>(cell);
+        let n = clamp(ci + near, vec3<i32>(0), hi);
+        let f = clamp(ci + far, vec3<i32>(0), hi);
+        let c000 = voxel(vec3<i32>(n.x, n.y, n.z));
+        let c100 = voxel(vec3<i32>(f.x, n.y, n.z));
+        let c010 = voxel(vec3<i32>(n.x, f.y, n.z));
+        let c110 = voxel(vec3<i32>(f.x, f.y, n.z));
+        let c001 = voxel(vec3<i32>(n.x, n.y, f.z));
+        let c101 = voxel(vec3<i32>(f.x, n.y, f.z));
+        let c011 = voxel(vec3<i32>(n.x, f.y, f.z));
+        let c111 = voxel(vec3<i32>(f.x, f.y, f.z));
         let half = 0.5 * (s_end - s);
         // Cell-local positions of the two nodes, from the entry side.
         let la = g0 + (mid - node * half) * dg - cell;
@@ -353,60 +353,18 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1:
         let wb = select(lb, vec3<f32>(1.0) - lb, negative);
         let fa = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wa);
         let fb = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wb);
-        sum += select(vec3<f32>(0.0), half * (fa + fb), proper && !restart);
-        s = select(s, s_end, proper && !restart);
-        // Step into the next cell on `axis` (ready, no restart), or restart at the empty
-        // brick's exit; recomputing t_max from the integer cell index keeps the walk free
-        // of accumulated drift.
-        let stepping = ready && !restart;
-        let on_axis = vec3<bool>(axis == 0u, axis == 1u, axis == 2u) & vec3<bool>(stepping);
+        let take = proper && !restart;
+        sum += select(vec3<f32>(0.0), half * (fa + fb), take);
+        s = select(s, s_end, take);
+        // Step into the next cell on `axis`, or restart at the empty brick's exit;
+        // recomputing t_max from the integer cell index keeps the walk free of drift.
+        let on_axis = vec3<bool>(axis == 0u, axis == 1u, axis == 2u) & vec3<bool>(!restart);
         cell += select(vec3<f32>(0.0), step, on_axis);
-        t_max = select(t_max, (cell + ahead - g0) * inv_dg, on_axis & !parallel);
         if restart {
             s = min(s_exit, s1);
             cell = floor(g0 + s * dg);
-            t_max = select((cell + ahead - g0) * inv_dg, vec3<f32>(BIG), parallel);
         }
-        // This iteration's face: the far face along `axis` of the cell stepped into, or,
-        // for a fresh cell, its near x face (restart or pending 2) then its far x face.
-        let load_near = restart || pending == 2u;
-        let a = select(0u, axis, stepping);
-        pending = select(select(0u, pending - 1u, pending > 0u), 1u, restart);
-        let ci = vec3<i32>(cell);
-        let n = clamp(ci + near, vec3<i32>(0), hi);
-        let f = clamp(ci + far, vec3<i32>(0), hi);
-        let face = select(f, n, vec3<bool>(load_near));
-        // (p, q) run over the two other axes in order; the face axis takes `face`.
-        let ax = a == 0u;
-        let ay = a == 1u;
-        let az = a == 2u;
-        let x0 = select(n.x, face.x, ax);
-        let x1 = select(f.x, face.x, ax);
-        let y0 = select(n.y, face.y, ay);
-        let y1 = select(f.y, face.y, ay);
-        let z0 = select(n.z, face.z, az);
-        let z1 = select(f.z, face.z, az);
-        // Corner j = p + 2q: the p axis is y for an x face, else x; q is z unless a z face.
-        let v0 = voxel(vec3<i32>(x0, y0, z0));
-        let v1 = voxel(vec3<i32>(select(x1, x0, ax), select(y0, y1, ax), z0));
-        let v2 = voxel(vec3<i32>(x0, select(y0, y1, az), select(z1, z0, az)));
-        let v3 = voxel(vec3<i32>(select(x1, x0, ax), select(select(y0, y1, az), y1, ax), select(z1, z0, az)));
-        // Shift the far face along `a` to the near one and put the new face far.
-        let o100 = c100;
-        let o010 = c010;
-        let o110 = c110;
-        let o001 = c001;
-        let o101 = c101;
-        let o011 = c011;
-        let o111 = c111;
-        c000 = select(select(o001, o010, ay), o100, ax);
-        c100 = select(select(o101, o110, ay), v0, ax);
-        c010 = select(select(o011, v0, ay), o110, ax);
-        c110 = select(o111, v1, !az);
-        c001 = select(select(v0, o011, ay), o101, ax);
-        c101 = select(select(v1, o111, ay), v2, ax);
-        c011 = select(v2, o111, ax);
-        c111 = v3;
+        t_max = select(t_max, (cell + ahead - g0) * inv_dg, (on_axis | vec3<bool>(restart)) & !parallel);
         if (flags & FLAG_EARLY_EXIT) != 0u && saturated(sum) {
             break;
         }

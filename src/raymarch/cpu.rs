@@ -234,10 +234,6 @@ impl Uniforms<'_> {
         let mut cell = (g0 + s0 * dg).floor();
         let mut t_max = Vec3::select(parallel, Vec3::splat(BIG), (cell + ahead - g0) * inv_dg);
         let mut s = s0;
-        // 2: the cell's near x face is still to load; 1: its far x face; 0: corners valid.
-        let mut pending = 2u32;
-        // c[bits]: bit 0, 1, 2 = far side along x, y, z (the shader's cXYZ).
-        let mut c = [Vec3::ZERO; 8];
         let mut sum = Vec3::ZERO;
         let mut cells = 0u32;
         loop {
@@ -255,8 +251,7 @@ impl Uniforms<'_> {
             };
             let s_end = s_next.min(s1);
             let mid = 0.5 * (s + s_end);
-            let ready = pending == 0;
-            let proper = ready && s_end > s;
+            let proper = s_end > s;
             let mut restart = false;
             let mut s_exit = 0.0;
             if skip_empty {
@@ -264,6 +259,14 @@ impl Uniforms<'_> {
                 s_exit = mid + brick[0];
                 restart = proper && brick[1] == 0.0 && s_exit > s_end;
             }
+            // The cell's corners, c[bits] with bit 0, 1, 2 = far side along x, y, z.
+            let ci = cell.as_ivec3();
+            let n = (ci + near).clamp(IVec3::ZERO, hi);
+            let f = (ci + far).clamp(IVec3::ZERO, hi);
+            let c: [Vec3; 8] = std::array::from_fn(|k| {
+                let pick = |a: usize| if k & (1 << a) != 0 { f[a] } else { n[a] };
+                self.voxel(IVec3::new(pick(0), pick(1), pick(2)))
+            });
             if proper && !restart {
                 let half = 0.5 * (s_end - s);
                 let la = g0 + (mid - node * half) * dg - cell;
@@ -272,48 +275,22 @@ impl Uniforms<'_> {
                 let wb = Vec3::select(negative, Vec3::ONE - lb, lb);
                 let fa = trilinear(&c, wa);
                 let fb = trilinear(&c, wb);
-                self.count(|n| {
-                    n.evaluated += 1;
-                    n.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
+                self.count(|k| {
+                    k.evaluated += 1;
+                    k.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
                 });
                 sum += half * (fa + fb);
                 s = s_end;
-            }
-            let stepping = ready && !restart;
-            if stepping {
-                cell[axis] += step[axis];
-                if inv_dg[axis] != 0.0 {
-                    t_max[axis] = (cell[axis] + ahead[axis] - g0[axis]) * inv_dg[axis];
-                }
             }
             if restart {
                 s = s_exit.min(s1);
                 cell = (g0 + s * dg).floor();
                 t_max = Vec3::select(parallel, Vec3::splat(BIG), (cell + ahead - g0) * inv_dg);
-            }
-            // This iteration's face: the far face along `axis` of the cell stepped into, or,
-            // for a fresh cell, its near x face (restart or pending 2) then its far x face.
-            let load_near = restart || pending == 2;
-            let a = if stepping { axis } else { 0 };
-            pending = if restart { 1 } else { pending.saturating_sub(1) };
-            let ci = cell.as_ivec3();
-            let n = (ci + near).clamp(IVec3::ZERO, hi);
-            let f = (ci + far).clamp(IVec3::ZERO, hi);
-            let face = if load_near { n } else { f };
-            // Shift the far face along `a` to the near one, then load the new far face.
-            let bit = 1 << a;
-            for k in (0..8usize).filter(|k| k & bit != 0) {
-                c[k & !bit] = c[k];
-                let pick = |b: usize| {
-                    if b == a {
-                        face[b]
-                    } else if k & (1 << b) != 0 {
-                        f[b]
-                    } else {
-                        n[b]
-                    }
-                };
-                c[k] = self.voxel(IVec3::new(pick(0), pick(1), pick(2)));
+            } else {
+                cell[axis] += step[axis];
+                if inv_dg[axis] != 0.0 {
+                    t_max[axis] = (cell[axis] + ahead[axis] - g0[axis]) * inv_dg[axis];
+                }
             }
             if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
                 break;
