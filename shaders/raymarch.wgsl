@@ -9,8 +9,12 @@
 // scaled so that a distance of 1 is the path-length unit of SPEC §3 (the longest box edge
 // has length 1). The CPU turns f64 universe positions into this camera-relative f32 frame.
 //
-// Keep in sync with `NebulaUniforms` in src/raymarch/gpu_data.rs and with the CPU port in
-// src/raymarch/cpu.rs, which follows this file function by function.
+// Keep in sync with `NebulaUniforms` and `OccupiedUniforms` in src/raymarch/gpu_data.rs and
+// with the CPU port in src/raymarch/cpu.rs, which follows this file function by function.
+//
+// The loops are written for a SIMD rasterizer as well as a GPU: llvmpipe runs both sides
+// of every branch under a lane mask, so the per-iteration work stays out of branches and
+// branches only pick values (docs/numerics.md, "No work inside branches").
 
 struct Nebula {
     clip_from_box: mat4x4<f32>,

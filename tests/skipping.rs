@@ -158,8 +158,14 @@ fn issue_13_a_ray_grazing_an_occupied_bricks_edge() {
     let poses = [
         ("in_the_face", cam([3.0, face, 0.1], [-1.0, face, 0.1])),
         ("along_the_edge", cam([3.0, face, face], [-1.0, face, face])),
-        ("grazing", cam([3.0, face, face], [-1.0, face + 0.02, face + 0.01])),
-        ("inside_grazing", cam([0.9, face - 0.005, face], [-1.0, face + 0.01, face + 0.004])),
+        (
+            "grazing",
+            cam([3.0, face, face], [-1.0, face + 0.02, face + 0.01]),
+        ),
+        (
+            "inside_grazing",
+            cam([0.9, face - 0.005, face], [-1.0, face + 0.01, face + 0.004]),
+        ),
     ];
     check("grazing", &voxels, &poses, 0.0);
 }
@@ -196,7 +202,14 @@ fn issue_13_a_volume_without_emission_draws_nothing() {
     assert!(occ.lo.iter().zip(&occ.hi).all(|(lo, hi)| lo > hi));
     let camera = cam([2.0, 0.5, 0.4], [0.0, 0.0, 0.0]);
     for method in [Method::Riemann, Method::Exact] {
-        let img = render_gpu(SIZE, [N; 3], &voxels, &camera, &unit_box(), &settings(method, true));
+        let img = render_gpu(
+            SIZE,
+            [N; 3],
+            &voxels,
+            &camera,
+            &unit_box(),
+            &settings(method, true),
+        );
         assert_eq!(mean_brightness(&img), 0.0);
     }
 }

@@ -255,12 +255,17 @@ impl RenderBenchReport {
             );
         }
         if self.rows.iter().any(|r| r.counts.is_some()) {
-            eprintln!(
-                "per frame, from the CPU reference walking every 4th ray (x4): M = millions"
-            );
+            eprintln!("per frame, from the CPU reference walking every 4th ray (x4): M = millions");
             eprintln!(
                 "{:<14} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}",
-                "variant", "rays", "eval M", "nonzero M", "floor M", "loads M", "bricks M", "ns/eval"
+                "variant",
+                "rays",
+                "eval M",
+                "nonzero M",
+                "floor M",
+                "loads M",
+                "bricks M",
+                "ns/eval"
             );
             for r in &self.rows {
                 if let Some(c) = &r.counts {

@@ -769,8 +769,7 @@ fn bench_render(args: &BenchArgs) -> anyhow::Result<nebulon::bench::render::Rend
     let fov = args.pose.fov_rad()?;
     if let Some(path) = &args.vol {
         let (file, volume) = upload_file(&ctx, &renderer, path)?;
-        let cpu =
-            (!args.no_counts).then(|| CpuVolume::new(file.dims(), file.voxels().to_vec()));
+        let cpu = (!args.no_counts).then(|| CpuVolume::new(file.dims(), file.voxels().to_vec()));
         let scene = BenchScene {
             name: path.display().to_string(),
             volume: &volume,

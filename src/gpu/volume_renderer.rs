@@ -1,6 +1,7 @@
 //! The raycaster's GPU half: [`VolumeRenderer`] owns the raymarch shader, its bind group
 //! layout and the two pipelines (front faces from outside, back faces from inside);
-//! [`GpuVolume`] is a resident volume with its textures and uniform buffer; a [`Draw`] is
+//! [`GpuVolume`] is a resident volume with its textures and uniform buffers (the per-draw
+//! view and the per-volume occupied box); a [`Draw`] is
 //! one nebula to draw this frame. The uniforms themselves are built without a device in
 //! [`crate::raymarch::gpu_data`].
 

@@ -1,7 +1,10 @@
 //! The CPU reference raymarcher: a port of `shaders/raymarch.wgsl`, function by function
 //! and in `f32`, fed the same [`NebulaUniforms`]. It is the first reference for every GPU
 //! test and is what `nebulon shot --cpu` renders. Keep the two in step: a change to one
-//! function in the shader is the same change here.
+//! function in the shader is the same change here. Where the shader computes a value and
+//! discards it (it has no branch around work), this port may skip computing it; the values
+//! kept are the same. [`shade_pixel_counted`] also reports what a ray's march did
+//! ([`RayCounts`]), for `nebulon bench render`.
 
 use std::cell::Cell;
 
