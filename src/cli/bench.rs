@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use nebulon::bench;
 use nebulon::gpu::FrameRenderer;
+use nebulon::raymarch::cpu::CpuVolume;
 use nebulon::universe::{DEMO_START, Universe};
 use nebulon::view::{Intensity, Method, RenderSettings, Step};
 
@@ -59,6 +60,9 @@ pub struct RenderArgs {
     /// Time this volume instead of the demo scenes (camera flags as for `shot`).
     #[arg(long, conflicts_with = "tour")]
     vol: Option<PathBuf>,
+    /// With --vol: times only, without the CPU reference's ray counts.
+    #[arg(long)]
+    no_counts: bool,
     #[command(flatten)]
     pose: PoseArgs,
     #[arg(long, default_value = "riemann")]
@@ -160,12 +164,18 @@ fn render(args: &RenderArgs) -> anyhow::Result<bench::render::RenderBenchReport>
         bench::render::run(&ctx, &renderer, scenes, args.size, &settings, args.frames)
     };
     if let Some(path) = &args.vol {
-        let (_, volume) = bench::upload_file(&ctx, &renderer, path)?;
+        let (file, volume) = bench::upload_file(&ctx, &renderer, path)?;
+        let cpu = if args.no_counts {
+            None
+        } else {
+            Some(CpuVolume::new(file.dims(), file.read_voxels()?))
+        };
         return run(&[BenchScene {
             name: path.display().to_string(),
             volume: &volume,
             placement: args.pose.vol_placement(),
             camera: args.pose.vol_camera()?,
+            cpu: cpu.as_ref(),
         }]);
     }
     let voxels = args.volume_size.unwrap_or(256);

@@ -1,13 +1,14 @@
 //! The raycaster's GPU half: [`VolumeRenderer`] owns the raymarch shader, its bind group
 //! layout and the two pipelines (front faces from outside, back faces from inside);
-//! [`GpuVolume`] is a resident volume with its textures and uniform buffer; a [`Draw`] is
+//! [`GpuVolume`] is a resident volume with its textures and uniform buffers (the per-draw
+//! view and the per-volume occupied box); a [`Draw`] is
 //! one nebula to draw this frame. The uniforms themselves are built without a device in
 //! [`crate::raymarch::gpu_data`].
 
 use std::collections::HashMap;
 use std::sync::Mutex;
 
-use crate::raymarch::gpu_data::BOX_VERTICES;
+use crate::raymarch::gpu_data::{BOX_VERTICES, OccupiedUniforms};
 use crate::raymarch::{NebulaUniforms, NebulaView, SHADER_SOURCE};
 use crate::view::Pass;
 
@@ -56,6 +57,18 @@ impl VolumeRenderer {
                 },
                 texture_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
                 texture_entry(2, wgpu::TextureSampleType::Uint),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<OccupiedUniforms>() as u64,
+                        ),
+                    },
+                    count: None,
+                },
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -144,6 +157,8 @@ pub struct GpuVolume {
     pub texture: wgpu::Texture,
     pub occupancy: wgpu::Texture,
     pub uniforms: wgpu::Buffer,
+    /// The occupied bricks' box (`OccupiedUniforms`), written once at upload.
+    pub occupied: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
     /// GPU bytes held (volume + occupancy).
     pub bytes: u64,
