@@ -31,7 +31,7 @@
 //! only on its own index, and nothing is summed across threads.
 //!
 //! Rendering the written volume to measure the reprojection lives in
-//! `render::reproject`; this module needs no renderer and no device.
+//! `raymarch::reproject`; this module needs no renderer and no device.
 
 pub mod abel;
 pub mod axis;
