@@ -5,67 +5,10 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{diff, mean_brightness};
-
-struct Xvfb {
-    child: Child,
-    display: String,
-}
-
-impl Xvfb {
-    fn start() -> Self {
-        let mut last_err = String::new();
-        for n in 0..20 {
-            let num = 70 + (std::process::id() as usize + n * 7) % 200;
-            if Path::new(&format!("/tmp/.X11-unix/X{num}")).exists() {
-                continue;
-            }
-            let child = Command::new("Xvfb")
-                .args([
-                    format!(":{num}").as_str(),
-                    "-screen",
-                    "0",
-                    "800x600x24",
-                    "-nolisten",
-                    "tcp",
-                ])
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .spawn();
-            let mut child = match child {
-                Ok(c) => c,
-                Err(e) => panic!("cannot start Xvfb ({e}); install it: apt-get install xvfb xauth"),
-            };
-            let socket = format!("/tmp/.X11-unix/X{num}");
-            let t = Instant::now();
-            while t.elapsed() < Duration::from_secs(10) {
-                if Path::new(&socket).exists() {
-                    return Self {
-                        child,
-                        display: format!(":{num}"),
-                    };
-                }
-                if let Ok(Some(status)) = child.try_wait() {
-                    last_err = format!("Xvfb :{num} exited with {status}");
-                    break;
-                }
-                std::thread::sleep(Duration::from_millis(50));
-            }
-            let _ = child.kill();
-        }
-        panic!("could not start Xvfb: {last_err}");
-    }
-}
-
-impl Drop for Xvfb {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 fn run_with_timeout(mut cmd: Command, what: &str, secs: u64) {
     let mut child = cmd
@@ -131,14 +74,14 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
         "wait-loaded\nwait 3\nhud off\ncapture a.png\ndump a.json\nkey Shift\nwait 2\ncapture b.png\nkey PageDown\nhud on\nwait 3\ndump c.json\nkey F10\nwait 2\nkey Enter\ntype cat's eye\nwait 2\nkey Enter\nwait 2\ndump d.json\nquit\n",
     )
     .expect("script");
-    let xvfb = Xvfb::start();
+    let (_xvfb, display) = common::x11::start_xvfb();
     let bin = env!("CARGO_BIN_EXE_nebulon");
     let mut fly = Command::new(bin);
     fly.args(["fly", "--size", "240x160", "--demo-size", "48", "--script"])
         .arg(&script)
         .arg("--settings")
         .arg(out("settings.toml"))
-        .env("DISPLAY", &xvfb.display)
+        .env("DISPLAY", &display)
         .env("NEBULON_CACHE_DIR", out("cache"))
         .env("RUST_LOG", "warn")
         .current_dir(&dir)

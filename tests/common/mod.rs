@@ -4,6 +4,8 @@
 
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
+pub mod x11;
+
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
