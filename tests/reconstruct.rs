@@ -84,6 +84,30 @@ fn emission(dims: [u32; 3], voxels: &[u8], intensity: f32, i: usize, j: usize, z
     at(k0) * (1.0 - t) + at(k1) * t
 }
 
+/// The recovered emission against the original `n`³ volume, voxel by voxel (red channel):
+/// the relative L1 error, the original's total and the recovered total.
+fn compare_emission(
+    n: u32,
+    original: &[u8],
+    intensity: f32,
+    rec: &reconstruct::Reconstruction,
+) -> (f64, f64, f64) {
+    let (mut diff, mut total, mut total_r) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..n as usize {
+        let z = k as f32 + 0.5 - n as f32 / 2.0;
+        for j in 0..n as usize {
+            for i in 0..n as usize {
+                let o = emission([n; 3], original, intensity, i, j, z);
+                let e = emission(rec.dims, &rec.voxels, rec.view.intensity, i, j, z);
+                diff += (o - e).abs() as f64;
+                total += o as f64;
+                total_r += e as f64;
+            }
+        }
+    }
+    (diff / total, total, total_r)
+}
+
 #[test]
 fn issue_12_round_trip_of_a_known_axisymmetric_volume() {
     let n = 48u32;
@@ -107,20 +131,7 @@ fn issue_12_round_trip_of_a_known_axisymmetric_volume() {
     assert_eq!(r.stars.removed.len(), 0, "{:?}", r.stars.removed);
     // The recovered emission against the original, voxel by voxel (red channel): the
     // relative L1 error and the error of the total.
-    let (mut diff, mut total, mut total_r) = (0.0f64, 0.0f64, 0.0f64);
-    for k in 0..n as usize {
-        let z = k as f32 + 0.5 - n as f32 / 2.0;
-        for j in 0..n as usize {
-            for i in 0..n as usize {
-                let o = emission([n; 3], &original, view.intensity, i, j, z);
-                let e = emission(r.dims, &r.voxels, r.view.intensity, i, j, z);
-                diff += (o - e).abs() as f64;
-                total += o as f64;
-                total_r += e as f64;
-            }
-        }
-    }
-    let rel = diff / total;
+    let (rel, total, total_r) = compare_emission(n, &original, view.intensity, &r);
     eprintln!("volume: relative L1 error {rel:.3}, totals {total:.1} vs {total_r:.1}");
     // Measured: 0.135 (the shell's thin limb is smoothed by the regularisation), totals
     // within 0.01 %; reprojection mean 0.41/255, max 16.
@@ -149,21 +160,8 @@ fn issue_12_round_trip_with_an_inclined_axis() {
     let r =
         reconstruct::reconstruct(&plane_of(&photo), &opts(incl), &|_| {}).expect("reconstructs");
     assert_eq!(r.dims, [n, n, n]);
-    let l1 = |rec: &reconstruct::Reconstruction| {
-        let (mut diff, mut total) = (0.0f64, 0.0f64);
-        for k in 0..n as usize {
-            let z = k as f32 + 0.5 - n as f32 / 2.0;
-            for j in 0..n as usize {
-                for i in 0..n as usize {
-                    let o = emission([n; 3], &original, view.intensity, i, j, z);
-                    let e = emission(rec.dims, &rec.voxels, rec.view.intensity, i, j, z);
-                    diff += (o - e).abs() as f64;
-                    total += o as f64;
-                }
-            }
-        }
-        diff / total
-    };
+    let l1 =
+        |rec: &reconstruct::Reconstruction| compare_emission(n, &original, view.intensity, rec).0;
     let rel = l1(&r);
     // The same photograph read with the axis in the sky plane revolves the wrong body.
     let flat = reconstruct::reconstruct(&plane_of(&photo), &opts(0.0), &|_| {}).expect("flat");

@@ -87,18 +87,14 @@ fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
                 .iter()
                 .map(|(t, n)| (t.to_string(), json!(n)))
                 .collect();
-            let errors: Vec<_> = r
-                .diagnostics
-                .iter()
-                .filter(|d| d.severity == Severity::Error)
-                .map(|d| json!({"line": d.line, "col": d.col, "message": d.message}))
-                .collect();
-            let warnings: Vec<_> = r
-                .diagnostics
-                .iter()
-                .filter(|d| d.severity == Severity::Warning)
-                .map(|d| json!({"line": d.line, "col": d.col, "message": d.message}))
-                .collect();
+            let located = |severity: Severity| -> Vec<serde_json::Value> {
+                r.diagnostics
+                    .iter()
+                    .filter(|d| d.severity == severity)
+                    .map(|d| json!({"line": d.line, "col": d.col, "message": d.message}))
+                    .collect()
+            };
+            let (errors, warnings) = (located(Severity::Error), located(Severity::Warning));
             any_error |= !errors.is_empty();
             // The first few of each kind; the JSON keeps every one.
             for line in nebulon::catalog::summary::shown_lines(&r) {

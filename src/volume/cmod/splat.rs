@@ -355,16 +355,22 @@ pub struct Grid {
     pub n: u32,
 }
 
+impl Prepared {
+    /// The radius of the smallest sprite that has a size (∞ when every sprite is a point).
+    pub fn smallest_radius(&self) -> f64 {
+        self.sprites
+            .iter()
+            .map(|s| s.radius)
+            .filter(|&r| r > 0.0)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
 impl Grid {
     /// The resolution rule (module docs), capped by `size`.
     pub fn for_model(prep: &Prepared, size: u32) -> Self {
         let size = size.max(1);
-        let smallest = prep
-            .sprites
-            .iter()
-            .map(|s| s.radius)
-            .filter(|&r| r > 0.0)
-            .fold(f64::INFINITY, f64::min);
+        let smallest = prep.smallest_radius();
         let wanted = if smallest.is_finite() {
             (VOXELS_ACROSS_TARGET / smallest).ceil().min(size as f64) as u32
         } else {
@@ -394,12 +400,7 @@ impl Grid {
 
     /// Voxels across the smallest sprite of `prep` (∞ when every sprite is a point).
     pub fn voxels_across_smallest(&self, prep: &Prepared) -> f64 {
-        let smallest = prep
-            .sprites
-            .iter()
-            .map(|s| s.radius)
-            .filter(|&r| r > 0.0)
-            .fold(f64::INFINITY, f64::min);
+        let smallest = prep.smallest_radius();
         2.0 * smallest / self.voxel()
     }
 }
