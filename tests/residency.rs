@@ -379,3 +379,95 @@ fn issue_10_a_failed_load_is_reported_once() {
         reported[0]
     );
 }
+
+/// A load that publishes a preview (a quarter-size volume), then waits for the gate before
+/// it finishes.
+fn previewing_manager() -> (Residency<FakeVolume>, Sender<()>) {
+    let (tx, rx) = channel::<()>();
+    let release = Mutex::new(rx);
+    let r = Residency::with_previews(
+        ResidencySettings::default(),
+        move |job: &LoadJob, publish: &dyn Fn(FakeVolume)| {
+            let full = match VolumeFile::open(job.source.location.path()) {
+                Ok(f) => f.dims(),
+                Err(e) => return LoadOutcome::Failed(e.to_string()),
+            };
+            publish(FakeVolume {
+                dims: full.map(|d| d.div_ceil(4)),
+            });
+            let _ = release.lock().expect("gate").recv();
+            LoadOutcome::Loaded(FakeVolume { dims: full })
+        },
+    );
+    (r, tx)
+}
+
+/// Polls `r` (as frames do) until `done` holds, for at most 5 s.
+fn poll_until(
+    r: &mut Residency<FakeVolume>,
+    sources: &[VolumeSource],
+    done: impl Fn(&Residency<FakeVolume>) -> bool,
+) {
+    let start = std::time::Instant::now();
+    while !done(r) {
+        assert!(start.elapsed().as_secs() < 5, "timed out: {:?}", r.status());
+        r.update(DVec3::ZERO, sources.iter().cloned(), |_| true);
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+#[test]
+fn issue_14_a_preview_is_drawn_before_the_load_finishes_and_replaced_after() {
+    let dir = temp_dir("preview");
+    let a = write_vol(&dir, "a.vol", 32);
+    let sources = [source(0, [0.0, 0.0, 0.0], &a)];
+    let (mut r, release) = previewing_manager();
+    poll_until(&mut r, &sources, |r| r.volume(0).is_some());
+    // Visible while still loading, from the preview alone, which the budget counts.
+    assert_eq!(r.volume(0).map(|v| v.dims), Some([8, 8, 8]));
+    assert_eq!(r.status().loading_count(), 1);
+    assert_eq!(r.resident().count(), 1);
+    assert_eq!(r.resident_bytes(), gpu_bytes([8, 8, 8]));
+    assert!(matches!(
+        state(&r, 0),
+        Some(SlotState::Loading {
+            preview: Some([8, 8, 8]),
+            ..
+        })
+    ));
+    release.send(()).expect("release");
+    r.wait_idle();
+    // The finished volume replaces the preview: one volume, its bytes only.
+    assert_eq!(r.volume(0).map(|v| v.dims), Some([32, 32, 32]));
+    assert_eq!(r.resident().count(), 1);
+    assert_eq!(r.resident_bytes(), gpu_bytes([32, 32, 32]));
+    assert_eq!(r.status().counters.loads_completed, 1);
+}
+
+#[test]
+fn issue_14_a_preview_leaves_with_its_nebula() {
+    let dir = temp_dir("preview-leave");
+    let a = write_vol(&dir, "a.vol", 32);
+    let sources = [source(0, [0.0, 0.0, 0.0], &a)];
+    let (mut r, release) = previewing_manager();
+    poll_until(&mut r, &sources, |r| r.volume(0).is_some());
+    // The camera leaves while the load is held: the preview goes at once, the load is
+    // cancelled and its result thrown away.
+    r.update(
+        DVec3::new(1000.0, 0.0, 0.0),
+        sources.iter().cloned(),
+        |_| true,
+    );
+    assert!(r.volume(0).is_none());
+    assert_eq!(r.resident_bytes(), 0);
+    release.send(()).expect("release");
+    r.wait_idle();
+    r.update(
+        DVec3::new(1000.0, 0.0, 0.0),
+        sources.iter().cloned(),
+        |_| true,
+    );
+    assert!(r.volume(0).is_none());
+    let c = r.status().counters;
+    assert_eq!((c.loads_completed, c.loads_cancelled), (0, 1), "{c:?}");
+}

@@ -209,7 +209,7 @@ fn issue_11_a_volume_shrinking_while_the_loader_streams_it_fails_that_load_and_t
         r.update(DVec3::ZERO, [source.clone()], |_| true);
         loop {
             match state(&r, attempt) {
-                Some(SlotState::Loading { progress }) if progress > 0.0 => break,
+                Some(SlotState::Loading { progress, .. }) if progress > 0.0 => break,
                 Some(SlotState::Loading { .. }) => std::thread::yield_now(),
                 other => panic!("the load of attempt {attempt} ended early: {other:?}"),
             }

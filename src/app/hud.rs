@@ -16,8 +16,8 @@ pub struct HudModel {
     pub resident_volumes: usize,
     pub resident_mib: f64,
     pub budget_mib: f64,
-    /// (name, fraction done) of every load in flight.
-    pub loads: Vec<(String, f32)>,
+    /// Every load in flight.
+    pub loads: Vec<LoadBar>,
     pub step: f32,
     pub step_is_default: bool,
     pub intensity: f32,
@@ -26,6 +26,26 @@ pub struct HudModel {
     pub labels: Vec<([f32; 2], String)>,
     pub message: Option<String>,
     pub adapter: String,
+}
+
+/// One load in flight: its nebula, how far it is, and the preview drawn meanwhile.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct LoadBar {
+    pub name: String,
+    /// Fraction done, 0–1.
+    pub progress: f32,
+    /// The dimensions of the coarse level drawn while the rest loads (coarse first).
+    pub preview: Option<[u32; 3]>,
+}
+
+impl LoadBar {
+    pub fn text(&self) -> String {
+        let mut t = format!("loading {} {:.0} %", self.name, self.progress * 100.0);
+        if let Some([w, h, d]) = self.preview {
+            t.push_str(&format!(" · {w}x{h}x{d} shown"));
+        }
+        t
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -115,11 +135,11 @@ pub fn draw(ctx: &egui::Context, model: &HudModel, show: bool, help: bool, searc
                         text.color(Color32::LIGHT_GRAY)
                     });
                 }
-                for (name, progress) in &model.loads {
+                for load in &model.loads {
                     ui.add(
-                        egui::ProgressBar::new(*progress)
-                            .desired_width(220.0)
-                            .text(format!("loading {name} {:.0} %", progress * 100.0)),
+                        egui::ProgressBar::new(load.progress)
+                            .desired_width(260.0)
+                            .text(load.text()),
                     );
                 }
                 if let Some(m) = &model.message {

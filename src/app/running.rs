@@ -15,7 +15,7 @@ use winit::event_loop::ActiveEventLoop;
 use winit::keyboard::{Key, NamedKey};
 
 use super::controller::{Controller, Target};
-use super::hud::{HudModel, Search, SelectionInfo};
+use super::hud::{HudModel, LoadBar, Search, SelectionInfo};
 use super::input::{Action, HeldActions, Repeater, action_for};
 use super::overlay::Overlay;
 use super::settings::Settings;
@@ -491,7 +491,11 @@ impl Running {
                 .slots
                 .iter()
                 .filter_map(|s| match s.state {
-                    SlotState::Loading { progress } => Some((s.name.clone(), progress)),
+                    SlotState::Loading { progress, preview } => Some(LoadBar {
+                        name: s.name.clone(),
+                        progress,
+                        preview,
+                    }),
                     _ => None,
                 })
                 .collect(),

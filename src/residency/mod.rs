@@ -10,6 +10,12 @@
 //! never waits for the disk, a load that is no
 //! longer wanted is cancelled, and a volume is never loaded twice at once: a nebula has
 //! one slot, and a slot that is loading is never started again.
+//!
+//! Coarse first: a load may publish a *preview* before it finishes (the real loader's
+//! coarse mip levels, which a large volume has within a frame or two). A loading slot with
+//! a preview is drawn from it, counts it against the byte budget, and shows in
+//! [`SlotState::Loading`]; the finished volume replaces it (the real loader builds the
+//! finished volume around the preview's own levels, so no level exists twice).
 
 pub mod loader;
 
@@ -64,6 +70,8 @@ pub struct VolumeSource {
 pub enum SlotState {
     Loading {
         progress: f32,
+        /// The dimensions of the preview drawn meanwhile (the finest level it has), if any.
+        preview: Option<[u32; 3]>,
     },
     Resident {
         bytes: u64,
@@ -124,10 +132,27 @@ pub trait Resident: Send + 'static {
 }
 
 enum Slot<V> {
-    Loading { job: Arc<LoadControl> },
+    Loading {
+        job: Arc<LoadControl>,
+        /// What the load published so far; drawn until the load finishes.
+        preview: Option<Box<V>>,
+    },
     Resident { volume: Box<V>, last_visible: u64 },
     Evicted,
     Failed { error: String },
+}
+
+impl<V> Slot<V> {
+    /// The volume drawn from this slot, if any.
+    fn drawn(&self) -> Option<&V> {
+        match self {
+            Slot::Resident { volume, .. } => Some(volume),
+            Slot::Loading {
+                preview: Some(p), ..
+            } => Some(p),
+            _ => None,
+        }
+    }
 }
 
 struct SlotEntry<V> {
@@ -176,11 +201,20 @@ pub enum LoadOutcome<V> {
     Cancelled,
 }
 
+/// What the worker sends back: a preview during a load, or its outcome.
+enum Message<V> {
+    Preview(V),
+    Done(LoadOutcome<V>),
+}
+
+/// A load's way to publish a preview: called (at most a few times) before it returns.
+pub type Publish<'a, V> = &'a dyn Fn(V);
+
 /// Keeps the volumes near the camera resident.
 pub struct Residency<V: Resident> {
     settings: ResidencySettings,
     jobs: Option<Sender<LoadJob>>,
-    results: Receiver<(usize, LoadOutcome<V>)>,
+    results: Receiver<(usize, Message<V>)>,
     worker: Option<JoinHandle<()>>,
     slots: HashMap<usize, SlotEntry<V>>,
     frame: u64,
@@ -218,18 +252,30 @@ impl<V: Resident> Residency<V> {
         settings: ResidencySettings,
         mut load: impl FnMut(&LoadJob) -> LoadOutcome<V> + Send + 'static,
     ) -> Self {
+        Self::with_previews(settings, move |job, _| load(job))
+    }
+
+    /// The same for loads that may publish previews before they finish (coarse first).
+    pub fn with_previews(
+        settings: ResidencySettings,
+        mut load: impl FnMut(&LoadJob, Publish<'_, V>) -> LoadOutcome<V> + Send + 'static,
+    ) -> Self {
         let (job_tx, job_rx) = channel::<LoadJob>();
         let (res_tx, res_rx) = channel();
         let worker = std::thread::Builder::new()
             .name("nebulon-volume-loader".into())
             .spawn(move || {
                 for job in job_rx {
+                    let id = job.source.id;
                     let outcome = if job.control.is_cancelled() {
                         LoadOutcome::Cancelled
                     } else {
-                        load(&job)
+                        let publish = |v: V| {
+                            let _ = res_tx.send((id, Message::Preview(v)));
+                        };
+                        load(&job, &publish)
                     };
-                    if res_tx.send((job.source.id, outcome)).is_err() {
+                    if res_tx.send((id, Message::Done(outcome))).is_err() {
                         break;
                     }
                 }
@@ -299,15 +345,16 @@ impl<V: Resident> Residency<V> {
         for id in far {
             if let Some(entry) = self.slots.remove(&id) {
                 match entry.slot {
-                    Slot::Loading { job } => {
+                    Slot::Loading { job, .. } => {
                         job.cancel.store(true, Ordering::Relaxed);
                         // Keep a placeholder until the worker answers, so a quick return
-                        // cannot start a second load of the same volume.
+                        // cannot start a second load of the same volume; its preview goes
+                        // now, with the nebula.
                         self.slots.insert(
                             id,
                             SlotEntry {
                                 source: entry.source,
-                                slot: Slot::Loading { job },
+                                slot: Slot::Loading { job, preview: None },
                             },
                         );
                     }
@@ -356,7 +403,10 @@ impl<V: Resident> Residency<V> {
                 id,
                 SlotEntry {
                     source,
-                    slot: Slot::Loading { job: control },
+                    slot: Slot::Loading {
+                        job: control,
+                        preview: None,
+                    },
                 },
             );
         }
@@ -368,12 +418,29 @@ impl<V: Resident> Residency<V> {
         }
     }
 
-    fn handle(&mut self, (id, outcome): (usize, LoadOutcome<V>)) {
+    fn handle(&mut self, (id, message): (usize, Message<V>)) {
         let Some(entry) = self.slots.get_mut(&id) else {
             return;
         };
+        let outcome = match message {
+            Message::Done(outcome) => outcome,
+            Message::Preview(v) => {
+                // A cancelled load's preview is dropped: the nebula has left.
+                if let Slot::Loading { job, preview } = &mut entry.slot
+                    && !job.is_cancelled()
+                {
+                    let [w, h, d] = v.dims();
+                    log::info!(
+                        "volume of {} visible from a {w}x{h}x{d} preview while it loads",
+                        entry.source.name
+                    );
+                    *preview = Some(Box::new(v));
+                }
+                return;
+            }
+        };
         let cancelled = match &entry.slot {
-            Slot::Loading { job } => job.is_cancelled(),
+            Slot::Loading { job, .. } => job.is_cancelled(),
             _ => true,
         };
         match outcome {
@@ -472,20 +539,16 @@ impl<V: Resident> Residency<V> {
         }
     }
 
-    /// The resident volume of nebula `id`, if any.
+    /// What nebula `id` is drawn from: its resident volume, or the preview of its load.
     pub fn volume(&self, id: usize) -> Option<&V> {
-        match &self.slots.get(&id)?.slot {
-            Slot::Resident { volume, .. } => Some(volume),
-            _ => None,
-        }
+        self.slots.get(&id)?.slot.drawn()
     }
 
-    /// Every resident volume with its id.
+    /// Every volume that is drawn (resident, or a loading one's preview) with its id.
     pub fn resident(&self) -> impl Iterator<Item = (usize, &V)> {
-        self.slots.iter().filter_map(|(&id, e)| match &e.slot {
-            Slot::Resident { volume, .. } => Some((id, &**volume)),
-            _ => None,
-        })
+        self.slots
+            .iter()
+            .filter_map(|(&id, e)| Some((id, e.slot.drawn()?)))
     }
 
     pub fn resident_bytes(&self) -> u64 {
@@ -500,8 +563,9 @@ impl<V: Resident> Residency<V> {
                 id,
                 name: e.source.name.clone(),
                 state: match &e.slot {
-                    Slot::Loading { job } => SlotState::Loading {
+                    Slot::Loading { job, preview } => SlotState::Loading {
                         progress: job.progress(),
+                        preview: preview.as_ref().map(|p| p.dims()),
                     },
                     Slot::Resident { volume, .. } => SlotState::Resident {
                         bytes: volume.bytes(),
@@ -527,7 +591,7 @@ impl<V: Resident> Residency<V> {
 impl<V: Resident> Drop for Residency<V> {
     fn drop(&mut self) {
         for e in self.slots.values() {
-            if let Slot::Loading { job } = &e.slot {
+            if let Slot::Loading { job, .. } = &e.slot {
                 job.cancel.store(true, Ordering::Relaxed);
             }
         }
