@@ -3,10 +3,12 @@
 //! ([`generate`]), the reconstruction of a volume from a photograph ([`reconstruct`]),
 //! Celestia's own sprite nebulae (`.cmod` models) turned into volumes ([`cmod`]), the
 //! occupancy grid for empty-space skipping ([`occupancy`], which owns the brick size), the
-//! box filter that halves an oversized volume ([`reduce`]) and where a nebula's volume
+//! box filter that halves an oversized volume ([`reduce`]), the cache of a large file's
+//! coarse mip levels that lets it show at once ([`coarse_cache`]) and where a nebula's volume
 //! comes from ([`VolumeLocation`]), made on first use where it is derived. Uploading to the
 //! GPU is `crate::gpu::volume_texture`; keeping volumes resident is `crate::residency`.
 
+pub mod coarse_cache;
 pub mod cmod;
 pub mod format;
 pub mod generate;
