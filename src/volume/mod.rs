@@ -3,13 +3,15 @@
 //! ([`generate`]), the reconstruction of a volume from a photograph ([`reconstruct`]),
 //! Celestia's own sprite nebulae (`.cmod` models) turned into volumes ([`cmod`]), the
 //! occupancy grid for empty-space skipping ([`occupancy`], which owns the brick size), the
-//! box filter that halves an oversized volume ([`reduce`]) and where a nebula's volume
+//! box filter that halves an oversized volume ([`reduce`]), the mip pyramid for level of
+//! detail ([`mip`]) and where a nebula's volume
 //! comes from ([`VolumeLocation`]), made on first use where it is derived. Uploading to the
 //! GPU is `crate::gpu::volume_texture`; keeping volumes resident is `crate::residency`.
 
 pub mod cmod;
 pub mod format;
 pub mod generate;
+pub mod mip;
 pub mod occupancy;
 pub mod reconstruct;
 pub mod reduce;
