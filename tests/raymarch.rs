@@ -392,14 +392,14 @@ fn issue_4_several_nebulae_add_up() {
 
 #[test]
 fn issue_3_a_volume_over_the_budget_is_halved_and_renders_like_its_halved_reference() {
-    use nebulon::gpu::volume_texture::{Upload, gpu_bytes};
+    use nebulon::gpu::volume_texture::{Upload, volume_bytes};
     use nebulon::volume::reduce::reduce_rgb;
     let dims = [32, 24, 16];
     let voxels = volume_from(dims, |i, j, k| {
         [(i * 7) as u8, (j * 10) as u8, (k * 15) as u8]
     });
-    // Room for the halved volume only.
-    let budget = gpu_bytes([16, 12, 8]);
+    // Room for the halved volume (all its levels) only.
+    let budget = volume_bytes([16, 12, 8]);
     let upload = Upload {
         budget_bytes: budget,
         ..Upload::new("over budget", dims, &voxels)

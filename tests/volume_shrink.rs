@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::DVec3;
 use nebulon::gpu::target::OffscreenTarget;
-use nebulon::gpu::volume_texture::{SLAB_BYTES, Upload, gpu_bytes};
+use nebulon::gpu::volume_texture::{SLAB_BYTES, Upload, volume_bytes};
 use nebulon::gpu::{Draw, FrameRenderer, GpuVolume, RenderError};
 use nebulon::raymarch::NebulaView;
 use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
@@ -166,7 +166,7 @@ fn issue_11_a_halved_volume_streamed_from_its_file_in_slabs_matches_the_referenc
         "halved-slabs",
         dims,
         &voxels,
-        gpu_bytes([256, 256, 24]),
+        volume_bytes([256, 256, 24]),
         12.0,
     );
     assert_eq!((vol.dims, vol.reduction), ([256, 256, 24], 2));

@@ -27,7 +27,7 @@ use crate::gpu::{FrameRenderer, GpuContext, Sprites};
 use crate::residency::{GpuResidency, SlotState, gpu_residency};
 use crate::tour::{Timeline, TourSettings};
 use crate::universe::{DEMO_START, Universe};
-use crate::view::{Camera, DEFAULT_FOV_Y_DEG, Intensity, RenderSettings, Step};
+use crate::view::{Camera, DEFAULT_FOV_Y_DEG, Intensity, Lod, RenderSettings, Step};
 
 /// A screenshot asked for this frame.
 pub enum Capture {
@@ -556,9 +556,13 @@ impl Running {
                 )
             })
             .collect();
-        let draws = universe.frame_draws(&self.residency, &camera, size, |id| {
-            per_nebula.get(&id).copied().unwrap_or_default()
-        });
+        let draws = universe.frame_draws(
+            &self.residency,
+            &camera,
+            size,
+            |id| per_nebula.get(&id).copied().unwrap_or_default(),
+            Lod::Full,
+        );
         let sprites = universe.frame_sprites(&self.residency, &camera, size, in_view);
         let sprites = Some(Sprites {
             camera: &camera,

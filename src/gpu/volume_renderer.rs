@@ -1,8 +1,8 @@
 //! The raycaster's GPU half: [`VolumeRenderer`] owns the raymarch shader, its bind group
 //! layout and the two pipelines (front faces from outside, back faces from inside);
-//! [`GpuVolume`] is a resident volume with its textures and uniform buffers (the per-draw
-//! view and the per-volume occupied box); a [`Draw`] is
-//! one nebula to draw this frame. The uniforms themselves are built without a device in
+//! [`GpuVolume`] is a resident volume: its per-draw uniform buffer and its mip levels
+//! ([`GpuLevel`]), each with its textures and occupied box; a [`Draw`] is one nebula to
+//! draw this frame, from one level. The uniforms themselves are built without a device in
 //! [`crate::raymarch::gpu_data`].
 
 use std::collections::HashMap;
@@ -135,24 +135,42 @@ impl VolumeRenderer {
     ) {
         for d in draws {
             pass.set_pipeline(&self.pipeline(device, d.view.pass, format));
-            pass.set_bind_group(0, &d.volume.bind_group, &[]);
+            pass.set_bind_group(0, &d.level().bind_group, &[]);
             pass.draw(0..BOX_VERTICES, 0..1);
         }
     }
 }
 
-/// A resident volume on the GPU: its textures, its uniform buffer and its bind group. Each
-/// volume owns one uniform buffer because a nebula is drawn at most once per frame.
-#[derive(Debug)]
+/// A resident volume on the GPU: its mip levels and the uniform buffer they share. Each
+/// volume owns one uniform buffer because a nebula is drawn at most once per frame, from
+/// one level. Every level spans the same box (see [`NebulaView::at_level`]).
+#[derive(Clone, Debug)]
 pub struct GpuVolume {
+    /// Level 0's dimensions.
     pub dims: [u32; 3],
     /// The dimensions of the source file (larger when the volume was halved to fit).
     pub source_dims: [u32; 3],
     /// The box-filter factor applied per axis to fit (1: none; a power of two).
     pub reduction: u32,
+    pub uniforms: wgpu::Buffer,
+    /// The resident levels, finest first (a volume being loaded coarse first may hold only
+    /// its coarse ones).
+    pub levels: Vec<GpuLevel>,
+    /// GPU bytes held by all its levels (volume + occupancy).
+    pub bytes: u64,
+}
+
+/// One mip level of a [`GpuVolume`]: its voxel and occupancy textures, its occupied box and
+/// the bind group that draws it with the volume's uniform buffer. Cloning shares the
+/// resources (wgpu handles), so a volume assembled from levels uploaded earlier holds no
+/// second copy of any of them.
+#[derive(Clone, Debug)]
+pub struct GpuLevel {
+    /// 0 is full resolution; level k has `volume::mip::level_dims(dims, k)` voxels.
+    pub level: u32,
+    pub dims: [u32; 3],
     pub texture: wgpu::Texture,
     pub occupancy: wgpu::Texture,
-    pub uniforms: wgpu::Buffer,
     /// The occupied bricks' box (`OccupiedUniforms`), written once at upload.
     pub occupied: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
@@ -160,9 +178,57 @@ pub struct GpuVolume {
     pub bytes: u64,
 }
 
-/// One nebula to draw this frame.
+impl GpuVolume {
+    /// A volume of `levels` (built with `uniforms`, see [`GpuLevel::upload`]), level 0
+    /// having `dims`. Sorts them finest first.
+    pub fn assemble(
+        dims: [u32; 3],
+        source_dims: [u32; 3],
+        reduction: u32,
+        uniforms: wgpu::Buffer,
+        mut levels: Vec<GpuLevel>,
+    ) -> Self {
+        levels.sort_by_key(|l| l.level);
+        Self {
+            dims,
+            source_dims,
+            reduction,
+            uniforms,
+            bytes: levels.iter().map(|l| l.bytes).sum(),
+            levels,
+        }
+    }
+
+    /// The resident level nearest to `want`, a finer one before a coarser one at the same
+    /// distance (a volume has at least one level).
+    pub fn nearest_level(&self, want: u32) -> &GpuLevel {
+        self.levels
+            .iter()
+            .min_by_key(|l| (l.level.abs_diff(want), l.level))
+            .expect("a volume has at least one level")
+    }
+
+    /// The finest resident level.
+    pub fn finest(&self) -> &GpuLevel {
+        &self.levels[0]
+    }
+}
+
+/// One nebula to draw this frame: `volume`'s level `view.level`, which must be resident.
 #[derive(Clone, Copy, Debug)]
 pub struct Draw<'a> {
     pub volume: &'a GpuVolume,
     pub view: NebulaView,
+}
+
+impl Draw<'_> {
+    /// The level this draw samples.
+    pub fn level(&self) -> &GpuLevel {
+        let want = self.view.level;
+        self.volume
+            .levels
+            .iter()
+            .find(|l| l.level == want)
+            .unwrap_or_else(|| panic!("level {want} of the volume is not resident"))
+    }
 }

@@ -4,8 +4,8 @@
 //! thesis 5.2). A file that shrinks while it streams in fails the upload with its
 //! [`VolumeError`]; nothing is mapped, so nothing can fault. A volume larger than
 //! the device's `max_texture_dimension_3d` or the byte budget is halved per axis with a box
-//! filter until it fits. The occupancy grid for empty-space skipping is built in the same
-//! pass.
+//! filter until it fits. Every level of the mip pyramid ([`crate::volume::mip`]) and each
+//! level's occupancy grid for empty-space skipping are built in the same pass.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -13,11 +13,12 @@ use rayon::prelude::*;
 
 use super::RenderError;
 use super::context::GpuContext;
-use super::volume_renderer::{GpuVolume, VolumeRenderer};
+use super::volume_renderer::{GpuLevel, GpuVolume, VolumeRenderer};
 use crate::raymarch::NebulaUniforms;
 use crate::raymarch::gpu_data::OccupiedUniforms;
 use crate::volume::VolumeFile;
 use crate::volume::format::BYTES_PER_VOXEL;
+use crate::volume::mip::{MipBuilder, level_count, level_dims};
 use crate::volume::occupancy::{BRICK, Occupancy, OccupancyBuilder};
 use crate::volume::reduce::BoxReducer;
 
@@ -37,7 +38,7 @@ pub enum Voxels<'a> {
     File(&'a VolumeFile),
 }
 
-/// GPU bytes of a volume of `dims` (RGBA8 texture + occupancy bricks).
+/// GPU bytes of one level of `dims` (RGBA8 texture + occupancy bricks).
 pub fn gpu_bytes(dims: [u32; 3]) -> u64 {
     let voxels = dims.iter().map(|&d| d as u64).product::<u64>();
     let bricks = dims
@@ -47,12 +48,21 @@ pub fn gpu_bytes(dims: [u32; 3]) -> u64 {
     voxels * 4 + bricks
 }
 
-/// The power-of-two reduction that makes `dims` fit both limits, and the dims it gives.
+/// GPU bytes of a volume whose level 0 has `dims`: every level of its mip pyramid (about
+/// 8/7 of level 0).
+pub fn volume_bytes(dims: [u32; 3]) -> u64 {
+    (0..level_count(dims))
+        .map(|k| gpu_bytes(level_dims(dims, k)))
+        .sum()
+}
+
+/// The power-of-two reduction that makes `dims` fit both limits (the budget holding every
+/// level), and the level-0 dims it gives.
 pub fn fit(dims: [u32; 3], max_dim: u32, budget_bytes: u64) -> (u32, [u32; 3]) {
     let mut factor = 1u32;
     loop {
         let out = dims.map(|d| d.div_ceil(factor));
-        let fits = out.iter().all(|&d| d <= max_dim.max(1)) && gpu_bytes(out) <= budget_bytes;
+        let fits = out.iter().all(|&d| d <= max_dim.max(1)) && volume_bytes(out) <= budget_bytes;
         if fits || out == [1, 1, 1] {
             return (factor, out);
         }
@@ -110,8 +120,197 @@ impl<'a> Upload<'a> {
     }
 }
 
+/// A level being written: its voxel texture and its occupancy so far.
+struct LevelTarget {
+    level: u32,
+    dims: [u32; 3],
+    texture: wgpu::Texture,
+    occupancy: OccupancyBuilder,
+}
+
+impl LevelTarget {
+    fn new(ctx: &GpuContext, level: u32, dims: [u32; 3]) -> Self {
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("VolumeRenderer::volume_texture"),
+            size: extent(dims),
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        Self {
+            level,
+            dims,
+            texture,
+            occupancy: OccupancyBuilder::new(dims),
+        }
+    }
+
+    /// Writes RGBA slices `z0..` (as many as `rgba` holds) into the texture.
+    fn write(&self, ctx: &GpuContext, z0: u32, rgba: &[u8]) {
+        let [w, h, _] = self.dims;
+        let depth = (rgba.len() / (w as usize * h as usize * 4)) as u32;
+        ctx.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: 0, y: 0, z: z0 },
+                aspect: wgpu::TextureAspect::All,
+            },
+            rgba,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(w * 4),
+                rows_per_image: Some(h),
+            },
+            extent([w, h, depth]),
+        );
+    }
+
+    fn finish(
+        self,
+        ctx: &GpuContext,
+        renderer: &VolumeRenderer,
+        uniforms: &wgpu::Buffer,
+    ) -> GpuLevel {
+        let occupancy = self.occupancy.finish();
+        GpuLevel::from_parts(
+            ctx,
+            renderer,
+            uniforms,
+            self.level,
+            self.dims,
+            self.texture,
+            &occupancy,
+        )
+    }
+}
+
+fn extent([w, h, d]: [u32; 3]) -> wgpu::Extent3d {
+    wgpu::Extent3d {
+        width: w,
+        height: h,
+        depth_or_array_layers: d,
+    }
+}
+
+/// Submits what was written and waits, so wgpu's staging copies are freed before the next
+/// slab.
+fn flush(ctx: &GpuContext) -> Result<(), RenderError> {
+    ctx.queue.submit([]);
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map(|_| ())
+        .map_err(|e| RenderError::Device(e.to_string()))
+}
+
+/// Level 0's slabs, read (or taken from memory) and expanded to RGBA or box-filtered.
+struct Slabs<'a> {
+    voxels: Voxels<'a>,
+    source_dims: [u32; 3],
+    dims: [u32; 3],
+    factor: u32,
+    reducer: Option<BoxReducer>,
+    /// The file's bytes for one slab, reused (empty for voxels in memory).
+    source: Vec<u8>,
+}
+
+impl Slabs<'_> {
+    /// Level-0 slices per slab: at most [`SLAB_BYTES`] of RGBA and [`SOURCE_SLAB_BYTES`] of
+    /// source (a halved volume reads `factor` source slices per output slice).
+    fn slices_per_slab(&self) -> u32 {
+        let slice_rgba = self.dims[0] as usize * self.dims[1] as usize * 4;
+        let source_slice =
+            self.source_dims[0] as usize * self.source_dims[1] as usize * BYTES_PER_VOXEL;
+        (SLAB_BYTES / slice_rgba.max(1))
+            .min(SOURCE_SLAB_BYTES / (source_slice * self.factor as usize).max(1))
+            .clamp(1, self.dims[2] as usize) as u32
+    }
+
+    /// Fills `slab` with level-0 slices `z0..z1` as RGBA and returns each slice's occupancy
+    /// plane (slices are expanded and reduced in parallel; the planes fold in order).
+    fn fill(
+        &mut self,
+        z0: u32,
+        z1: u32,
+        slab: &mut Vec<u8>,
+        occupancy: &OccupancyBuilder,
+    ) -> Result<Vec<Vec<u8>>, RenderError> {
+        let [w, h, _] = self.dims;
+        let slice_rgba = w as usize * h as usize * 4;
+        let source_slice =
+            self.source_dims[0] as usize * self.source_dims[1] as usize * BYTES_PER_VOXEL;
+        slab.resize((z1 - z0) as usize * slice_rgba, 0);
+        // Source slices z0·factor .. z1·factor (the last block may be short).
+        let first = z0 * self.factor;
+        let last = (z1 * self.factor).min(self.source_dims[2]);
+        let voxels: &[u8] = match self.voxels {
+            Voxels::Memory(all) => {
+                &all[first as usize * source_slice..last as usize * source_slice]
+            }
+            Voxels::File(file) => {
+                file.read_slices(first, last, &mut self.source)?;
+                &self.source
+            }
+        };
+        Ok(match self.reducer.as_ref() {
+            None => {
+                let n = w as usize * h as usize * 3;
+                slab.par_chunks_mut(slice_rgba)
+                    .zip(z0..z1)
+                    .map(|(dst, z)| {
+                        let k = (z - z0) as usize;
+                        let src = &voxels[k * n..(k + 1) * n];
+                        for (d, s) in dst.chunks_exact_mut(4).zip(src.chunks_exact(3)) {
+                            d.copy_from_slice(&[s[0], s[1], s[2], 255]);
+                        }
+                        occupancy.plane(dst, 4)
+                    })
+                    .collect()
+            }
+            Some(r) => slab
+                .par_chunks_mut(slice_rgba)
+                .zip(z0..z1)
+                .map(|(dst, z)| {
+                    r.reduce_slice(voxels, first, z, dst);
+                    occupancy.plane(dst, 4)
+                })
+                .collect(),
+        })
+    }
+}
+
+fn warn_halved(label: &str, dims: [u32; 3], out: [u32; 3], factor: u32, max_dim: u32, budget: u64) {
+    log::warn!(
+        "{label}: volume {}x{}x{} exceeds the device limit ({max_dim} per axis) or the budget ({} MiB); halved {}x to {}x{}x{}",
+        dims[0],
+        dims[1],
+        dims[2],
+        budget >> 20,
+        factor.trailing_zeros(),
+        out[0],
+        out[1],
+        out[2]
+    );
+}
+
 impl GpuVolume {
-    /// Uploads a volume, halving as needed to fit the device's 3D limit and the budget.
+    /// The uniform buffer a volume's levels share (one draw a frame writes it).
+    pub fn new_uniforms(ctx: &GpuContext) -> wgpu::Buffer {
+        ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("VolumeRenderer::nebula_uniforms"),
+            size: std::mem::size_of::<NebulaUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Uploads a volume with its whole mip pyramid in one pass over its voxels, halving
+    /// level 0 as needed to fit the device's 3D limit and the budget. Level 0 streams in
+    /// slabs; the coarser levels stream from a [`MipBuilder`] fed level 0's slices, so the
+    /// extra host memory is one slab plus one partial slice per level.
     /// Returns `Ok(None)` when `cancel` was set before it finished.
     pub fn upload(
         ctx: &GpuContext,
@@ -126,147 +325,109 @@ impl GpuVolume {
             progress,
             cancel,
         } = job;
-        let (factor, out_dims) = fit(dims, ctx.max_texture_dimension_3d(), budget_bytes);
+        let max_dim = ctx.max_texture_dimension_3d();
+        let (factor, out_dims) = fit(dims, max_dim, budget_bytes);
         if factor > 1 {
-            log::warn!(
-                "{label}: volume {}x{}x{} exceeds the device limit ({} per axis) or the budget ({} MiB); halved {}x to {}x{}x{}",
-                dims[0],
-                dims[1],
-                dims[2],
-                ctx.max_texture_dimension_3d(),
-                budget_bytes >> 20,
-                factor.trailing_zeros(),
-                out_dims[0],
-                out_dims[1],
-                out_dims[2]
-            );
+            warn_halved(label, dims, out_dims, factor, max_dim, budget_bytes);
         }
-        let [w, h, d] = out_dims;
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("VolumeRenderer::volume_texture"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: d,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-
-        let slice_rgba = w as usize * h as usize * 4;
-        // Source bytes behind one output slice: `factor` source slices when halving.
-        let source_slice = dims[0] as usize * dims[1] as usize * BYTES_PER_VOXEL;
-        let source_per_out = source_slice * factor as usize;
-        let slices_per_slab = (SLAB_BYTES / slice_rgba.max(1))
-            .min(SOURCE_SLAB_BYTES / source_per_out.max(1))
-            .clamp(1, d as usize) as u32;
-        let mut slab: Vec<u8> = Vec::with_capacity(slices_per_slab as usize * slice_rgba);
-        // The file's bytes for one slab, reused (empty for voxels in memory).
-        let mut source: Vec<u8> = Vec::new();
-        let mut occupancy = OccupancyBuilder::new(out_dims);
-        let reducer = (factor > 1).then(|| BoxReducer::new(dims, factor));
+        let count = level_count(out_dims);
+        let mut targets: Vec<LevelTarget> = (0..count)
+            .map(|k| LevelTarget::new(ctx, k, level_dims(out_dims, k)))
+            .collect();
+        let mut mip = MipBuilder::new(out_dims, count);
+        let mut slabs = Slabs {
+            voxels,
+            source_dims: dims,
+            dims: out_dims,
+            factor,
+            reducer: (factor > 1).then(|| BoxReducer::new(dims, factor)),
+            source: Vec::new(),
+        };
+        let per_slab = slabs.slices_per_slab();
+        let slice_rgba = out_dims[0] as usize * out_dims[1] as usize * 4;
+        let mut slab: Vec<u8> = Vec::with_capacity(per_slab as usize * slice_rgba);
+        let d = out_dims[2];
         let mut z0 = 0u32;
         while z0 < d {
             if cancel.load(Ordering::Relaxed) {
                 return Ok(None);
             }
-            let z1 = (z0 + slices_per_slab).min(d);
-            slab.resize((z1 - z0) as usize * slice_rgba, 0);
-            // Source slices z0·factor .. z1·factor (the last block may be short).
-            let first = z0 * factor;
-            let last = (z1 * factor).min(dims[2]);
-            let voxels: &[u8] = match voxels {
-                Voxels::Memory(all) => {
-                    &all[first as usize * source_slice..last as usize * source_slice]
-                }
-                Voxels::File(file) => {
-                    file.read_slices(first, last, &mut source)?;
-                    &source
-                }
-            };
-            // Each slice of the slab is expanded to RGBA (or box-filtered) and reduced to its
-            // occupancy plane on its own, in parallel; the planes are folded in order.
-            let planes: Vec<Vec<u8>> = match reducer.as_ref() {
-                None => {
-                    let n = w as usize * h as usize * 3;
-                    slab.par_chunks_mut(slice_rgba)
-                        .zip(z0..z1)
-                        .map(|(dst, z)| {
-                            let k = (z - z0) as usize;
-                            let src = &voxels[k * n..(k + 1) * n];
-                            for (d, s) in dst.chunks_exact_mut(4).zip(src.chunks_exact(3)) {
-                                d.copy_from_slice(&[s[0], s[1], s[2], 255]);
-                            }
-                            occupancy.plane(dst, 4)
-                        })
-                        .collect()
-                }
-                Some(r) => slab
-                    .par_chunks_mut(slice_rgba)
-                    .zip(z0..z1)
-                    .map(|(dst, z)| {
-                        r.reduce_slice(voxels, first, z, dst);
-                        occupancy.plane(dst, 4)
-                    })
-                    .collect(),
-            };
+            let z1 = (z0 + per_slab).min(d);
+            let planes = slabs.fill(z0, z1, &mut slab, &targets[0].occupancy)?;
             for (z, plane) in (z0..z1).zip(&planes) {
-                occupancy.add_plane(z, plane);
+                targets[0].occupancy.add_plane(z, plane);
             }
-            ctx.queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &texture,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d { x: 0, y: 0, z: z0 },
-                    aspect: wgpu::TextureAspect::All,
-                },
-                &slab,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(w * 4),
-                    rows_per_image: Some(h),
-                },
-                wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: z1 - z0,
-                },
-            );
-            // Submit and wait so wgpu's staging copy of this slab is freed before the next.
-            ctx.queue.submit([]);
-            ctx.device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| RenderError::Device(e.to_string()))?;
+            targets[0].write(ctx, z0, &slab);
+            for (z, slice) in (z0..z1).zip(slab.chunks_exact(slice_rgba)) {
+                mip.add_slice(z, slice, 4, |k, kz, rgba| {
+                    let t = &mut targets[k as usize];
+                    t.occupancy.add_slice(kz, rgba, 4);
+                    t.write(ctx, kz, rgba);
+                });
+            }
+            flush(ctx)?;
             z0 = z1;
             progress(z0 as f32 / d as f32);
         }
-        let occupancy = occupancy.finish();
-        let mut volume = Self::from_parts(ctx, renderer, dims, out_dims, texture, &occupancy);
-        volume.reduction = factor;
-        Ok(Some(volume))
+        debug_assert!(mip.is_complete());
+        let uniforms = Self::new_uniforms(ctx);
+        let levels = targets
+            .into_iter()
+            .map(|t| t.finish(ctx, renderer, &uniforms))
+            .collect();
+        Ok(Some(Self::assemble(
+            out_dims, dims, factor, uniforms, levels,
+        )))
+    }
+}
+
+impl GpuLevel {
+    /// Uploads level `level` from its RGB voxels in memory (x fastest, `dims`), in slabs of
+    /// at most [`SLAB_BYTES`], for a volume whose levels share `uniforms`
+    /// ([`GpuVolume::new_uniforms`]); [`GpuVolume::assemble`] puts levels together.
+    pub fn upload(
+        ctx: &GpuContext,
+        renderer: &VolumeRenderer,
+        uniforms: &wgpu::Buffer,
+        level: u32,
+        dims: [u32; 3],
+        rgb: &[u8],
+    ) -> Result<Self, RenderError> {
+        let slice = dims[0] as usize * dims[1] as usize;
+        assert_eq!(
+            rgb.len(),
+            slice * 3 * dims[2] as usize,
+            "voxel count does not match the dimensions"
+        );
+        let mut target = LevelTarget::new(ctx, level, dims);
+        let per_slab = (SLAB_BYTES / (slice * 4).max(1)).max(1);
+        let mut slab = Vec::with_capacity(per_slab * slice * 4);
+        for (i, chunk) in rgb.chunks(per_slab * slice * 3).enumerate() {
+            let z0 = (i * per_slab) as u32;
+            slab.clear();
+            slab.extend(chunk.chunks_exact(3).flat_map(|s| [s[0], s[1], s[2], 255]));
+            for (z, data) in (z0..).zip(slab.chunks_exact(slice * 4)) {
+                target.occupancy.add_slice(z, data, 4);
+            }
+            target.write(ctx, z0, &slab);
+            flush(ctx)?;
+        }
+        Ok(target.finish(ctx, renderer, uniforms))
     }
 
     fn from_parts(
         ctx: &GpuContext,
         renderer: &VolumeRenderer,
-        source_dims: [u32; 3],
+        uniforms: &wgpu::Buffer,
+        level: u32,
         dims: [u32; 3],
         texture: wgpu::Texture,
         occupancy: &Occupancy,
     ) -> Self {
-        let [bx, by, bz] = occupancy.bricks;
-        let size = wgpu::Extent3d {
-            width: bx,
-            height: by,
-            depth_or_array_layers: bz,
-        };
+        let [bx, by, _] = occupancy.bricks;
         let occ = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("VolumeRenderer::occupancy_texture"),
-            size,
+            size: extent(occupancy.bricks),
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
@@ -282,14 +443,8 @@ impl GpuVolume {
                 bytes_per_row: Some(bx),
                 rows_per_image: Some(by),
             },
-            size,
+            extent(occupancy.bricks),
         );
-        let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("VolumeRenderer::nebula_uniforms"),
-            size: std::mem::size_of::<NebulaUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let occupied = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("VolumeRenderer::occupied_box"),
             size: std::mem::size_of::<OccupiedUniforms>() as u64,
@@ -326,12 +481,10 @@ impl GpuVolume {
             ],
         });
         Self {
+            level,
             dims,
-            source_dims,
-            reduction: 1,
             texture,
             occupancy: occ,
-            uniforms,
             occupied,
             bind_group,
             bytes: gpu_bytes(dims),
@@ -344,11 +497,20 @@ mod tests {
     use super::*;
 
     #[test]
+    fn levels_add_about_a_seventh() {
+        let (full, all) = (gpu_bytes([256; 3]), volume_bytes([256; 3]));
+        assert!(all > full && all * 7 < full * 8 + full / 50, "{all} vs {full}");
+    }
+
+    #[test]
     fn fit_halves_until_it_fits() {
         assert_eq!(fit([256, 64, 16], 2048, u64::MAX), (1, [256, 64, 16]));
         assert_eq!(fit([300, 10, 10], 128, u64::MAX), (4, [75, 3, 3]));
-        // 64³·4 = 1 MiB; a 300 KiB budget needs 32³ (128 KiB + bricks).
+        // 64³·4 = 1 MiB; a 300 KiB budget needs 32³ (128 KiB + bricks + levels).
         assert_eq!(fit([64, 64, 64], 2048, 300 << 10), (2, [32, 32, 32]));
+        // The budget holds every level, not level 0 alone.
+        assert_eq!(fit([64, 64, 64], 2048, volume_bytes([64; 3])), (1, [64; 3]));
+        assert_eq!(fit([64, 64, 64], 2048, gpu_bytes([64; 3])), (2, [32; 3]));
         assert_eq!(fit([5, 5, 5], 2048, 0), (8, [1, 1, 1]));
     }
 }

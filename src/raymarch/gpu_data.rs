@@ -8,6 +8,7 @@
 use glam::{DMat4, DVec3};
 
 use crate::view::{Camera, NebulaPlacement, Pass, PassMode, RenderSettings};
+use crate::volume::mip::level_dims;
 use crate::volume::occupancy::{BRICK, Occupancy};
 
 /// The uniform block of `shaders/raymarch.wgsl`. Keep in sync with `struct Nebula` there.
@@ -136,6 +137,8 @@ pub struct NebulaView {
     pub pass: Pass,
     /// The camera is inside the rasterized (slightly inflated) box.
     pub camera_in_raster_box: bool,
+    /// The mip level the uniforms describe (0: full resolution).
+    pub level: u32,
 }
 
 /// Below this distance to the box (path units) the camera counts as touching it, and the
@@ -146,8 +149,9 @@ const TOUCH_EPS: f64 = 1e-5;
 const NEAR_MIN: f64 = 1e-6;
 
 impl NebulaView {
-    /// Everything the GPU needs for `placement` seen by `camera` on a `size` viewport. All
-    /// universe-frame arithmetic is `f64`; only camera-relative values become `f32`.
+    /// Everything the GPU needs for `placement` seen by `camera` on a `size` viewport,
+    /// sampling the full-resolution volume of `dims`. All universe-frame arithmetic is
+    /// `f64`; only camera-relative values become `f32`.
     pub fn new(
         camera: &Camera,
         size: [u32; 2],
@@ -155,9 +159,32 @@ impl NebulaView {
         dims: [u32; 3],
         settings: &RenderSettings,
     ) -> Self {
+        Self::at_level(camera, size, placement, dims, 0, settings)
+    }
+
+    /// The same, sampling mip level `level` of a volume whose level 0 has `dims`.
+    ///
+    /// Every level spans exactly level 0's box (`half_extent` follows `dims`); a level-k
+    /// voxel is 2^k level-0 voxels wide (`voxels_per_unit` = longest axis / 2^k) and the
+    /// uniforms' `dims` are the level's ([`level_dims`], rounded up), so the shader needs
+    /// no change. Where an axis of level 0 is not a multiple of 2^k the level's voxels
+    /// overhang the box by less than one level voxel in all, split evenly on both sides (the
+    /// shader centres the lattice in the box): features sit up to half a level voxel from
+    /// where level 0 has them, which at the level a draw picks is about half a pixel. The
+    /// step is level 0's times 2^k, the same number of samples per voxel; it may exceed
+    /// [`crate::view::Step`]'s range, which bounds what a user asks for at full resolution.
+    pub fn at_level(
+        camera: &Camera,
+        size: [u32; 2],
+        placement: &NebulaPlacement,
+        dims: [u32; 3],
+        level: u32,
+        settings: &RenderSettings,
+    ) -> Self {
         let max_dim = dims.into_iter().max().unwrap_or(1).max(1) as f64;
         let half_extent =
             DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64) / max_dim * 0.5;
+        let scale = (1u64 << level.min(31)) as f32;
         let box_scale = 2.0 * placement.radius_ly;
         let rel_ly = placement.center_ly - camera.position_ly;
         let box_from_world_rot = placement.orientation.inverse();
@@ -199,13 +226,13 @@ impl NebulaView {
                 .to_cols_array_2d(),
             box_from_view: box_from_view.as_mat4().to_cols_array_2d(),
             camera_box: camera_box.as_vec3().to_array(),
-            voxels_per_unit: max_dim as f32,
+            voxels_per_unit: max_dim as f32 / scale,
             half_extent: half_extent.as_vec3().to_array(),
-            step: settings.step_for(dims).get(),
+            step: settings.step_for(dims).get() * scale,
             viewport_px: [size[0] as f32, size[1] as f32],
             tan_half_fov: projection.tan_half_fov as f32,
             aspect: projection.aspect as f32,
-            dims,
+            dims: level_dims(dims, level),
             max_samples: settings.max_samples.max(1),
             intensity: settings.intensity().get(),
             method: method_id(settings.method),
@@ -216,6 +243,7 @@ impl NebulaView {
             uniforms,
             pass,
             camera_in_raster_box,
+            level,
         }
     }
 }

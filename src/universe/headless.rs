@@ -11,7 +11,7 @@ use crate::gpu::{Draw, FrameRenderer, GpuContext, Sprites};
 use crate::raymarch::NebulaView;
 use crate::raymarch::cpu::{CpuVolume, render_rgba8};
 use crate::residency::{GpuResidency, ResidencySettings, gpu_residency};
-use crate::view::{Camera, RenderSettings};
+use crate::view::{Camera, Lod, RenderSettings};
 use crate::volume::VolumeFile;
 use crate::volume::reduce::reduce_rgb;
 
@@ -126,7 +126,7 @@ impl<'u> Headless<'u> {
         let size = self.size;
         let draws = self
             .universe
-            .frame_draws(&self.residency, camera, size, settings);
+            .frame_draws(&self.residency, camera, size, settings, Lod::Full);
         let in_view = self.universe.in_view(camera, size);
         let sprites = self
             .universe

@@ -19,9 +19,11 @@ use crate::gpu::points::{PointInstance, PointKind, sprite};
 use crate::gpu::{Draw, GpuContext};
 use crate::octree::{Frustum, Octree};
 use crate::raymarch::NebulaView;
+use crate::raymarch::lod::pixel_matched_level;
 use crate::residency::{GpuResidency, VolumeSource};
 use crate::tour::{Timeline, Tour, TourError, TourSettings, TourWorld};
-use crate::view::{Camera, Intensity, NebulaPlacement, RenderSettings};
+use crate::view::{Camera, Intensity, Lod, NebulaPlacement, RenderSettings};
+use crate::volume::mip::level_count;
 use crate::volume::{DEFAULT_DEMO_SIZE, VolumeFile, VolumeLocation};
 
 #[derive(Debug)]
@@ -215,7 +217,8 @@ impl Universe {
         });
     }
 
-    /// This frame's draws: every resident volume whose nebula is in the frustum. A nebula
+    /// This frame's draws: every resident volume whose nebula is in the frustum, each from
+    /// the resident level nearest the one `lod` asks for on a `size` target. A nebula
     /// outside the view gets no raymarch pass.
     pub fn frame_draws<'a>(
         &self,
@@ -223,6 +226,7 @@ impl Universe {
         camera: &Camera,
         size: [u32; 2],
         settings: impl Fn(usize) -> RenderSettings,
+        lod: Lod,
     ) -> Vec<Draw<'a>> {
         let frustum = Self::frustum(camera, size);
         residency
@@ -230,9 +234,18 @@ impl Universe {
             .filter(|&(id, _)| self.nebula_in_view(&frustum, id))
             .filter_map(|(id, volume)| {
                 let placement = self.placement(id)?;
+                let dims = volume.dims;
+                let want = match lod {
+                    Lod::Full => 0,
+                    Lod::PixelMatched => {
+                        pixel_matched_level(camera, size, &placement, dims, level_count(dims))
+                    }
+                };
+                let level = volume.nearest_level(want).level;
+                let s = settings(id);
                 Some(Draw {
                     volume,
-                    view: NebulaView::new(camera, size, &placement, volume.dims, &settings(id)),
+                    view: NebulaView::at_level(camera, size, &placement, dims, level, &s),
                 })
             })
             .collect()

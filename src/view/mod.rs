@@ -11,7 +11,7 @@ pub mod settings;
 pub use camera::{Camera, DEFAULT_FOV_Y_DEG, Projection};
 pub use scene::View;
 pub use settings::{
-    DEFAULT_MAX_SAMPLES, Intensity, Method, Pass, PassMode, RenderSettings, Step, parse_named,
+    DEFAULT_MAX_SAMPLES, Intensity, Lod, Method, Pass, PassMode, RenderSettings, Step, parse_named,
 };
 
 use glam::{DQuat, DVec3};

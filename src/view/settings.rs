@@ -192,6 +192,18 @@ impl std::str::FromStr for PassMode {
     }
 }
 
+/// Which mip level a frame's draws sample (#14).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Lod {
+    /// The full-resolution level (or the finest one resident): `nebulon shot`, tours,
+    /// benches and the window at rest.
+    #[default]
+    Full,
+    /// The level whose voxels project to about one pixel at the box's near side
+    /// (`raymarch::lod::pixel_matched_level`): the window while the camera moves.
+    PixelMatched,
+}
+
 /// The pass a draw actually uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Pass {
