@@ -1,6 +1,8 @@
 //! `nebulon bench load`: a volume from page cache to a resident texture, in GB/s, beside a
-//! plain memcpy of the same bytes in the same run, and the peak anonymous memory while the
-//! load streams.
+//! plain memcpy of the same bytes in the same run, the peak anonymous memory while the
+//! load streams, and when its coarse levels are first visible (coarse first). It runs the
+//! residency's own loader twice: first with no cached coarse levels (they are computed by
+//! a pass over the file, then cached), then as every later load runs, with them cached.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -9,9 +11,10 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::rss_anon_kib;
-use crate::gpu::volume_texture::Upload;
 use crate::gpu::{FrameRenderer, GpuContext, GpuVolume};
-use crate::volume::{Preset, VolumeFile};
+use crate::residency::loader::load_to_gpu;
+use crate::residency::{LoadControl, LoadJob, LoadOutcome, ResidencySettings, VolumeSource};
+use crate::volume::{Preset, VolumeFile, VolumeLocation, coarse_cache};
 
 #[derive(Clone, Debug, Serialize)]
 pub struct LoadBenchReport {
@@ -19,7 +22,16 @@ pub struct LoadBenchReport {
     pub dims: [u32; 3],
     /// The `.vol` file's size.
     pub volume_mib: f64,
+    /// From the start of the load to the finished volume (coarse levels cached, as on every
+    /// load after the first).
     pub load_secs: f64,
+    /// From the start of the same load to its coarse levels being resident and published
+    /// (drawn from the next frame on); `None` for a volume that loads in one go.
+    pub first_visible_secs: Option<f64>,
+    /// The first load of the file, before its coarse levels were cached: the same two
+    /// times.
+    pub cold_load_secs: f64,
+    pub cold_first_visible_secs: Option<f64>,
     pub gb_per_s: f64,
     pub memcpy_gb_per_s: f64,
     /// Load throughput relative to memcpy.
@@ -40,7 +52,7 @@ pub struct LoadBenchReport {
 impl LoadBenchReport {
     pub fn print_table(&self) {
         eprintln!(
-            "load {}x{}x{} ({:.0} MiB) on {}\n  load   {:8.3} GB/s ({:.2} s)\n  memcpy {:8.3} GB/s\n  ratio  {:8.3}\n  RssAnon baseline {:.0} MiB, peak {:.0} MiB, extra {:.0} MiB (texture {:.0} MiB{})",
+            "load {}x{}x{} ({:.0} MiB) on {}\n  load   {:8.3} GB/s ({:.2} s; first visible at {}; first load of the file {:.2} s, first visible at {})\n  memcpy {:8.3} GB/s\n  ratio  {:8.3}\n  RssAnon baseline {:.0} MiB, peak {:.0} MiB, extra {:.0} MiB (texture {:.0} MiB{})",
             self.dims[0],
             self.dims[1],
             self.dims[2],
@@ -48,6 +60,9 @@ impl LoadBenchReport {
             self.adapter,
             self.gb_per_s,
             self.load_secs,
+            secs(self.first_visible_secs),
+            self.cold_load_secs,
+            secs(self.cold_first_visible_secs),
             self.memcpy_gb_per_s,
             self.ratio,
             self.baseline_rss_anon_mib,
@@ -88,13 +103,11 @@ pub fn run(ctx: &GpuContext, size: u32) -> anyhow::Result<LoadBenchReport> {
                 }
             })?
     };
-    let t = Instant::now();
-    let volume = GpuVolume::upload(ctx, &renderer.volumes, Upload::from_file("bench", &file))?
-        .ok_or_else(|| anyhow::anyhow!("load was cancelled"))?;
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let load_secs = t.elapsed().as_secs_f64();
+    // First as the file's first load ever, then as every later one.
+    coarse_cache::forget(&path);
+    let (cold_load_secs, cold_first_visible_secs, cold) = timed_load(ctx, &renderer, &path)?;
+    drop(cold);
+    let (load_secs, first_visible_secs, volume) = timed_load(ctx, &renderer, &path)?;
     done.store(true, Ordering::Relaxed);
     let _ = sampler.join();
     let peak_kib = peak
@@ -123,6 +136,9 @@ pub fn run(ctx: &GpuContext, size: u32) -> anyhow::Result<LoadBenchReport> {
         dims: file.dims(),
         volume_mib: file.file_bytes() as f64 / (1 << 20) as f64,
         load_secs,
+        first_visible_secs,
+        cold_load_secs,
+        cold_first_visible_secs,
         gb_per_s: gb / load_secs,
         memcpy_gb_per_s: gb / memcpy_secs,
         ratio: (gb / load_secs) / (gb / memcpy_secs),
@@ -133,4 +149,51 @@ pub fn run(ctx: &GpuContext, size: u32) -> anyhow::Result<LoadBenchReport> {
         texture_mib,
         cpu_adapter,
     })
+}
+
+fn secs(s: Option<f64>) -> String {
+    s.map_or_else(|| "once loaded".into(), |s| format!("{s:.3} s"))
+}
+
+/// One load of `path` through the residency's loader, as the window runs it: the seconds to
+/// the finished volume, the seconds to its first published preview, and the volume.
+fn timed_load(
+    ctx: &GpuContext,
+    renderer: &FrameRenderer,
+    path: &std::path::Path,
+) -> anyhow::Result<(f64, Option<f64>, GpuVolume)> {
+    let job = LoadJob {
+        source: VolumeSource {
+            id: 0,
+            name: "bench".into(),
+            center_ly: glam::DVec3::ZERO,
+            location: VolumeLocation::File(path.to_owned()),
+        },
+        control: Arc::new(LoadControl::default()),
+        budget_bytes: ResidencySettings::default().budget_bytes,
+    };
+    let t = Instant::now();
+    let first_visible = std::sync::Mutex::new(None);
+    let publish = |preview: GpuVolume| {
+        // Visible once the GPU has the levels: wait for the uploads as a frame would.
+        let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
+        let mut f = first_visible
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        f.get_or_insert(t.elapsed().as_secs_f64());
+        drop(preview);
+    };
+    let volume = match load_to_gpu(ctx, renderer, &job, &publish) {
+        LoadOutcome::Loaded(v) => v,
+        LoadOutcome::Failed(e) => anyhow::bail!("{e}"),
+        LoadOutcome::Cancelled => anyhow::bail!("the load was cancelled"),
+    };
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let load_secs = t.elapsed().as_secs_f64();
+    let first_visible = first_visible
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    Ok((load_secs, first_visible, volume))
 }

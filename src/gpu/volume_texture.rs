@@ -84,6 +84,25 @@ pub struct Upload<'a> {
     pub progress: Progress<'a>,
     /// Checked between slabs.
     pub cancel: &'a AtomicBool,
+    /// Coarse levels already resident (coarse first): the upload builds only the finer
+    /// ones and the volume shares these (ignored when level 0 has to be halved to fit).
+    pub coarse: Option<Coarse<'a>>,
+}
+
+/// The coarse levels of a volume uploaded before the rest, with the uniform buffer they
+/// were built with (see [`GpuLevel::upload`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Coarse<'a> {
+    pub uniforms: &'a wgpu::Buffer,
+    /// Consecutive levels down to the coarsest.
+    pub levels: &'a [GpuLevel],
+}
+
+impl Coarse<'_> {
+    /// The finest level it holds (the upload builds the levels above it).
+    fn first_level(&self) -> Option<u32> {
+        self.levels.iter().map(|l| l.level).min()
+    }
 }
 
 impl std::fmt::Debug for Upload<'_> {
@@ -116,6 +135,7 @@ impl<'a> Upload<'a> {
             budget_bytes: u64::MAX,
             progress: &|_| {},
             cancel: &NEVER,
+            coarse: None,
         }
     }
 }
@@ -324,17 +344,22 @@ impl GpuVolume {
             budget_bytes,
             progress,
             cancel,
+            coarse,
         } = job;
         let max_dim = ctx.max_texture_dimension_3d();
         let (factor, out_dims) = fit(dims, max_dim, budget_bytes);
         if factor > 1 {
             warn_halved(label, dims, out_dims, factor, max_dim, budget_bytes);
         }
-        let count = level_count(out_dims);
-        let mut targets: Vec<LevelTarget> = (0..count)
+        // Levels from `built` down are the coarse ones already resident, if any.
+        let coarse = coarse.filter(|_| factor == 1);
+        let built = coarse
+            .and_then(|c| c.first_level())
+            .unwrap_or_else(|| level_count(out_dims));
+        let mut targets: Vec<LevelTarget> = (0..built)
             .map(|k| LevelTarget::new(ctx, k, level_dims(out_dims, k)))
             .collect();
-        let mut mip = MipBuilder::new(out_dims, count);
+        let mut mip = MipBuilder::new(out_dims, built);
         let mut slabs = Slabs {
             voxels,
             source_dims: dims,
@@ -370,10 +395,11 @@ impl GpuVolume {
             progress(z0 as f32 / d as f32);
         }
         debug_assert!(mip.is_complete());
-        let uniforms = Self::new_uniforms(ctx);
+        let uniforms = coarse.map_or_else(|| Self::new_uniforms(ctx), |c| c.uniforms.clone());
         let levels = targets
             .into_iter()
             .map(|t| t.finish(ctx, renderer, &uniforms))
+            .chain(coarse.into_iter().flat_map(|c| c.levels.iter().cloned()))
             .collect();
         Ok(Some(Self::assemble(
             out_dims, dims, factor, uniforms, levels,
@@ -499,7 +525,10 @@ mod tests {
     #[test]
     fn levels_add_about_a_seventh() {
         let (full, all) = (gpu_bytes([256; 3]), volume_bytes([256; 3]));
-        assert!(all > full && all * 7 < full * 8 + full / 50, "{all} vs {full}");
+        assert!(
+            all > full && all * 7 < full * 8 + full / 50,
+            "{all} vs {full}"
+        );
     }
 
     #[test]

@@ -137,9 +137,14 @@ enum Slot<V> {
         /// What the load published so far; drawn until the load finishes.
         preview: Option<Box<V>>,
     },
-    Resident { volume: Box<V>, last_visible: u64 },
+    Resident {
+        volume: Box<V>,
+        last_visible: u64,
+    },
     Evicted,
-    Failed { error: String },
+    Failed {
+        error: String,
+    },
 }
 
 impl<V> Slot<V> {

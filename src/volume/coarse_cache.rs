@@ -46,14 +46,24 @@ pub fn folder_for(source: &Path) -> Option<PathBuf> {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default()
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .take(48)
         .collect();
-    Some(super::cache_dir().join(format!("coarse-v{VERSION}")).join(format!(
-        "{stem}-{}-{modified}-{:016x}",
-        meta.len(),
-        hasher.finish()
-    )))
+    Some(
+        super::cache_dir()
+            .join(format!("coarse-v{VERSION}"))
+            .join(format!(
+                "{stem}-{}-{modified}-{:016x}",
+                meta.len(),
+                hasher.finish()
+            )),
+    )
 }
 
 fn level_path(folder: &Path, level: u32) -> PathBuf {

@@ -9,8 +9,8 @@
 //! comes from ([`VolumeLocation`]), made on first use where it is derived. Uploading to the
 //! GPU is `crate::gpu::volume_texture`; keeping volumes resident is `crate::residency`.
 
-pub mod coarse_cache;
 pub mod cmod;
+pub mod coarse_cache;
 pub mod format;
 pub mod generate;
 pub mod mip;
