@@ -1,11 +1,21 @@
 //! `nebulon bench render --tour FILE`: the GPU time of every frame along a tour, through
 //! the same headless residency and renderer as `nebulon tour`, as percentiles.
+//!
+//! With `--adaptive` ([`run_adaptive`]) every frame goes through the frame budget, the
+//! window's controller and layer ([`BudgetedVolumes`]). Clock: the moving parts of the
+//! tour are sampled at `--fps` as without it (frame `i` at `i / fps`); each `wait` step
+//! (a hold longer than 0) is played as the window would show it, frame after frame on a
+//! simulated clock that advances by each frame's measured time, so the image refines
+//! there. `rest_frames` counts the frames at least 1 s into a wait, `rest_max_diff_255` is
+//! their largest channel difference from the full-resolution direct render (`nebulon
+//! shot`) of the same pose. Every frame counts in the percentiles.
 
 use serde::Serialize;
 
 use super::percentile;
 use crate::gpu::GpuContext;
-use crate::tour::Timeline;
+use crate::gpu::layer::BudgetedVolumes;
+use crate::tour::{Command, Timeline, Tour};
 use crate::universe::{Headless, Universe};
 
 /// Per-frame GPU times along a tour.
@@ -73,4 +83,136 @@ pub fn run(
         loads: c.loads_completed,
         unloads: c.unloads,
     })
+}
+
+/// [`TourBenchReport`] of frames through the frame budget, with how the rests came out.
+#[derive(Debug, Serialize)]
+pub struct AdaptiveTourReport {
+    #[serde(flatten)]
+    pub frames: TourBenchReport,
+    pub budget_ms: f64,
+    /// Frames at least 1 s into a `wait`.
+    pub rest_frames: usize,
+    /// Their largest channel difference from the direct full-resolution frame.
+    pub rest_max_diff_255: u8,
+    /// The smallest scale any frame used.
+    pub min_scale: f64,
+}
+
+impl AdaptiveTourReport {
+    pub fn print_table(&self) {
+        self.frames.print_table();
+        eprintln!(
+            "adaptive, budget {:.0} ms: {} rest frames (max diff {} / 255 from the direct frame), smallest scale {:.3}",
+            self.budget_ms, self.rest_frames, self.rest_max_diff_255, self.min_scale
+        );
+    }
+}
+
+/// The tour times the adaptive bench draws, in order, each with how long it has rested
+/// (`Some(secs into its wait)`), given each frame's measured time by `frame`.
+fn play(
+    tour: &Tour,
+    timeline: &Timeline,
+    fps: f64,
+    mut frame: impl FnMut(f64, Option<f64>) -> anyhow::Result<f64>,
+) -> anyhow::Result<()> {
+    let waits: Vec<(f64, f64)> = tour
+        .steps()
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| matches!(s.command, Command::Wait { duration_secs } if duration_secs > 0.0))
+        .filter_map(|(i, _)| timeline.step_span(i))
+        .collect();
+    let n = timeline.frame_count(fps);
+    let (mut i, mut w) = (0, 0);
+    loop {
+        let grid = (i < n).then(|| i as f64 / fps);
+        match waits.get(w) {
+            Some(&(start, end)) if grid.is_none_or(|t| t >= start) => {
+                let mut t = start;
+                while t < end {
+                    // At least 1 ms a frame: the simulated clock always advances.
+                    t += frame(t, Some(t - start))?.max(1.0) / 1e3;
+                }
+                while i < n && (i as f64 / fps) < end {
+                    i += 1;
+                }
+                w += 1;
+            }
+            _ => match grid {
+                Some(t) => {
+                    frame(t, None)?;
+                    i += 1;
+                }
+                None => return Ok(()),
+            },
+        }
+    }
+}
+
+/// Plays `timeline` through the frame budget (see the module docs for the clock).
+pub fn run_adaptive(
+    ctx: &GpuContext,
+    universe: &Universe,
+    (name, tour, timeline): (&str, &Tour, &Timeline),
+    size: [u32; 2],
+    fps: f64,
+    budget_ms: f64,
+) -> anyhow::Result<AdaptiveTourReport> {
+    let mut headless = Headless::new(universe, ctx, size);
+    let mut budgeted = BudgetedVolumes::new(budget_ms);
+    let mut times = Vec::new();
+    let (mut rest_frames, mut rest_max_diff_255, mut min_scale) = (0, 0u8, 1.0f64);
+    let mut reference: Option<(String, image::RgbaImage)> = None;
+    play(tour, timeline, fps, |t, rested| {
+        let f = timeline.at(t);
+        let settings = |id| f.settings.render_settings(universe.catalog_intensity(id));
+        let rest = rested.is_some_and(|r| r >= 1.0);
+        let (ms, layer, image) = headless.budgeted_frame(&mut budgeted, &f.camera, settings, rest)?;
+        times.push(ms);
+        if let crate::view::budget::LayerPlan::Scaled { scale, .. } = layer.plan {
+            min_scale = min_scale.min(scale);
+        }
+        if let Some(image) = image {
+            rest_frames += 1;
+            let pose = format!("{:?} {:?}", f.camera, f.settings);
+            if reference.as_ref().is_none_or(|(p, _)| *p != pose) {
+                reference = Some((pose, headless.render(&f.camera, settings, false)?));
+            }
+            let (_, direct) = reference.as_ref().expect("set above");
+            rest_max_diff_255 = rest_max_diff_255.max(max_diff(&image, direct));
+        }
+        Ok(ms)
+    })?;
+    times.sort_by(f64::total_cmp);
+    let c = headless.residency().status().counters;
+    Ok(AdaptiveTourReport {
+        frames: TourBenchReport {
+            tour: name.to_owned(),
+            adapter: ctx.adapter_info.name.clone(),
+            size,
+            frames: times.len(),
+            p50_ms: percentile(&times, 0.5),
+            p90_ms: percentile(&times, 0.9),
+            p99_ms: percentile(&times, 0.99),
+            max_ms: percentile(&times, 1.0),
+            loads: c.loads_completed,
+            unloads: c.unloads,
+        },
+        budget_ms: budgeted.budget.budget_ms(),
+        rest_frames,
+        rest_max_diff_255,
+        min_scale,
+    })
+}
+
+/// The largest channel difference of two images of one size.
+fn max_diff(a: &image::RgbaImage, b: &image::RgbaImage) -> u8 {
+    a.as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| x.abs_diff(*y))
+        .max()
+        .unwrap_or(0)
 }

@@ -81,6 +81,13 @@ pub struct RenderArgs {
     /// With --tour: frames per second of tour time.
     #[arg(long, default_value_t = 10.0)]
     fps: f64,
+    /// With --tour: every frame through the window's frame budget (waits play on a clock
+    /// of the measured frame times; reports how the rests refine).
+    #[arg(long, requires = "tour")]
+    adaptive: bool,
+    /// With --adaptive: the frame budget in ms.
+    #[arg(long, requires = "adaptive", default_value_t = nebulon::view::budget::DEFAULT_BUDGET_MS)]
+    budget_ms: f64,
 }
 
 #[derive(Args, Debug)]
@@ -121,6 +128,11 @@ pub fn run(command: BenchCommand) -> anyhow::Result<ExitCode> {
             let report = bench::load::run(&gpu()?, size)?;
             report.print_table();
             print_json(json, &report)?;
+        }
+        BenchCommand::Render(args) if args.adaptive => {
+            let report = render_tour_adaptive(&args)?;
+            report.print_table();
+            print_json(args.json, &report)?;
         }
         BenchCommand::Render(args) if args.tour.is_some() => {
             let report = render_tour(&args)?;
@@ -195,6 +207,30 @@ fn render_tour(args: &RenderArgs) -> anyhow::Result<bench::tour::TourBenchReport
         load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
     let name = path.display().to_string();
     bench::tour::run(&gpu()?, &universe, &name, &timeline, args.size, args.fps)
+}
+
+fn render_tour_adaptive(args: &RenderArgs) -> anyhow::Result<bench::tour::AdaptiveTourReport> {
+    let path = args.tour.as_ref().expect("--adaptive requires --tour");
+    let (lo, hi) = nebulon::view::budget::BUDGET_RANGE_MS;
+    if !(args.budget_ms >= lo && args.budget_ms <= hi) {
+        return Err(anyhow!("--budget-ms {} must be in [{lo}, {hi}]", args.budget_ms));
+    }
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        return Err(anyhow!("--fps {} must be in (0, 1000]", args.fps));
+    }
+    let universe = Universe::load(&[], args.volume_size)?;
+    let start = universe.start_camera(DEMO_START, args.pose.fov_rad()?);
+    let (tour, timeline) =
+        load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
+    let name = path.display().to_string();
+    bench::tour::run_adaptive(
+        &gpu()?,
+        &universe,
+        (&name, &tour, &timeline),
+        args.size,
+        args.fps,
+        args.budget_ms,
+    )
 }
 
 fn accuracy(args: &AccuracyArgs) -> anyhow::Result<bench::accuracy::AccuracyReport> {

@@ -1,10 +1,12 @@
 //! Everything that touches the device: one GPU context ([`context`]), the raycaster's
 //! pipelines and resident volumes ([`volume_renderer`], drawing what
 //! [`crate::raymarch`] builds), volume upload ([`volume_texture`]), deep-sky sprites
-//! ([`points`]) and headless frames ([`target`]). The window and `nebulon shot` both draw
+//! ([`points`]), headless frames ([`target`]) and the frame budget's volume layer
+//! ([`layer`]). The window and `nebulon shot` both draw
 //! through [`FrameRenderer`], so a screenshot is the same bytes as the window.
 
 pub mod context;
+pub mod layer;
 pub mod points;
 pub mod target;
 pub mod volume_renderer;
@@ -97,12 +99,15 @@ pub struct Sprites<'a> {
     pub instances: &'a [points::PointInstance],
 }
 
-/// Draws a frame: clear to black, then deep-sky sprites and every nebula, additively.
+/// Draws a frame: clear to black, then deep-sky sprites and every nebula, additively,
+/// either straight into the frame ([`Self::render`], `nebulon shot`) or through the frame
+/// budget's layer ([`Self::render_layered`], the window and the adaptive bench).
 /// Shared by the window and the headless path.
 #[derive(Debug)]
 pub struct FrameRenderer {
     pub volumes: VolumeRenderer,
     pub points: points::PointRenderer,
+    pub compositor: layer::Compositor,
 }
 
 impl FrameRenderer {
@@ -110,6 +115,7 @@ impl FrameRenderer {
         Self {
             volumes: VolumeRenderer::new(&ctx.device),
             points: points::PointRenderer::new(&ctx.device),
+            compositor: layer::Compositor::new(&ctx.device),
         }
     }
 
@@ -124,6 +130,37 @@ impl FrameRenderer {
         sprites: Option<Sprites<'_>>,
     ) {
         self.volumes.prepare(&ctx.queue, draws);
+        self.frame_pass(ctx, encoder, (view, format), sprites, |pass| {
+            self.volumes.draw(&ctx.device, pass, format, draws);
+        });
+    }
+
+    /// Records the frame with its volumes from `layer` (already recorded by
+    /// [`layer::BudgetedVolumes::record`]; `None`: no volumes this frame).
+    pub fn render_layered(
+        &self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        (view, format): (&wgpu::TextureView, wgpu::TextureFormat),
+        layer: Option<&layer::VolumeLayer>,
+        sprites: Option<Sprites<'_>>,
+    ) {
+        self.frame_pass(ctx, encoder, (view, format), sprites, |pass| {
+            if let Some(layer) = layer {
+                self.compositor.draw(&ctx.device, pass, format, layer);
+            }
+        });
+    }
+
+    /// The frame's pass: clear, sprites, then `volumes`.
+    fn frame_pass(
+        &self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        (view, format): (&wgpu::TextureView, wgpu::TextureFormat),
+        sprites: Option<Sprites<'_>>,
+        volumes: impl FnOnce(&mut wgpu::RenderPass<'_>),
+    ) {
         let sprite_count = sprites.map_or(0, |s| {
             self.points
                 .prepare(&ctx.device, &ctx.queue, s.camera, s.size, s.instances)
@@ -146,6 +183,6 @@ impl FrameRenderer {
         });
         self.points
             .draw(&ctx.device, &mut pass, format, sprite_count);
-        self.volumes.draw(&ctx.device, &mut pass, format, draws);
+        volumes(&mut pass);
     }
 }

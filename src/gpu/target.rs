@@ -1,6 +1,7 @@
 //! Headless frames: an offscreen `Rgba8Unorm` target, and [`Readback`], which copies any
 //! 4-byte colour texture (this target, or the window's surface) into an image.
 
+use super::layer::{BudgetedVolumes, LayerFrame};
 use super::{Draw, FRAME_FORMAT, FrameRenderer, GpuContext, RenderError, Sprites};
 
 /// An offscreen colour target with a readback buffer, reused across frames of one size.
@@ -101,6 +102,47 @@ impl OffscreenTarget {
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| RenderError::Device(e.to_string()))?;
         Ok(())
+    }
+
+    /// Renders a frame through the frame budget's layer (the window's path: see
+    /// [`BudgetedVolumes::record`]) and waits for the GPU, without reading it back.
+    pub fn render_budgeted<'a>(
+        &self,
+        ctx: &GpuContext,
+        renderer: &FrameRenderer,
+        budgeted: &mut BudgetedVolumes,
+        (draws, draws_at): (&[Draw<'a>], impl FnOnce([u32; 2]) -> Vec<Draw<'a>>),
+        sprites: Option<Sprites<'_>>,
+    ) -> Result<LayerFrame, RenderError> {
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("OffscreenTarget::budgeted_encoder"),
+            });
+        let frame = budgeted.record(ctx, renderer, &mut encoder, self.size, draws, draws_at);
+        let layer = budgeted.layer().filter(|_| frame.composite);
+        renderer.render_layered(
+            ctx,
+            &mut encoder,
+            (&self.view, FRAME_FORMAT),
+            layer,
+            sprites,
+        );
+        ctx.queue.submit([encoder.finish()]);
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Device(e.to_string()))?;
+        Ok(frame)
+    }
+
+    /// The target's current contents.
+    pub fn read_back(&self, ctx: &GpuContext) -> Result<image::RgbaImage, RenderError> {
+        let encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("OffscreenTarget::read_back"),
+            });
+        self.read(ctx, encoder)
     }
 
     /// Finishes `encoder` with a copy of the target and reads it back.

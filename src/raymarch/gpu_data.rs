@@ -5,8 +5,9 @@
 //! struct, so the two compare like with like. `tests/shader_reflection.rs` reads the WGSL
 //! with naga and checks every member offset and constant against this file.
 
-use glam::{DMat4, DVec3};
+use glam::{DMat4, DVec3, Mat4, Vec4};
 
+use crate::view::budget::Footprint;
 use crate::view::{Camera, NebulaPlacement, Pass, PassMode, RenderSettings};
 use crate::volume::occupancy::{BRICK, Occupancy};
 
@@ -146,6 +147,54 @@ const TOUCH_EPS: f64 = 1e-5;
 const NEAR_MIN: f64 = 1e-6;
 
 impl NebulaView {
+    /// Where this nebula's rasterized box falls on its viewport and about how many
+    /// samples a ray through it takes: the cost estimate of the frame budget
+    /// ([`crate::view::budget`]). The rectangle bounds the projected corners (the whole
+    /// viewport when the camera is inside the box or a corner is behind it); a ray's
+    /// samples are the box's mean chord (4·volume / surface) in steps, or in cells crossed
+    /// for `exact`, capped at `max_samples`.
+    pub fn footprint(&self) -> Footprint {
+        let u = &self.uniforms;
+        let [w, h] = u.viewport_px.map(f64::from);
+        let clip_from_box = Mat4::from_cols_array_2d(&u.clip_from_box);
+        let [hx, hy, hz] = u.half_extent.map(|e| e * RASTER_INFLATE);
+        let mut rect = [w, h, 0.0, 0.0];
+        let mut whole = self.camera_in_raster_box;
+        for i in 0..8 {
+            let sign = |bit: u32| if i & bit == 0 { -1.0 } else { 1.0 };
+            let c = clip_from_box * Vec4::new(sign(1) * hx, sign(2) * hy, sign(4) * hz, 1.0);
+            if c.w <= 1e-6 {
+                whole = true;
+                break;
+            }
+            let x = (f64::from(c.x / c.w) * 0.5 + 0.5) * w;
+            let y = (0.5 - f64::from(c.y / c.w) * 0.5) * h;
+            rect = [rect[0].min(x), rect[1].min(y), rect[2].max(x), rect[3].max(y)];
+        }
+        let rect_px = if whole {
+            [0.0, 0.0, w, h]
+        } else {
+            [
+                rect[0].clamp(0.0, w),
+                rect[1].clamp(0.0, h),
+                rect[2].clamp(0.0, w),
+                rect[3].clamp(0.0, h),
+            ]
+        };
+        let [ex, ey, ez] = u.half_extent.map(f64::from);
+        let chord = 4.0 * ex * ey * ez / (ex * ey + ey * ez + ez * ex).max(1e-12);
+        let per_unit = if u.method == METHOD_EXACT {
+            // A ray crosses about |dx| + |dy| + |dz| ≈ 1.5 cells per voxel of length.
+            1.5 * f64::from(u.voxels_per_unit)
+        } else {
+            1.0 / f64::from(u.step).max(1e-9)
+        };
+        Footprint {
+            rect_px,
+            samples_per_px: (chord * per_unit).min(f64::from(u.max_samples)) + 1.0,
+        }
+    }
+
     /// Everything the GPU needs for `placement` seen by `camera` on a `size` viewport. All
     /// universe-frame arithmetic is `f64`; only camera-relative values become `f32`.
     pub fn new(

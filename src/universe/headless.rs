@@ -7,6 +7,7 @@ use std::sync::Arc;
 use super::Universe;
 use crate::gpu::points::PointInstance;
 use crate::gpu::target::OffscreenTarget;
+use crate::gpu::layer::{BudgetedVolumes, LayerFrame};
 use crate::gpu::{Draw, FrameRenderer, GpuContext, Sprites};
 use crate::raymarch::NebulaView;
 use crate::raymarch::cpu::{CpuVolume, render_rgba8};
@@ -156,5 +157,44 @@ impl<'u> Headless<'u> {
             }),
         )?;
         Ok(t.elapsed().as_secs_f64() * 1e3)
+    }
+
+    /// One frame from `camera` through the frame budget, as the window draws it: its time
+    /// in ms (which the controller is told), what the layer did, and the image when
+    /// `read` (read back after the clock stops). Residency is settled first.
+    pub fn budgeted_frame(
+        &mut self,
+        budgeted: &mut BudgetedVolumes,
+        camera: &Camera,
+        settings: impl Fn(usize) -> RenderSettings,
+        read: bool,
+    ) -> anyhow::Result<(f64, LayerFrame, Option<image::RgbaImage>)> {
+        self.move_to(camera)?;
+        let size = self.size;
+        let (draws, sprites) = self.scene(camera, &settings);
+        let t = std::time::Instant::now();
+        let scaled = |s: [u32; 2]| {
+            self.universe
+                .frame_draws(&self.residency, camera, s, &settings)
+        };
+        let frame = self.target.render_budgeted(
+            &self.ctx,
+            &self.renderer,
+            budgeted,
+            (&draws, scaled),
+            Some(Sprites {
+                camera,
+                size,
+                instances: &sprites,
+            }),
+        )?;
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        budgeted.budget.observe(ms);
+        let image = if read {
+            Some(self.target.read_back(&self.ctx)?)
+        } else {
+            None
+        };
+        Ok((ms, frame, image))
     }
 }

@@ -1,9 +1,10 @@
 //! The view, with no device: the camera and its one projection ([`camera`]), where a
 //! nebula's box sits ([`NebulaPlacement`]), the tunable settings with their ranges
-//! ([`settings`]) and the named poses shared by the window, `nebulon shot`, tests and
+//! ([`settings`]), the frame budget's controller ([`budget`]) and the named poses shared by the window, `nebulon shot`, tests and
 //! benches ([`scene`]). Everything above (raymarch, GPU, residency, tours, the window)
 //! builds on these; nothing here knows what draws it.
 
+pub mod budget;
 pub mod camera;
 pub mod scene;
 pub mod settings;

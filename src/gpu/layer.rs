@@ -1,0 +1,380 @@
+//! The frame budget's GPU half: volumes render into an offscreen layer, not straight into
+//! the frame, and the layer is composited onto the frame additively after the sprites
+//! (`shaders/composite.wgsl`). [`BudgetedVolumes`] runs the pure controller
+//! ([`crate::view::budget::FrameBudget`]) for the window and the adaptive tour bench alike:
+//! while the scene changes, volumes render at a scale of the frame into [`VolumeLayer`]'s
+//! scaled texture (drawn with a viewport of the scaled size, upsampled bilinearly); while
+//! it rests, full-resolution tiles (scissor rectangles) fill its full texture until the
+//! image is exact.
+//!
+//! Exactness: emission adds into `Rgba8Unorm`, whose blend rounds each sum to the 1/255
+//! grid and clamps to 1. Adding a grid value to a sum commutes with that rounding, and
+//! clamping a sum of non-negative terms in steps equals clamping it once, so volumes drawn
+//! into a cleared layer and the layer added onto the sprites give the same bytes as the
+//! volumes drawn onto the sprites (the `nebulon shot` path), as long as the composite
+//! reads texels exactly — which it does for refined tiles and for a scale of 1.
+
+use std::collections::HashMap;
+use std::hash::{DefaultHasher, Hash, Hasher};
+use std::sync::Mutex;
+
+use super::{AdditivePipeline, Draw, FRAME_FORMAT, FrameRenderer, GpuContext};
+use crate::view::budget::{
+    BudgetStatus, FrameBudget, LayerPlan, TILE_PX, Footprint, tile_grid, tile_rects,
+};
+
+pub const SHADER_SOURCE: &str = include_str!("../../shaders/composite.wgsl");
+
+/// Keep in sync with `struct Composite` in composite.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct CompositeUniforms {
+    pub frame_size: [u32; 2],
+    /// The used corner of the scaled texture.
+    pub src_size: [u32; 2],
+    pub tile: u32,
+    pub tiles_x: u32,
+    /// Tiles (row-major) that read the full-resolution texture.
+    pub refined: u32,
+    pub _pad: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<CompositeUniforms>() == 32);
+
+/// The composite's shader, layout and pipelines (one per frame format, made on first use).
+#[derive(Debug)]
+pub struct Compositor {
+    shader: wgpu::ShaderModule,
+    bind_group_layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: Mutex<HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>>,
+}
+
+impl Compositor {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("Compositor::shader"),
+            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
+        });
+        let texture = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Compositor::bind_group_layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<CompositeUniforms>() as u64,
+                        ),
+                    },
+                    count: None,
+                },
+                texture(1),
+                texture(2),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("Compositor::pipeline_layout"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        Self {
+            shader,
+            bind_group_layout,
+            pipeline_layout,
+            pipelines: Mutex::new(HashMap::new()),
+        }
+    }
+
+    fn pipeline(&self, device: &wgpu::Device, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
+        let mut pipelines = self.pipelines.lock().expect("pipeline cache lock");
+        pipelines
+            .entry(format)
+            .or_insert_with(|| {
+                AdditivePipeline {
+                    label: "Compositor::pipeline",
+                    layout: &self.pipeline_layout,
+                    shader: &self.shader,
+                    format,
+                    primitive: wgpu::PrimitiveState::default(),
+                    buffers: &[],
+                }
+                .create(device)
+            })
+            .clone()
+    }
+
+    /// Adds `layer` onto the target of `pass` (of `format`).
+    pub fn draw(
+        &self,
+        device: &wgpu::Device,
+        pass: &mut wgpu::RenderPass<'_>,
+        format: wgpu::TextureFormat,
+        layer: &VolumeLayer,
+    ) {
+        pass.set_pipeline(&self.pipeline(device, format));
+        pass.set_bind_group(0, &layer.bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
+
+/// The offscreen volume layer of one frame size: a scaled texture (its used corner is
+/// `src_size`) and a full-resolution one, both `Rgba8Unorm`, with the composite's uniforms.
+#[derive(Debug)]
+pub struct VolumeLayer {
+    pub size: [u32; 2],
+    scaled: wgpu::TextureView,
+    full: wgpu::TextureView,
+    uniforms: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+impl VolumeLayer {
+    pub fn new(ctx: &GpuContext, compositor: &Compositor, size: [u32; 2]) -> Self {
+        let [w, h] = size.map(|s| s.max(1));
+        let texture = |label| {
+            ctx.device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: w,
+                        height: h,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: FRAME_FORMAT,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                        | wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        let scaled = texture("VolumeLayer::scaled");
+        let full = texture("VolumeLayer::full");
+        let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("VolumeLayer::uniforms"),
+            size: std::mem::size_of::<CompositeUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("VolumeLayer::bind_group"),
+            layout: &compositor.bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&scaled),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&full),
+                },
+            ],
+        });
+        Self {
+            size: [w, h],
+            scaled,
+            full,
+            uniforms,
+            bind_group,
+        }
+    }
+
+    /// A pass into one of the layer's textures with the volumes of `draws`.
+    fn volume_pass(
+        ctx: &GpuContext,
+        renderer: &FrameRenderer,
+        encoder: &mut wgpu::CommandEncoder,
+        (target, clear): (&wgpu::TextureView, bool),
+        draws: &[Draw<'_>],
+        mut clip: impl FnMut(&mut wgpu::RenderPass<'_>) -> bool,
+    ) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("VolumeLayer::pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: if clear {
+                        wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
+                    } else {
+                        wgpu::LoadOp::Load
+                    },
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        while clip(&mut pass) {
+            renderer
+                .volumes
+                .draw(&ctx.device, &mut pass, FRAME_FORMAT, draws);
+        }
+    }
+}
+
+/// The scene identity the controller compares between frames: the size, and per draw its
+/// uniform bytes, pass and volume texture, in an order-independent form.
+pub fn scene_key(size: [u32; 2], draws: &[Draw<'_>]) -> Vec<u8> {
+    let mut per_draw: Vec<Vec<u8>> = draws
+        .iter()
+        .map(|d| {
+            let mut bytes = bytemuck::bytes_of(&d.view.uniforms).to_vec();
+            let mut h = DefaultHasher::new();
+            d.volume.texture.hash(&mut h);
+            d.view.pass.hash(&mut h);
+            bytes.extend_from_slice(&h.finish().to_le_bytes());
+            bytes
+        })
+        .collect();
+    per_draw.sort();
+    let mut key: Vec<u8> = size.iter().flat_map(|s| s.to_le_bytes()).collect();
+    key.extend(per_draw.concat());
+    key
+}
+
+/// What [`BudgetedVolumes::record`] did this frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayerFrame {
+    pub plan: LayerPlan,
+    /// The frame has volumes: the layer must be composited.
+    pub composite: bool,
+}
+
+/// The frame budget applied to a frame's volumes: the controller and its layer. The window
+/// and `bench render --tour --adaptive` each own one.
+#[derive(Debug)]
+pub struct BudgetedVolumes {
+    pub budget: FrameBudget,
+    layer: Option<VolumeLayer>,
+    /// The used corner of the scaled texture (the last scaled frame's size).
+    scaled_size: [u32; 2],
+    /// The full texture holds the resting scene's refined tiles (else the scaled texture
+    /// holds the whole image, possibly at scale 1).
+    full_valid: bool,
+}
+
+impl BudgetedVolumes {
+    pub fn new(budget_ms: f64) -> Self {
+        Self {
+            budget: FrameBudget::new(budget_ms),
+            layer: None,
+            scaled_size: [1, 1],
+            full_valid: false,
+        }
+    }
+
+    pub fn status(&self) -> BudgetStatus {
+        self.budget.status()
+    }
+
+    /// The layer to composite this frame (after [`Self::record`]).
+    pub fn layer(&self) -> Option<&VolumeLayer> {
+        self.layer.as_ref()
+    }
+
+    /// Plans this `size` frame from its full-resolution `draws` and records its layer
+    /// passes into `encoder`; `draws_at` gives the draws for a scaled viewport. Call
+    /// [`FrameBudget::observe`] with the frame's time afterwards.
+    pub fn record<'a>(
+        &mut self,
+        ctx: &GpuContext,
+        renderer: &FrameRenderer,
+        encoder: &mut wgpu::CommandEncoder,
+        size: [u32; 2],
+        draws: &[Draw<'a>],
+        draws_at: impl FnOnce([u32; 2]) -> Vec<Draw<'a>>,
+    ) -> LayerFrame {
+        let footprints: Vec<Footprint> = draws.iter().map(|d| d.view.footprint()).collect();
+        let plan = self
+            .budget
+            .plan(&scene_key(size, draws), size, &footprints);
+        if draws.is_empty() {
+            return LayerFrame {
+                plan,
+                composite: false,
+            };
+        }
+        if self.layer.as_ref().is_none_or(|l| l.size != size) {
+            self.layer = Some(VolumeLayer::new(ctx, &renderer.compositor, size));
+        }
+        let layer = self.layer.as_ref().expect("made above");
+        let [tiles_x, rows] = tile_grid(size);
+        let mut uniforms = CompositeUniforms {
+            frame_size: size,
+            src_size: size,
+            tile: TILE_PX,
+            tiles_x,
+            refined: tiles_x * rows,
+            _pad: 0,
+        };
+        match plan {
+            LayerPlan::Scaled { size: scaled, .. } => {
+                let scaled_draws = if scaled == size {
+                    draws.to_vec()
+                } else {
+                    draws_at(scaled)
+                };
+                renderer.volumes.prepare(&ctx.queue, &scaled_draws);
+                let mut once = true;
+                let target = (&layer.scaled, true);
+                VolumeLayer::volume_pass(ctx, renderer, encoder, target, &scaled_draws, |p| {
+                    p.set_viewport(0.0, 0.0, scaled[0] as f32, scaled[1] as f32, 0.0, 1.0);
+                    std::mem::take(&mut once)
+                });
+                uniforms.src_size = scaled;
+                uniforms.refined = 0;
+                self.scaled_size = scaled;
+                self.full_valid = false;
+            }
+            LayerPlan::Refine { from, to, .. } => {
+                renderer.volumes.prepare(&ctx.queue, draws);
+                let mut rects = tile_rects(size, from, to).into_iter();
+                let target = (&layer.full, from == 0);
+                VolumeLayer::volume_pass(ctx, renderer, encoder, target, draws, |p| {
+                    rects.next().is_some_and(|[x, y, w, h]| {
+                        p.set_scissor_rect(x, y, w, h);
+                        true
+                    })
+                });
+                uniforms.src_size = self.scaled_size;
+                uniforms.refined = to;
+                self.full_valid = true;
+            }
+            LayerPlan::Full => {
+                uniforms.src_size = self.scaled_size;
+                if !self.full_valid {
+                    uniforms.refined = 0;
+                }
+            }
+        }
+        ctx.queue
+            .write_buffer(&layer.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        LayerFrame {
+            plan,
+            composite: true,
+        }
+    }
+}

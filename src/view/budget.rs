@@ -1,0 +1,498 @@
+//! The frame budget, with no device: [`FrameBudget`] picks each frame's volume-layer plan
+//! so that the frame holds a time budget (default [`DEFAULT_BUDGET_MS`]). The window and
+//! `nebulon bench render --tour --adaptive` drive the same controller.
+//!
+//! It is predictive: each frame's draws give a [`Footprint`] each (their box's rectangle
+//! on screen and the samples a ray through it takes), so a frame's cost is known *before*
+//! it is drawn, up to the [`CostModel`]'s two constants (`fixed + k · samples`), which are
+//! calibrated online from measured frame times. A pose far from the last one (a tour
+//! sampled every 2 s) therefore gets a scale fitted to its own content on its first frame.
+//!
+//! While the scene changes, volumes render into a layer at a scale of the window's pixels
+//! per axis ([`LayerPlan::Scaled`], between [`MIN_SCALE`] and 1). When a frame's scene
+//! equals the last one (same bytes of every draw's uniforms and the same volumes, same
+//! size), the image refines: full-resolution tiles of [`TILE_PX`] in row-major order, as
+//! many per frame as the budget allows ([`LayerPlan::Refine`]), until every tile is exact
+//! ([`LayerPlan::Full`]).
+
+/// The default frame budget (30 frames a second).
+pub const DEFAULT_BUDGET_MS: f64 = 33.0;
+/// The budgets a user may set.
+pub const BUDGET_RANGE_MS: (f64, f64) = (5.0, 1000.0);
+/// The coarsest layer scale, per axis.
+pub const MIN_SCALE: f64 = 0.125;
+/// The edge of a refinement tile, in window pixels.
+pub const TILE_PX: u32 = 64;
+
+/// A budget in milliseconds, clamped into [`BUDGET_RANGE_MS`]; a non-finite one gives the
+/// default.
+pub fn clamp_budget_ms(ms: f64) -> f64 {
+    if ms.is_finite() {
+        ms.clamp(BUDGET_RANGE_MS.0, BUDGET_RANGE_MS.1)
+    } else {
+        DEFAULT_BUDGET_MS
+    }
+}
+
+/// Where one nebula's box falls on a viewport, and the work per pixel there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Footprint {
+    /// `[x0, y0, x1, y1]` in pixels of the viewport it was computed for, clipped to it.
+    pub rect_px: [f64; 4],
+    /// Estimated ray samples (steps or cells) per pixel inside the rectangle.
+    pub samples_per_px: f64,
+}
+
+impl Footprint {
+    /// The estimated samples of the pixels of `rect_px` (same viewport).
+    pub fn samples_in(&self, rect_px: [f64; 4]) -> f64 {
+        let w = (self.rect_px[2].min(rect_px[2]) - self.rect_px[0].max(rect_px[0])).max(0.0);
+        let h = (self.rect_px[3].min(rect_px[3]) - self.rect_px[1].max(rect_px[1])).max(0.0);
+        w * h * self.samples_per_px
+    }
+}
+
+/// The estimated samples of every footprint inside `rect_px`.
+pub fn samples_in(footprints: &[Footprint], rect_px: [f64; 4]) -> f64 {
+    footprints.iter().map(|f| f.samples_in(rect_px)).sum()
+}
+
+/// Frame time ≈ `fixed_ms + ms_per_sample · samples`. `fixed_ms` comes from frames that
+/// march no ray (a finished refinement, a frame without volumes), `ms_per_sample` from the
+/// others, as an exponential average in the log domain with each step clamped (one odd
+/// frame moves it by at most a factor of [`CostModel::MAX_STEP`]). Non-finite or negative
+/// measurements are ignored, so the model never holds NaN.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostModel {
+    pub fixed_ms: f64,
+    /// `None` until a frame that marched rays was measured.
+    pub ms_per_sample: Option<f64>,
+}
+
+impl Default for CostModel {
+    fn default() -> Self {
+        Self {
+            fixed_ms: 0.0,
+            ms_per_sample: None,
+        }
+    }
+}
+
+impl CostModel {
+    /// The largest factor one measurement moves `ms_per_sample` by.
+    pub const MAX_STEP: f64 = 4.0;
+    /// Below this many samples a frame counts as ray-free (it measures `fixed_ms`).
+    const RAY_FREE_SAMPLES: f64 = 1.0;
+
+    pub fn predict_ms(&self, samples: f64) -> Option<f64> {
+        Some(self.fixed_ms + self.ms_per_sample? * samples)
+    }
+
+    /// Learns from one frame that marched `samples` and took `ms`.
+    pub fn observe(&mut self, samples: f64, ms: f64) {
+        if !(ms.is_finite() && ms >= 0.0 && samples.is_finite() && samples >= 0.0) {
+            return;
+        }
+        if samples < Self::RAY_FREE_SAMPLES {
+            self.fixed_ms = 0.7 * self.fixed_ms + 0.3 * ms;
+            return;
+        }
+        // At least a tenth of the frame is attributed to its rays: an overestimated
+        // fixed part must not make rays look free.
+        let k = (ms - self.fixed_ms).max(0.1 * ms).max(1e-9) / samples;
+        self.ms_per_sample = Some(match self.ms_per_sample {
+            None => k,
+            Some(old) => {
+                let step = (k / old).clamp(1.0 / Self::MAX_STEP, Self::MAX_STEP);
+                old * step.sqrt()
+            }
+        });
+    }
+}
+
+/// What the volume layer does this frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LayerPlan {
+    /// Render the volumes at `size` (`scale` of the window per axis) into the scaled
+    /// layer and composite it, upsampled.
+    Scaled { scale: f64, size: [u32; 2] },
+    /// Render full-resolution tiles `from..to` (row-major, [`TILE_PX`]) of `total` into the
+    /// full-resolution layer (tile 0 clears it); tiles `< to` show it, the rest the scaled
+    /// layer.
+    Refine { from: u32, to: u32, total: u32 },
+    /// Every tile is exact: composite the full-resolution layer only.
+    Full,
+}
+
+/// The tiles of a `size` frame: (columns, rows).
+pub fn tile_grid(size: [u32; 2]) -> [u32; 2] {
+    size.map(|s| s.max(1).div_ceil(TILE_PX))
+}
+
+/// The pixel rectangles (`[x, y, w, h]`) covering tiles `from..to` of a `size` frame, in
+/// row-major order: at most three (a partial first row, whole rows, a partial last row).
+pub fn tile_rects(size: [u32; 2], from: u32, to: u32) -> Vec<[u32; 4]> {
+    let [cols, _] = tile_grid(size);
+    let mut out = Vec::new();
+    let mut t = from;
+    while t < to {
+        let (row, col) = (t / cols, t % cols);
+        // Whole rows at once when starting a row; else the rest of this row.
+        let end = if col == 0 && to - t >= cols {
+            t + (to - t) / cols * cols
+        } else {
+            to.min((row + 1) * cols)
+        };
+        let (end_row, end_col) = ((end - 1) / cols, (end - 1) % cols);
+        let x0 = col * TILE_PX;
+        let x1 = ((end_col + 1) * TILE_PX).min(size[0]);
+        let y0 = row * TILE_PX;
+        let y1 = ((end_row + 1) * TILE_PX).min(size[1]);
+        let x1 = if end_row > row { size[0] } else { x1 };
+        out.push([x0, y0, x1 - x0, y1 - y0]);
+        t = end;
+    }
+    out
+}
+
+/// Where the controller stands, for the HUD and the bench.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct BudgetStatus {
+    pub budget_ms: f64,
+    /// The scale of the last scaled frame (1 at rest once refined).
+    pub scale: f64,
+    /// (tiles refined, tiles) while the scene rests; `None` while it moves.
+    pub refined: Option<(u32, u32)>,
+}
+
+impl BudgetStatus {
+    /// The HUD's line.
+    pub fn line(&self) -> String {
+        let state = match self.refined {
+            Some((done, total)) if done >= total => "full".to_owned(),
+            Some((done, total)) => format!("refining {} %", done * 100 / total.max(1)),
+            None => format!("scale {:.2}", self.scale),
+        };
+        format!("budget {:.0} ms · {state}", self.budget_ms)
+    }
+
+    /// The image is exact (every tile at full resolution).
+    pub fn complete(&self) -> bool {
+        self.refined.is_some_and(|(d, t)| d >= t)
+    }
+}
+
+/// The controller. Call [`Self::plan`] before each frame and [`Self::observe`] with its
+/// measured time after it.
+#[derive(Clone, Debug)]
+pub struct FrameBudget {
+    budget_ms: f64,
+    pub model: CostModel,
+    /// The scene of the last planned frame, and its size.
+    scene: Option<(Vec<u8>, [u32; 2])>,
+    /// Tiles refined of the resting scene (`None`: the scene moved).
+    refined: Option<u32>,
+    scale: f64,
+    /// Samples the last planned frame marches (what `observe` attributes its time to).
+    planned_samples: f64,
+}
+
+impl FrameBudget {
+    /// The scale of a frame before anything was measured.
+    const FIRST_SCALE: f64 = 0.25;
+
+    pub fn new(budget_ms: f64) -> Self {
+        Self {
+            budget_ms: clamp_budget_ms(budget_ms),
+            model: CostModel::default(),
+            scene: None,
+            refined: None,
+            scale: Self::FIRST_SCALE,
+            planned_samples: 0.0,
+        }
+    }
+
+    pub fn budget_ms(&self) -> f64 {
+        self.budget_ms
+    }
+
+    pub fn status(&self) -> BudgetStatus {
+        let total = self.scene.as_ref().map_or(1, |(_, s)| {
+            let [c, r] = tile_grid(*s);
+            c * r
+        });
+        BudgetStatus {
+            budget_ms: self.budget_ms,
+            scale: if self.status_complete(total) {
+                1.0
+            } else {
+                self.scale
+            },
+            refined: self.refined.map(|d| (d.min(total), total)),
+        }
+    }
+
+    fn status_complete(&self, total: u32) -> bool {
+        self.refined.is_some_and(|d| d >= total)
+    }
+
+    /// Forgets the resting scene: the next frame is scaled (the layer's contents were lost,
+    /// or the caller drew something else into it).
+    pub fn invalidate(&mut self) {
+        self.scene = None;
+        self.refined = None;
+    }
+
+    /// This frame's plan for a `size` window whose scene is `scene` (any bytes that change
+    /// whenever the image would) and whose draws cover `footprints` (at `size`).
+    pub fn plan(&mut self, scene: &[u8], size: [u32; 2], footprints: &[Footprint]) -> LayerPlan {
+        let resting = self
+            .scene
+            .as_ref()
+            .is_some_and(|(s, sz)| s == scene && *sz == size);
+        if !resting {
+            self.scene = Some((scene.to_vec(), size));
+            self.refined = None;
+            return self.plan_scaled(size, footprints);
+        }
+        let [cols, rows] = tile_grid(size);
+        let total = cols * rows;
+        let from = *self.refined.get_or_insert(0);
+        if from >= total {
+            self.planned_samples = 0.0;
+            return LayerPlan::Full;
+        }
+        // As many tiles as the budget holds, at least one.
+        let allowance = self.ray_allowance();
+        let tile_samples = |t: u32| {
+            let (x, y) = (f64::from(t % cols * TILE_PX), f64::from(t / cols * TILE_PX));
+            let s = f64::from(TILE_PX);
+            samples_in(footprints, [x, y, x + s, y + s])
+        };
+        let mut to = from;
+        let mut samples = 0.0;
+        while to < total {
+            let next = tile_samples(to);
+            if to > from && samples + next > allowance {
+                break;
+            }
+            samples += next;
+            to += 1;
+        }
+        self.refined = Some(to);
+        self.planned_samples = samples;
+        LayerPlan::Refine { from, to, total }
+    }
+
+    /// The samples a frame may march within the budget (`None` before calibration: a
+    /// quarter of a frame's worth is a guess the first measurement corrects).
+    fn ray_allowance(&self) -> f64 {
+        let Some(k) = self.model.ms_per_sample else {
+            return 0.0;
+        };
+        // Never less than a quarter of the budget: a fixed part near the budget must not
+        // stall refinement.
+        (self.budget_ms - self.model.fixed_ms).max(0.25 * self.budget_ms) / k
+    }
+
+    fn plan_scaled(&mut self, size: [u32; 2], footprints: &[Footprint]) -> LayerPlan {
+        let full = samples_in(
+            footprints,
+            [0.0, 0.0, f64::from(size[0]), f64::from(size[1])],
+        );
+        let scale = if full <= 0.0 {
+            1.0
+        } else if self.model.ms_per_sample.is_none() {
+            Self::FIRST_SCALE
+        } else {
+            (self.ray_allowance() / full).sqrt().clamp(MIN_SCALE, 1.0)
+        };
+        let scaled = size.map(|s| ((f64::from(s) * scale).round() as u32).clamp(1, s.max(1)));
+        self.scale = scale;
+        self.planned_samples = full * scale * scale;
+        if scaled == size {
+            // A full-resolution frame is already exact: nothing to refine.
+            let [c, r] = tile_grid(size);
+            self.refined = Some(c * r);
+        }
+        LayerPlan::Scaled {
+            scale,
+            size: scaled,
+        }
+    }
+
+    /// The measured time of the frame last planned.
+    pub fn observe(&mut self, ms: f64) {
+        self.model.observe(self.planned_samples, ms);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic renderer: 4 ms fixed plus 2e-6 ms per sample marched.
+    fn true_ms(plan: &LayerPlan, footprints: &[Footprint], size: [u32; 2]) -> f64 {
+        let full = samples_in(
+            footprints,
+            [0.0, 0.0, f64::from(size[0]), f64::from(size[1])],
+        );
+        let samples = match *plan {
+            LayerPlan::Scaled { size: s, .. } => {
+                full * f64::from(s[0] * s[1]) / f64::from(size[0] * size[1])
+            }
+            LayerPlan::Refine { from, to, .. } => tile_rects(size, from, to)
+                .iter()
+                .map(|r| {
+                    let r = r.map(f64::from);
+                    samples_in(footprints, [r[0], r[1], r[0] + r[2], r[1] + r[3]])
+                })
+                .sum(),
+            LayerPlan::Full => 0.0,
+        };
+        4.0 + 2e-6 * samples
+    }
+
+    fn scene(samples_per_px: f64) -> Vec<Footprint> {
+        vec![Footprint {
+            rect_px: [100.0, 50.0, 1000.0, 650.0],
+            samples_per_px,
+        }]
+    }
+
+    const SIZE: [u32; 2] = [1280, 720];
+
+    /// One moving frame (a new scene key each time); its plan and true time.
+    fn moving(b: &mut FrameBudget, i: u32, fp: &[Footprint]) -> (LayerPlan, f64) {
+        let plan = b.plan(&i.to_le_bytes(), SIZE, fp);
+        let ms = true_ms(&plan, fp, SIZE);
+        b.observe(ms);
+        (plan, ms)
+    }
+
+    #[test]
+    fn converges_to_the_budget_while_moving() {
+        let mut b = FrameBudget::new(33.0);
+        // 540k px × 300 samples × 2e-6 ms ≈ 324 ms at full resolution.
+        let fp = scene(300.0);
+        let mut last = 0.0;
+        for i in 0..20 {
+            last = moving(&mut b, i, &fp).1;
+        }
+        assert!((last - 33.0).abs() < 2.0, "settled at {last} ms");
+        let LayerPlan::Scaled { scale, .. } = b.plan(b"x", SIZE, &fp) else {
+            panic!("moving frames are scaled");
+        };
+        assert!(scale > MIN_SCALE && scale < 1.0, "{scale}");
+    }
+
+    #[test]
+    fn a_ten_times_costlier_scene_keeps_the_budget_on_its_first_frame() {
+        let mut b = FrameBudget::new(33.0);
+        let cheap = scene(30.0);
+        for i in 0..20 {
+            moving(&mut b, i, &cheap);
+        }
+        let (_, first) = moving(&mut b, 100, &scene(300.0));
+        assert!(first < 33.0 * 1.2, "first costly frame took {first} ms");
+        // And back: the cheap scene gets its larger scale at once.
+        let (plan, ms) = moving(&mut b, 101, &cheap);
+        assert!(ms < 33.0 * 1.2 && ms > 33.0 * 0.6, "{ms} ms, {plan:?}");
+    }
+
+    #[test]
+    fn at_rest_refines_to_full_resolution_within_the_budget() {
+        let mut b = FrameBudget::new(33.0);
+        let fp = scene(300.0);
+        for i in 0..10 {
+            moving(&mut b, i, &fp);
+        }
+        let mut frames = 0;
+        let mut covered = 0;
+        loop {
+            let plan = b.plan(b"rest", SIZE, &fp);
+            let ms = true_ms(&plan, &fp, SIZE);
+            b.observe(ms);
+            match plan {
+                LayerPlan::Refine { from, to, total } => {
+                    assert_eq!(from, covered, "tiles follow on");
+                    covered = to;
+                    assert_eq!(total, 20 * 12);
+                    assert!(ms < 33.0 * 1.2, "refining frame {frames}: {ms} ms");
+                }
+                LayerPlan::Full => break,
+                LayerPlan::Scaled { .. } => assert_eq!(frames, 0, "only the first is scaled"),
+            }
+            frames += 1;
+            assert!(frames < 60, "not refined after {frames} frames");
+        }
+        assert_eq!(covered, 240);
+        assert!(b.status().complete());
+        assert_eq!(b.status().line(), "budget 33 ms · full");
+        assert_eq!(b.status().scale, 1.0);
+        // A change of the scene starts over, scaled.
+        assert!(matches!(
+            b.plan(b"moved", SIZE, &fp),
+            LayerPlan::Scaled { .. }
+        ));
+        assert_eq!(b.status().refined, None);
+    }
+
+    #[test]
+    fn a_cheap_scene_is_exact_at_once() {
+        let mut b = FrameBudget::new(33.0);
+        let fp = scene(1.0);
+        for i in 0..5 {
+            moving(&mut b, i, &fp);
+        }
+        assert_eq!(
+            b.plan(b"a", SIZE, &fp),
+            LayerPlan::Scaled {
+                scale: 1.0,
+                size: SIZE
+            }
+        );
+        assert!(b.status().complete(), "a full-resolution frame is exact");
+        assert_eq!(b.plan(b"a", SIZE, &fp), LayerPlan::Full);
+    }
+
+    #[test]
+    fn bad_measurements_never_poison_the_model() {
+        let mut m = CostModel::default();
+        m.observe(1e6, 10.0);
+        for bad in [f64::NAN, f64::INFINITY, -1.0] {
+            m.observe(1e6, bad);
+            m.observe(bad, 10.0);
+        }
+        assert_eq!(m.predict_ms(1e6), Some(10.0));
+        // One absurd frame moves k by at most MAX_STEP (here its square root).
+        m.observe(1e6, 1e9);
+        let k = m.ms_per_sample.expect("calibrated");
+        assert!(k <= 1e-5 * CostModel::MAX_STEP.sqrt() * 1.0001, "{k}");
+        assert_eq!(clamp_budget_ms(f64::NAN), DEFAULT_BUDGET_MS);
+        assert_eq!(clamp_budget_ms(1.0), 5.0);
+    }
+
+    #[test]
+    fn tile_rects_cover_exactly_the_tiles() {
+        let size = [200, 130]; // 4 × 3 tiles, the last column and row partial
+        for from in 0..12 {
+            for to in from..=12 {
+                let mut hit = vec![0u8; 200 * 130];
+                for [x, y, w, h] in tile_rects(size, from, to) {
+                    for j in y..y + h {
+                        for i in x..x + w {
+                            hit[(j * 200 + i) as usize] += 1;
+                        }
+                    }
+                }
+                for (p, &n) in hit.iter().enumerate() {
+                    let (i, j) = (p as u32 % 200, p as u32 / 200);
+                    let t = j / TILE_PX * 4 + i / TILE_PX;
+                    assert_eq!(n, u8::from((from..to).contains(&t)), "{from}..{to} at {i},{j}");
+                }
+                assert!(tile_rects(size, from, to).len() <= 3);
+            }
+        }
+    }
+}
