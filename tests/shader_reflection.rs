@@ -130,3 +130,15 @@ fn issue_10_point_uniforms_match_the_wgsl_structs() {
     );
     assert_eq!(size as usize, size_of::<PointInstance>());
 }
+
+#[test]
+fn issue_14_composite_uniforms_match_the_wgsl_struct() {
+    use nebulon::gpu::layer::CompositeUniforms;
+    let module = parse(nebulon::gpu::layer::SHADER_SOURCE);
+    let (members, size) = wgsl_struct(&module, "Composite");
+    assert_eq!(
+        members,
+        rust_offsets!(CompositeUniforms; frame_size, src_size, tile, tiles_x, refined, _pad)
+    );
+    assert_eq!(size as usize, size_of::<CompositeUniforms>());
+}

@@ -26,6 +26,8 @@ pub struct HudModel {
     pub labels: Vec<([f32; 2], String)>,
     pub message: Option<String>,
     pub adapter: String,
+    /// The frame budget and where its layer stands (scale, refinement).
+    pub budget: crate::view::budget::BudgetStatus,
 }
 
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -58,7 +60,11 @@ impl HudModel {
             l.push("no selection (Enter to search)".into());
         }
         l.push(format!("speed {}/s", format_ly(self.speed_ly_s.abs())));
-        l.push(format!("frame {:.1} ms", self.frame_ms));
+        l.push(format!(
+            "frame {:.1} ms · {}",
+            self.frame_ms,
+            self.budget.line()
+        ));
         l.push(format!(
             "volumes {} · {:.1} / {:.0} MiB",
             self.resident_volumes, self.resident_mib, self.budget_mib

@@ -40,6 +40,8 @@ pub struct FlyOptions {
     pub settings_path: Option<PathBuf>,
     /// A tour to run (Space pauses, Esc aborts).
     pub tour: Option<PathBuf>,
+    /// The frame budget in ms (overrides the saved one).
+    pub budget_ms: Option<f64>,
 }
 
 /// The tuning step factor of Shift/Ctrl and PageUp/PageDown.
@@ -184,7 +186,7 @@ impl App {
             return out;
         };
         let (universe, settings) = (&self.universe, &mut self.settings);
-        for c in script.due(r.loads_idle()) {
+        for c in script.due(r.loads_idle(), r.pending_capture.is_some()) {
             match c {
                 Command::Key(k) => {
                     r.key(universe, settings, &k, true, false);

@@ -22,6 +22,7 @@ use super::settings::Settings;
 use super::surface::WindowSurface;
 use super::{FlyOptions, TUNE_FACTOR};
 use crate::catalog::ObjectType;
+use crate::gpu::layer::BudgetedVolumes;
 use crate::gpu::target::{OffscreenTarget, Readback};
 use crate::gpu::{FrameRenderer, GpuContext, Sprites};
 use crate::residency::{GpuResidency, SlotState, gpu_residency};
@@ -70,6 +71,8 @@ pub struct Running {
     pub pending_capture: Option<Capture>,
     last_hud: HudModel,
     tour: Option<TourRun>,
+    /// The frame budget: its controller and the volume layer.
+    budgeted: BudgetedVolumes,
 }
 
 /// What the update step decided; the render step draws it.
@@ -148,6 +151,7 @@ impl Running {
             pending_capture: None,
             last_hud: HudModel::default(),
             tour,
+            budgeted: BudgetedVolumes::new(options.budget_ms.unwrap_or(settings.budget_ms)),
         })
     }
 
@@ -393,6 +397,8 @@ impl Running {
         let dt = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
         self.frame_ms = 0.9 * self.frame_ms + 0.1 * dt * 1e3;
+        // The time since the last frame is what that frame cost.
+        self.budgeted.budget.observe(dt * 1e3);
         self.tick_repeaters(universe, settings);
         self.advance(universe, dt);
         if self.surface.hidden() {
@@ -508,6 +514,7 @@ impl Running {
             ),
             message: self.message.as_ref().map(|(m, _)| m.clone()),
             adapter: self.ctx.adapter_info.name.clone(),
+            budget: self.budgeted.status(),
         }
     }
 
@@ -556,9 +563,8 @@ impl Running {
                 )
             })
             .collect();
-        let draws = universe.frame_draws(&self.residency, &camera, size, |id| {
-            per_nebula.get(&id).copied().unwrap_or_default()
-        });
+        let settings_of = |id| per_nebula.get(&id).copied().unwrap_or_default();
+        let draws = universe.frame_draws(&self.residency, &camera, size, settings_of);
         let sprites = universe.frame_sprites(&self.residency, &camera, size, in_view);
         let sprites = Some(Sprites {
             camera: &camera,
@@ -572,12 +578,24 @@ impl Running {
                 label: Some("Window::encoder"),
             });
         let format = self.surface.format();
+        let layer = self.budgeted.record(
+            &self.ctx,
+            &self.renderer,
+            &mut encoder,
+            size,
+            &draws,
+            |scaled| universe.frame_draws(&self.residency, &camera, scaled, settings_of),
+        );
+        let layer = self.budgeted.layer().filter(|_| layer.composite);
         self.renderer
-            .render(&self.ctx, &mut encoder, &view, format, &draws, sprites);
+            .render_layered(&self.ctx, &mut encoder, (&view, format), layer, sprites);
         let extra = self.overlay.paint(&self.ctx, &mut encoder, &view, overlay);
 
-        // F10 and script captures.
-        let capture = self.pending_capture.take();
+        // F10 and script captures; a script's capture waits for an exact frame.
+        let capture = match self.pending_capture {
+            Some(Capture::Window(_)) if !self.budgeted.status().complete() => None,
+            _ => self.pending_capture.take(),
+        };
         let readback = match &capture {
             Some(Capture::Window(_)) if self.surface.capture_supported => {
                 let rb = Readback::new(&self.ctx, size);

@@ -10,7 +10,8 @@
 //! release a          # … and let it go
 //! type M2-9          # type text (into the name search)
 //! hud off            # hide or show the HUD
-//! capture out.png    # save the window's own pixels (the presented frame)
+//! capture out.png    # save the window's own pixels (the next exact frame: the frame
+//!                    # budget's refinement complete); later commands wait for it
 //! dump state.json    # the HUD model, camera pose and settings as JSON
 //! quit
 //! ```
@@ -120,9 +121,13 @@ impl Script {
         })
     }
 
-    /// The commands due this frame; `loads_idle` says whether `wait-loaded` may pass.
-    pub fn due(&mut self, loads_idle: bool) -> Vec<Command> {
+    /// The commands due this frame; `loads_idle` says whether `wait-loaded` may pass,
+    /// `capture_pending` holds everything until the last capture was taken.
+    pub fn due(&mut self, loads_idle: bool, capture_pending: bool) -> Vec<Command> {
         let mut out = Vec::new();
+        if capture_pending {
+            return out;
+        }
         if self.waiting > 0 {
             self.waiting -= 1;
             return out;
@@ -170,14 +175,15 @@ mod tests {
             Path::new("/t/s.txt"),
         )
         .expect("parses");
-        assert_eq!(s.due(true).len(), 1, "the key, then the wait starts");
-        assert!(s.due(true).is_empty(), "second waited frame");
-        assert!(s.due(false).is_empty(), "loads in flight");
+        assert_eq!(s.due(true, false).len(), 1, "the key, then the wait starts");
+        assert!(s.due(true, false).is_empty(), "second waited frame");
+        assert!(s.due(false, false).is_empty(), "loads in flight");
         assert_eq!(
-            s.due(true),
+            s.due(true, false),
             vec![Command::Capture(PathBuf::from("/t/a.png"))]
         );
-        assert_eq!(s.due(true), vec![Command::Quit]);
+        assert!(s.due(true, true).is_empty(), "the capture is not taken yet");
+        assert_eq!(s.due(true, false), vec![Command::Quit]);
         assert!(s.finished());
     }
 

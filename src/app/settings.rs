@@ -10,6 +10,7 @@ use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::residency::ResidencySettings;
+use crate::view::budget::{BUDGET_RANGE_MS, DEFAULT_BUDGET_MS, clamp_budget_ms};
 use crate::view::{Intensity, Method, Step};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,6 +29,8 @@ pub struct Settings {
     pub last_selection: Option<String>,
     /// Load radius, hysteresis and GPU byte budget (SPEC §5).
     pub residency: ResidencySettings,
+    /// The frame budget in ms (the window lowers the volumes' resolution to hold it).
+    pub budget_ms: f64,
 }
 
 impl Default for Settings {
@@ -41,6 +44,7 @@ impl Default for Settings {
             last_orientation: None,
             last_selection: None,
             residency: ResidencySettings::default(),
+            budget_ms: DEFAULT_BUDGET_MS,
         }
     }
 }
@@ -112,6 +116,15 @@ impl Settings {
             r.hysteresis = defaults.hysteresis;
         }
         r.budget_bytes = r.budget_bytes.max(1 << 20);
+        let budget = clamp_budget_ms(self.budget_ms);
+        if budget != self.budget_ms {
+            let (lo, hi) = BUDGET_RANGE_MS;
+            log::warn!(
+                "settings: budget_ms {} is outside [{lo}, {hi}] ms, using {budget}",
+                self.budget_ms
+            );
+            self.budget_ms = budget;
+        }
         if self
             .last_position_ly
             .is_some_and(|p| !p.iter().all(|c| c.is_finite()))
@@ -192,6 +205,10 @@ mod tests {
         let s = Settings::load(&p);
         assert_eq!(s.step, Some(Step::MAX));
         assert!(!s.intensity.contains_key("B"));
+        std::fs::write(&p, "budget_ms = 0.5\n").expect("w");
+        assert_eq!(Settings::load(&p).budget_ms, 5.0);
+        std::fs::write(&p, "budget_ms = \"fast\"\n").expect("w");
+        assert_eq!(Settings::load(&p), Settings::default());
         assert_eq!(s.intensity["A"], Intensity::MAX);
         // A folder where the file should be is unreadable: defaults again.
         let d = tmp("dir");

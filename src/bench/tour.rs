@@ -121,7 +121,9 @@ fn play(
         .steps()
         .iter()
         .enumerate()
-        .filter(|(_, s)| matches!(s.command, Command::Wait { duration_secs } if duration_secs > 0.0))
+        .filter(
+            |(_, s)| matches!(s.command, Command::Wait { duration_secs } if duration_secs > 0.0),
+        )
         .filter_map(|(i, _)| timeline.step_span(i))
         .collect();
     let n = timeline.frame_count(fps);
@@ -169,7 +171,8 @@ pub fn run_adaptive(
         let f = timeline.at(t);
         let settings = |id| f.settings.render_settings(universe.catalog_intensity(id));
         let rest = rested.is_some_and(|r| r >= 1.0);
-        let (ms, layer, image) = headless.budgeted_frame(&mut budgeted, &f.camera, settings, rest)?;
+        let (ms, layer, image) =
+            headless.budgeted_frame(&mut budgeted, &f.camera, settings, rest)?;
         times.push(ms);
         if let crate::view::budget::LayerPlan::Scaled { scale, .. } = layer.plan {
             min_scale = min_scale.min(scale);

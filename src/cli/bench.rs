@@ -213,7 +213,10 @@ fn render_tour_adaptive(args: &RenderArgs) -> anyhow::Result<bench::tour::Adapti
     let path = args.tour.as_ref().expect("--adaptive requires --tour");
     let (lo, hi) = nebulon::view::budget::BUDGET_RANGE_MS;
     if !(args.budget_ms >= lo && args.budget_ms <= hi) {
-        return Err(anyhow!("--budget-ms {} must be in [{lo}, {hi}]", args.budget_ms));
+        return Err(anyhow!(
+            "--budget-ms {} must be in [{lo}, {hi}]",
+            args.budget_ms
+        ));
     }
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
         return Err(anyhow!("--fps {} must be in (0, 1000]", args.fps));

@@ -37,6 +37,10 @@ pub(super) struct FlyArgs {
     /// Run a tour in the window (Space pauses, Esc aborts).
     #[arg(long)]
     tour: Option<PathBuf>,
+    /// The frame budget in ms (default: the saved one, 33): while the view changes, the
+    /// volumes render at a lower resolution to hold it, then refine.
+    #[arg(long, value_parser = parse_budget_ms)]
+    budget_ms: Option<f64>,
     /// Generate the demo volumes again instead of using the cached ones.
     #[arg(long)]
     regenerate: bool,
@@ -182,6 +186,7 @@ pub(super) fn fly(args: FlyArgs) -> anyhow::Result<ExitCode> {
         size: args.size,
         settings_path: args.settings,
         tour: args.tour,
+        budget_ms: args.budget_ms,
     })?;
     Ok(ExitCode::SUCCESS)
 }
@@ -342,4 +347,12 @@ pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
         c.unloads
     );
     Ok(ExitCode::SUCCESS)
+}
+
+fn parse_budget_ms(s: &str) -> Result<f64, String> {
+    let (lo, hi) = nebulon::view::budget::BUDGET_RANGE_MS;
+    match s.parse::<f64>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!("{s:?} is not a budget in [{lo}, {hi}] ms")),
+    }
 }

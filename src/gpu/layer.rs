@@ -20,7 +20,7 @@ use std::sync::Mutex;
 
 use super::{AdditivePipeline, Draw, FRAME_FORMAT, FrameRenderer, GpuContext};
 use crate::view::budget::{
-    BudgetStatus, FrameBudget, LayerPlan, TILE_PX, Footprint, tile_grid, tile_rects,
+    BudgetStatus, Footprint, FrameBudget, LayerPlan, TILE_PX, tile_grid, tile_rects,
 };
 
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/composite.wgsl");
@@ -308,9 +308,7 @@ impl BudgetedVolumes {
         draws_at: impl FnOnce([u32; 2]) -> Vec<Draw<'a>>,
     ) -> LayerFrame {
         let footprints: Vec<Footprint> = draws.iter().map(|d| d.view.footprint()).collect();
-        let plan = self
-            .budget
-            .plan(&scene_key(size, draws), size, &footprints);
+        let plan = self.budget.plan(&scene_key(size, draws), size, &footprints);
         if draws.is_empty() {
             return LayerFrame {
                 plan,

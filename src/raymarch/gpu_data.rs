@@ -169,7 +169,12 @@ impl NebulaView {
             }
             let x = (f64::from(c.x / c.w) * 0.5 + 0.5) * w;
             let y = (0.5 - f64::from(c.y / c.w) * 0.5) * h;
-            rect = [rect[0].min(x), rect[1].min(y), rect[2].max(x), rect[3].max(y)];
+            rect = [
+                rect[0].min(x),
+                rect[1].min(y),
+                rect[2].max(x),
+                rect[3].max(y),
+            ];
         }
         let rect_px = if whole {
             [0.0, 0.0, w, h]

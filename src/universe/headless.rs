@@ -5,9 +5,9 @@
 use std::sync::Arc;
 
 use super::Universe;
+use crate::gpu::layer::{BudgetedVolumes, LayerFrame};
 use crate::gpu::points::PointInstance;
 use crate::gpu::target::OffscreenTarget;
-use crate::gpu::layer::{BudgetedVolumes, LayerFrame};
 use crate::gpu::{Draw, FrameRenderer, GpuContext, Sprites};
 use crate::raymarch::NebulaView;
 use crate::raymarch::cpu::{CpuVolume, render_rgba8};

@@ -156,7 +156,7 @@ pub fn tile_rects(size: [u32; 2], from: u32, to: u32) -> Vec<[u32; 4]> {
 }
 
 /// Where the controller stands, for the HUD and the bench.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct BudgetStatus {
     pub budget_ms: f64,
     /// The scale of the last scaled frame (1 at rest once refined).
@@ -489,7 +489,11 @@ mod tests {
                 for (p, &n) in hit.iter().enumerate() {
                     let (i, j) = (p as u32 % 200, p as u32 / 200);
                     let t = j / TILE_PX * 4 + i / TILE_PX;
-                    assert_eq!(n, u8::from((from..to).contains(&t)), "{from}..{to} at {i},{j}");
+                    assert_eq!(
+                        n,
+                        u8::from((from..to).contains(&t)),
+                        "{from}..{to} at {i},{j}"
+                    );
                 }
                 assert!(tile_rects(size, from, to).len() <= 3);
             }

@@ -1,0 +1,190 @@
+//! Issue 14: the frame budget's volume layer against the direct path (`nebulon shot`'s).
+//! A frame composited from the layer once refinement completes, and each refined tile on
+//! the way, is the direct frame within 1/255; a scaled frame is not (so the comparison can
+//! fail), and a scene cheap enough for scale 1 is exact at once.
+
+mod common;
+
+use glam::DVec3;
+use nebulon::gpu::layer::BudgetedVolumes;
+use nebulon::gpu::points::{PointKind, sprite};
+use nebulon::gpu::target::OffscreenTarget;
+use nebulon::gpu::{Draw, GpuVolume, Sprites};
+use nebulon::raymarch::NebulaView;
+use nebulon::view::budget::{LayerPlan, TILE_PX, tile_grid};
+use nebulon::view::{Camera, NebulaPlacement, RenderSettings};
+
+use common::{diff, gpu, renderer, unit_box, upload, volume_from};
+
+/// 4 × 3 tiles, the last column and row partial.
+const SIZE: [u32; 2] = [200, 130];
+
+/// Two bright overlapping volumes (their sum clamps) and a sprite under them.
+struct Scene {
+    camera: Camera,
+    volumes: Vec<(GpuVolume, NebulaPlacement)>,
+}
+
+impl Scene {
+    fn new() -> Self {
+        let dims = [24, 20, 16];
+        let a = volume_from(dims, |i, j, k| {
+            [(i * 10) as u8, (j * 12) as u8, ((i + k) * 6) as u8]
+        });
+        let b = volume_from(dims, |i, j, _| [200, (i * j) as u8, 90]);
+        let mut shifted = unit_box();
+        shifted.center_ly = DVec3::new(0.6, 0.3, -0.4);
+        Self {
+            camera: Camera::look_at(DVec3::new(0.4, 0.5, 3.2), DVec3::ZERO, DVec3::Y, 0.9),
+            volumes: vec![(upload(dims, &a), unit_box()), (upload(dims, &b), shifted)],
+        }
+    }
+
+    fn draws(&self, size: [u32; 2]) -> Vec<Draw<'_>> {
+        let settings = RenderSettings {
+            intensity: 3.0,
+            ..RenderSettings::default()
+        };
+        self.volumes
+            .iter()
+            .map(|(volume, placement)| Draw {
+                volume,
+                view: NebulaView::new(&self.camera, size, placement, volume.dims, &settings),
+            })
+            .collect()
+    }
+}
+
+#[test]
+fn issue_14_a_refined_layer_equals_the_direct_frame() {
+    let scene = Scene::new();
+    let target = OffscreenTarget::new(gpu(), SIZE);
+    let star = sprite(
+        &scene.camera,
+        SIZE[1],
+        DVec3::new(0.2, 0.0, 0.5),
+        0.3,
+        PointKind::Nebula,
+    )
+    .expect("the sprite is in view");
+    let sprites = Some(Sprites {
+        camera: &scene.camera,
+        size: SIZE,
+        instances: std::slice::from_ref(&star),
+    });
+    let draws = scene.draws(SIZE);
+    let direct = target
+        .render_with_sprites(gpu(), renderer(), &draws, sprites)
+        .expect("direct frame");
+    assert!(common::mean_brightness(&direct) > 20.0, "the scene shows");
+
+    // A slow renderer: the coarsest scale, then one tile at a time.
+    let mut budgeted = BudgetedVolumes::new(33.0);
+    let frame = |budgeted: &mut BudgetedVolumes| {
+        let layer = target
+            .render_budgeted(
+                gpu(),
+                renderer(),
+                budgeted,
+                (&draws, |s| scene.draws(s)),
+                sprites,
+            )
+            .expect("budgeted frame");
+        budgeted.budget.observe(5000.0);
+        (layer.plan, target.read_back(gpu()).expect("read back"))
+    };
+    let (plan, scaled) = frame(&mut budgeted);
+    assert!(
+        matches!(plan, LayerPlan::Scaled { scale, .. } if scale < 1.0),
+        "{plan:?}"
+    );
+    assert!(
+        diff(&scaled, &direct).max > 8,
+        "a scaled frame is not the direct one"
+    );
+
+    let [cols, rows] = tile_grid(SIZE);
+    let mut refining = 0;
+    loop {
+        let (plan, img) = frame(&mut budgeted);
+        let refined = match plan {
+            LayerPlan::Refine { to, .. } => to,
+            LayerPlan::Full => cols * rows,
+            LayerPlan::Scaled { .. } => panic!("the scene rests"),
+        };
+        // Every refined tile is the direct frame already.
+        for (x, y, p) in img.enumerate_pixels() {
+            if (y / TILE_PX) * cols + x / TILE_PX < refined {
+                let q = direct.get_pixel(x, y);
+                let d = (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0);
+                assert!(d <= 1, "pixel {x},{y} of a refined tile: {p:?} vs {q:?}");
+            }
+        }
+        if plan == LayerPlan::Full {
+            let d = diff(&img, &direct);
+            assert!(d.max <= 1, "refined frame vs direct: max {} / 255", d.max);
+            break;
+        }
+        refining += 1;
+        assert!(refining <= cols * rows, "refinement does not finish");
+    }
+    assert!(
+        refining > 1,
+        "the slow renderer refines over several frames"
+    );
+    assert!(budgeted.status().complete());
+}
+
+#[test]
+fn issue_14_a_cheap_scene_is_drawn_at_full_resolution_and_exact() {
+    let scene = Scene::new();
+    let target = OffscreenTarget::new(gpu(), SIZE);
+    let draws = scene.draws(SIZE);
+    let direct = target.render(gpu(), renderer(), &draws).expect("direct");
+    let mut budgeted = BudgetedVolumes::new(33.0);
+    for _ in 0..6 {
+        target
+            .render_budgeted(
+                gpu(),
+                renderer(),
+                &mut budgeted,
+                (&draws, |s| scene.draws(s)),
+                None,
+            )
+            .expect("frame");
+        // A fast renderer: 1 ms a frame.
+        budgeted.budget.observe(1.0);
+        budgeted.budget.invalidate();
+    }
+    let layer = target
+        .render_budgeted(
+            gpu(),
+            renderer(),
+            &mut budgeted,
+            (&draws, |s| scene.draws(s)),
+            None,
+        )
+        .expect("frame");
+    assert_eq!(
+        layer.plan,
+        LayerPlan::Scaled {
+            scale: 1.0,
+            size: SIZE
+        }
+    );
+    assert!(budgeted.status().complete());
+    let img = target.read_back(gpu()).expect("read back");
+    assert!(diff(&img, &direct).max <= 1);
+    // The next frame of the same scene only composites, and is still exact.
+    let layer = target
+        .render_budgeted(
+            gpu(),
+            renderer(),
+            &mut budgeted,
+            (&draws, |s| scene.draws(s)),
+            None,
+        )
+        .expect("frame");
+    assert_eq!(layer.plan, LayerPlan::Full);
+    assert!(diff(&target.read_back(gpu()).expect("read"), &direct).max <= 1);
+}
