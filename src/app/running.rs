@@ -586,7 +586,7 @@ impl Running {
             &draws,
             |scaled| universe.frame_draws(&self.residency, &camera, scaled, settings_of),
         );
-        let layer = self.budgeted.layer().filter(|_| layer.composite);
+        let layer = self.budgeted.composite(&layer);
         self.renderer
             .render_layered(&self.ctx, &mut encoder, (&view, format), layer, sprites);
         let extra = self.overlay.paint(&self.ctx, &mut encoder, &view, overlay);

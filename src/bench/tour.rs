@@ -174,6 +174,12 @@ pub fn run_adaptive(
         let (ms, layer, image) =
             headless.budgeted_frame(&mut budgeted, &f.camera, settings, rest)?;
         times.push(ms);
+        log::debug!(
+            "t {t:.3} s, rested {rested:?}: {:?}, {ms:.1} ms, {:.3e} samples, {:?}",
+            layer.plan,
+            budgeted.budget.planned_samples(),
+            budgeted.budget.model
+        );
         if let crate::view::budget::LayerPlan::Scaled { scale, .. } = layer.plan {
             min_scale = min_scale.min(scale);
         }

@@ -20,7 +20,7 @@ use std::sync::Mutex;
 
 use super::{AdditivePipeline, Draw, FRAME_FORMAT, FrameRenderer, GpuContext};
 use crate::view::budget::{
-    BudgetStatus, Footprint, FrameBudget, LayerPlan, TILE_PX, tile_grid, tile_rects,
+    BudgetStatus, Footprint, FrameBudget, LayerPlan, TILE_PX, composite_rect, tile_grid, tile_rects,
 };
 
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/composite.wgsl");
@@ -116,14 +116,17 @@ impl Compositor {
             .clone()
     }
 
-    /// Adds `layer` onto the target of `pass` (of `format`).
+    /// Adds `layer` onto the target of `pass` (of `format`), inside `rect` (`[x, y, w,
+    /// h]`: where the layer is not zero).
     pub fn draw(
         &self,
         device: &wgpu::Device,
         pass: &mut wgpu::RenderPass<'_>,
         format: wgpu::TextureFormat,
-        layer: &VolumeLayer,
+        (layer, rect): (&VolumeLayer, [u32; 4]),
     ) {
+        let [x, y, w, h] = rect;
+        pass.set_scissor_rect(x, y, w, h);
         pass.set_pipeline(&self.pipeline(device, format));
         pass.set_bind_group(0, &layer.bind_group, &[]);
         pass.draw(0..3, 0..1);
@@ -259,8 +262,8 @@ pub fn scene_key(size: [u32; 2], draws: &[Draw<'_>]) -> Vec<u8> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LayerFrame {
     pub plan: LayerPlan,
-    /// The frame has volumes: the layer must be composited.
-    pub composite: bool,
+    /// Where the layer must be composited (`[x, y, w, h]`); `None`: nothing to add.
+    pub composite: Option<[u32; 4]>,
 }
 
 /// The frame budget applied to a frame's volumes: the controller and its layer. The window
@@ -290,9 +293,9 @@ impl BudgetedVolumes {
         self.budget.status()
     }
 
-    /// The layer to composite this frame (after [`Self::record`]).
-    pub fn layer(&self) -> Option<&VolumeLayer> {
-        self.layer.as_ref()
+    /// The layer to composite this frame and where (after [`Self::record`]).
+    pub fn composite(&self, frame: &LayerFrame) -> Option<(&VolumeLayer, [u32; 4])> {
+        Some((self.layer.as_ref()?, frame.composite?))
     }
 
     /// Plans this `size` frame from its full-resolution `draws` and records its layer
@@ -312,7 +315,7 @@ impl BudgetedVolumes {
         if draws.is_empty() {
             return LayerFrame {
                 plan,
-                composite: false,
+                composite: None,
             };
         }
         if self.layer.as_ref().is_none_or(|l| l.size != size) {
@@ -370,9 +373,10 @@ impl BudgetedVolumes {
         }
         ctx.queue
             .write_buffer(&layer.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        let scale = f64::from(uniforms.src_size[0]) / f64::from(size[0].max(1));
         LayerFrame {
             plan,
-            composite: true,
+            composite: composite_rect(&footprints, size, scale),
         }
     }
 }

@@ -135,14 +135,14 @@ impl FrameRenderer {
         });
     }
 
-    /// Records the frame with its volumes from `layer` (already recorded by
-    /// [`layer::BudgetedVolumes::record`]; `None`: no volumes this frame).
+    /// Records the frame with its volumes from `layer`, added inside its rectangle
+    /// (already recorded by [`layer::BudgetedVolumes::record`]; `None`: no volumes).
     pub fn render_layered(
         &self,
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         (view, format): (&wgpu::TextureView, wgpu::TextureFormat),
-        layer: Option<&layer::VolumeLayer>,
+        layer: Option<(&layer::VolumeLayer, [u32; 4])>,
         sprites: Option<Sprites<'_>>,
     ) {
         self.frame_pass(ctx, encoder, (view, format), sprites, |pass| {

@@ -120,7 +120,7 @@ impl OffscreenTarget {
                 label: Some("OffscreenTarget::budgeted_encoder"),
             });
         let frame = budgeted.record(ctx, renderer, &mut encoder, self.size, draws, draws_at);
-        let layer = budgeted.layer().filter(|_| frame.composite);
+        let layer = budgeted.composite(&frame);
         renderer.render_layered(
             ctx,
             &mut encoder,

@@ -149,8 +149,9 @@ const NEAR_MIN: f64 = 1e-6;
 impl NebulaView {
     /// Where this nebula's rasterized box falls on its viewport and about how many
     /// samples a ray through it takes: the cost estimate of the frame budget
-    /// ([`crate::view::budget`]). The rectangle bounds the projected corners (the whole
-    /// viewport when the camera is inside the box or a corner is behind it); a ray's
+    /// ([`crate::view::budget`]). The rectangle bounds the projected corners, the work
+    /// peaking in its middle (the whole viewport, uniformly, when the camera is inside the
+    /// box or a corner is behind it); a ray's
     /// samples are the box's mean chord (4·volume / surface) in steps, or in cells crossed
     /// for `exact`, capped at `max_samples`.
     pub fn footprint(&self) -> Footprint {
@@ -176,16 +177,7 @@ impl NebulaView {
                 rect[3].max(y),
             ];
         }
-        let rect_px = if whole {
-            [0.0, 0.0, w, h]
-        } else {
-            [
-                rect[0].clamp(0.0, w),
-                rect[1].clamp(0.0, h),
-                rect[2].clamp(0.0, w),
-                rect[3].clamp(0.0, h),
-            ]
-        };
+        let rect_px = if whole { [0.0, 0.0, w, h] } else { rect };
         let [ex, ey, ez] = u.half_extent.map(f64::from);
         let chord = 4.0 * ex * ey * ez / (ex * ey + ey * ez + ez * ex).max(1e-12);
         let per_unit = if u.method == METHOD_EXACT {
@@ -197,6 +189,7 @@ impl NebulaView {
         Footprint {
             rect_px,
             samples_per_px: (chord * per_unit).min(f64::from(u.max_samples)) + 1.0,
+            centred: !whole,
         }
     }
 
@@ -271,5 +264,49 @@ impl NebulaView {
             pass,
             camera_in_raster_box,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DQuat;
+
+    fn view_from(position: DVec3) -> NebulaView {
+        let camera = Camera::look_at(position, DVec3::ZERO, DVec3::Y, 1.0);
+        let placement = NebulaPlacement {
+            center_ly: DVec3::ZERO,
+            orientation: DQuat::IDENTITY,
+            radius_ly: 1.0,
+        };
+        NebulaView::new(
+            &camera,
+            [400, 200],
+            &placement,
+            [64, 64, 64],
+            &RenderSettings::default(),
+        )
+    }
+
+    #[test]
+    fn issue_14_footprints_follow_the_projected_box() {
+        // From 20 radii the 2-ly box spans about 2 / 20 of a 1-rad field: ~20 px.
+        let far_view = view_from(DVec3::new(0.0, 0.0, 20.0));
+        let far = far_view.footprint();
+        let [x0, y0, x1, y1] = far.rect_px;
+        assert!(far.centred);
+        assert!(
+            (x0 + x1 - 400.0).abs() < 1.0 && (y0 + y1 - 200.0).abs() < 1.0,
+            "{far:?}"
+        );
+        assert!(x1 - x0 > 15.0 && x1 - x0 < 30.0, "{far:?}");
+        // The steps through a cube's mean chord (2/3 of its side), plus one.
+        let steps = 2.0 / 3.0 / f64::from(far_view.uniforms.step) + 1.0;
+        assert!((far.samples_per_px - steps).abs() < 0.01, "{far:?}");
+        let near = view_from(DVec3::new(0.0, 0.0, 2.0)).footprint();
+        assert!(near.rect_px[2] - near.rect_px[0] > 4.0 * (x1 - x0));
+        let inside = view_from(DVec3::new(0.0, 0.0, 0.2)).footprint();
+        assert_eq!(inside.rect_px, [0.0, 0.0, 400.0, 200.0]);
+        assert!(!inside.centred);
     }
 }

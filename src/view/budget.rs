@@ -20,7 +20,7 @@ pub const DEFAULT_BUDGET_MS: f64 = 33.0;
 /// The budgets a user may set.
 pub const BUDGET_RANGE_MS: (f64, f64) = (5.0, 1000.0);
 /// The coarsest layer scale, per axis.
-pub const MIN_SCALE: f64 = 0.125;
+pub const MIN_SCALE: f64 = 1.0 / 16.0;
 /// The edge of a refinement tile, in window pixels.
 pub const TILE_PX: u32 = 64;
 
@@ -37,19 +37,71 @@ pub fn clamp_budget_ms(ms: f64) -> f64 {
 /// Where one nebula's box falls on a viewport, and the work per pixel there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Footprint {
-    /// `[x0, y0, x1, y1]` in pixels of the viewport it was computed for, clipped to it.
+    /// `[x0, y0, x1, y1]` in pixels of the viewport it was computed for (it may reach
+    /// beyond the viewport).
     pub rect_px: [f64; 4],
-    /// Estimated ray samples (steps or cells) per pixel inside the rectangle.
+    /// Estimated ray samples (steps or cells) per pixel, on average over the rectangle.
     pub samples_per_px: f64,
+    /// The work peaks in the middle and falls to 0 at the edges (`(1 - u²)(1 - v²)` with
+    /// `u, v ∈ [-1, 1]` across the rectangle: chords through a box seen from outside are
+    /// longest through its middle); else it is uniform (the camera is inside the box).
+    pub centred: bool,
 }
 
 impl Footprint {
     /// The estimated samples of the pixels of `rect_px` (same viewport).
     pub fn samples_in(&self, rect_px: [f64; 4]) -> f64 {
-        let w = (self.rect_px[2].min(rect_px[2]) - self.rect_px[0].max(rect_px[0])).max(0.0);
-        let h = (self.rect_px[3].min(rect_px[3]) - self.rect_px[1].max(rect_px[1])).max(0.0);
-        w * h * self.samples_per_px
+        let [x0, y0, x1, y1] = self.rect_px;
+        let total = (x1 - x0).max(0.0) * (y1 - y0).max(0.0) * self.samples_per_px;
+        if total <= 0.0 {
+            return 0.0;
+        }
+        // The fraction of the work in [a, b] of the span [lo, hi], per axis.
+        let fraction = |lo: f64, hi: f64, a: f64, b: f64| {
+            let (a, b) = (a.max(lo), b.min(hi));
+            if b <= a {
+                return 0.0;
+            }
+            if !self.centred {
+                return (b - a) / (hi - lo);
+            }
+            let u = |x: f64| 2.0 * (x - lo) / (hi - lo) - 1.0;
+            let f = |u: f64| u - u * u * u / 3.0;
+            (f(u(b)) - f(u(a))) * 0.75
+        };
+        total * fraction(x0, x1, rect_px[0], rect_px[2]) * fraction(y0, y1, rect_px[1], rect_px[3])
     }
+}
+
+/// What compositing one pixel of the layer costs, in ray samples (four texel reads).
+pub const COMPOSITE_SAMPLES_PER_PX: f64 = 2.0;
+
+/// The pixels (`[x, y, w, h]`) of a `size` frame the layer can add to: the footprints'
+/// bounding rectangle, widened by two texels of a layer at `scale` for the bilinear
+/// upsampling (outside it the layer is zero, so compositing only there is exact). `None`
+/// when no footprint is on screen.
+pub fn composite_rect(footprints: &[Footprint], size: [u32; 2], scale: f64) -> Option<[u32; 4]> {
+    let margin = 2.0 / scale.max(MIN_SCALE) + 1.0;
+    let [w, h] = size.map(f64::from);
+    let r = footprints.iter().fold([w, h, 0.0, 0.0], |r, f| {
+        let q = f.rect_px;
+        [
+            r[0].min(q[0]),
+            r[1].min(q[1]),
+            r[2].max(q[2]),
+            r[3].max(q[3]),
+        ]
+    });
+    let x0 = (r[0] - margin).floor().clamp(0.0, w);
+    let y0 = (r[1] - margin).floor().clamp(0.0, h);
+    let x1 = (r[2] + margin).ceil().clamp(0.0, w);
+    let y1 = (r[3] + margin).ceil().clamp(0.0, h);
+    (x1 > x0 && y1 > y0).then(|| [x0, y0, x1 - x0, y1 - y0].map(|v| v as u32))
+}
+
+/// The composite's cost of a rectangle, in samples.
+fn composite_samples(rect: Option<[u32; 4]>) -> f64 {
+    rect.map_or(0.0, |[_, _, w, h]| f64::from(w) * f64::from(h)) * COMPOSITE_SAMPLES_PER_PX
 }
 
 /// The estimated samples of every footprint inside `rect_px`.
@@ -57,9 +109,9 @@ pub fn samples_in(footprints: &[Footprint], rect_px: [f64; 4]) -> f64 {
     footprints.iter().map(|f| f.samples_in(rect_px)).sum()
 }
 
-/// Frame time ≈ `fixed_ms + ms_per_sample · samples`. `fixed_ms` comes from frames that
-/// march no ray (a finished refinement, a frame without volumes), `ms_per_sample` from the
-/// others, as an exponential average in the log domain with each step clamped (one odd
+/// Frame time ≈ `fixed_ms + ms_per_sample · samples`, the samples counting the
+/// composite's pixels too ([`COMPOSITE_SAMPLES_PER_PX`]). `fixed_ms` comes from frames
+/// without volumes, `ms_per_sample` from the others, as an exponential average in the log domain with each step clamped (one odd
 /// frame moves it by at most a factor of [`CostModel::MAX_STEP`]). Non-finite or negative
 /// measurements are ignored, so the model never holds NaN.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -216,6 +268,11 @@ impl FrameBudget {
         self.budget_ms
     }
 
+    /// The samples the last planned frame marches, by the estimate.
+    pub fn planned_samples(&self) -> f64 {
+        self.planned_samples
+    }
+
     pub fn status(&self) -> BudgetStatus {
         let total = self.scene.as_ref().map_or(1, |(_, s)| {
             let [c, r] = tile_grid(*s);
@@ -258,12 +315,13 @@ impl FrameBudget {
         let [cols, rows] = tile_grid(size);
         let total = cols * rows;
         let from = *self.refined.get_or_insert(0);
+        let composite = composite_samples(composite_rect(footprints, size, self.scale));
         if from >= total {
-            self.planned_samples = 0.0;
+            self.planned_samples = composite;
             return LayerPlan::Full;
         }
         // As many tiles as the budget holds, at least one.
-        let allowance = self.ray_allowance();
+        let allowance = self.ray_allowance() - composite;
         let tile_samples = |t: u32| {
             let (x, y) = (f64::from(t % cols * TILE_PX), f64::from(t / cols * TILE_PX));
             let s = f64::from(TILE_PX);
@@ -280,7 +338,7 @@ impl FrameBudget {
             to += 1;
         }
         self.refined = Some(to);
-        self.planned_samples = samples;
+        self.planned_samples = samples + composite;
         LayerPlan::Refine { from, to, total }
     }
 
@@ -300,16 +358,20 @@ impl FrameBudget {
             footprints,
             [0.0, 0.0, f64::from(size[0]), f64::from(size[1])],
         );
+        // The composite's share, at the margin of a scale of 1/2 (it varies little).
+        let composite = composite_samples(composite_rect(footprints, size, 0.5));
         let scale = if full <= 0.0 {
             1.0
         } else if self.model.ms_per_sample.is_none() {
             Self::FIRST_SCALE
         } else {
-            (self.ray_allowance() / full).sqrt().clamp(MIN_SCALE, 1.0)
+            ((self.ray_allowance() - composite).max(0.0) / full)
+                .sqrt()
+                .clamp(MIN_SCALE, 1.0)
         };
         let scaled = size.map(|s| ((f64::from(s) * scale).round() as u32).clamp(1, s.max(1)));
         self.scale = scale;
-        self.planned_samples = full * scale * scale;
+        self.planned_samples = full * scale * scale + composite;
         if scaled == size {
             // A full-resolution frame is already exact: nothing to refine.
             let [c, r] = tile_grid(size);
@@ -357,6 +419,7 @@ mod tests {
         vec![Footprint {
             rect_px: [100.0, 50.0, 1000.0, 650.0],
             samples_per_px,
+            centred: true,
         }]
     }
 
@@ -471,6 +534,34 @@ mod tests {
         assert!(k <= 1e-5 * CostModel::MAX_STEP.sqrt() * 1.0001, "{k}");
         assert_eq!(clamp_budget_ms(f64::NAN), DEFAULT_BUDGET_MS);
         assert_eq!(clamp_budget_ms(1.0), 5.0);
+    }
+
+    #[test]
+    fn a_centred_footprint_splits_its_work_between_rectangles() {
+        let f = Footprint {
+            rect_px: [-50.0, 0.0, 150.0, 100.0],
+            samples_per_px: 3.0,
+            centred: true,
+        };
+        let whole = f.samples_in([-1e9, -1e9, 1e9, 1e9]);
+        assert!((whole - 200.0 * 100.0 * 3.0).abs() < 1e-6, "{whole}");
+        let halves =
+            f.samples_in([-50.0, 0.0, 50.0, 100.0]) + f.samples_in([50.0, 0.0, 150.0, 100.0]);
+        assert!((halves - whole).abs() < 1e-6);
+        assert!((f.samples_in([-50.0, 0.0, 50.0, 100.0]) - whole / 2.0).abs() < 1e-6);
+        // The middle tenth holds more than a tenth of the work, an edge tenth less.
+        let middle = f.samples_in([40.0, 0.0, 60.0, 100.0]);
+        let edge = f.samples_in([130.0, 0.0, 150.0, 100.0]);
+        assert!(
+            middle > 0.14 * whole && edge < 0.03 * whole,
+            "{middle} {edge}"
+        );
+        assert_eq!(f.samples_in([150.0, 0.0, 160.0, 100.0]), 0.0);
+        let flat = Footprint {
+            centred: false,
+            ..f
+        };
+        assert!((flat.samples_in([40.0, 0.0, 60.0, 100.0]) - whole / 10.0).abs() < 1e-6);
     }
 
     #[test]
