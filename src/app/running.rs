@@ -532,13 +532,6 @@ impl Running {
             ref in_view,
             ..
         } = *plan;
-        let overlay = self.overlay.run(
-            &self.surface.window,
-            size,
-            &self.last_hud,
-            (self.show_hud, self.show_help),
-            &mut self.search,
-        );
         let Some(frame) = self.surface.acquire(&self.ctx)? else {
             return Ok(());
         };
@@ -589,6 +582,15 @@ impl Running {
         let layer = self.budgeted.composite(&layer);
         self.renderer
             .render_layered(&self.ctx, &mut encoder, (&view, format), layer, sprites);
+        // The HUD shows this frame's plan.
+        self.last_hud.budget = self.budgeted.status();
+        let overlay = self.overlay.run(
+            &self.surface.window,
+            size,
+            &self.last_hud,
+            (self.show_hud, self.show_help),
+            &mut self.search,
+        );
         let extra = self.overlay.paint(&self.ctx, &mut encoder, &view, overlay);
 
         // F10 and script captures; a script's capture waits for an exact frame.
