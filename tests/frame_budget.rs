@@ -41,6 +41,10 @@ impl Scene {
     }
 
     fn draws(&self, size: [u32; 2]) -> Vec<Draw<'_>> {
+        self.draws_from(&self.camera, size)
+    }
+
+    fn draws_from(&self, camera: &Camera, size: [u32; 2]) -> Vec<Draw<'_>> {
         let settings = RenderSettings {
             intensity: 3.0,
             ..RenderSettings::default()
@@ -49,7 +53,7 @@ impl Scene {
             .iter()
             .map(|(volume, placement)| Draw {
                 volume,
-                view: NebulaView::new(&self.camera, size, placement, volume.dims, &settings),
+                view: NebulaView::new(camera, size, placement, volume.dims, &settings),
             })
             .collect()
     }
@@ -142,19 +146,16 @@ fn issue_14_a_cheap_scene_is_drawn_at_full_resolution_and_exact() {
     let draws = scene.draws(SIZE);
     let direct = target.render(gpu(), renderer(), &draws).expect("direct");
     let mut budgeted = BudgetedVolumes::new(33.0);
-    for _ in 0..6 {
+    // A fast renderer (1 ms a frame) while the camera moves.
+    for i in 0..6 {
+        let mut camera = scene.camera;
+        camera.position_ly.x += 0.01 * f64::from(i + 1);
+        let draws = scene.draws_from(&camera, SIZE);
+        let scaled = |s| scene.draws_from(&camera, s);
         target
-            .render_budgeted(
-                gpu(),
-                renderer(),
-                &mut budgeted,
-                (&draws, |s| scene.draws(s)),
-                None,
-            )
+            .render_budgeted(gpu(), renderer(), &mut budgeted, (&draws, scaled), None)
             .expect("frame");
-        // A fast renderer: 1 ms a frame.
         budgeted.budget.observe(1.0);
-        budgeted.budget.invalidate();
     }
     let layer = target
         .render_budgeted(

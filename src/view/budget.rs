@@ -293,13 +293,6 @@ impl FrameBudget {
         self.refined.is_some_and(|d| d >= total)
     }
 
-    /// Forgets the resting scene: the next frame is scaled (the layer's contents were lost,
-    /// or the caller drew something else into it).
-    pub fn invalidate(&mut self) {
-        self.scene = None;
-        self.refined = None;
-    }
-
     /// This frame's plan for a `size` window whose scene is `scene` (any bytes that change
     /// whenever the image would) and whose draws cover `footprints` (at `size`).
     pub fn plan(&mut self, scene: &[u8], size: [u32; 2], footprints: &[Footprint]) -> LayerPlan {
