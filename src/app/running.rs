@@ -73,6 +73,8 @@ pub struct Running {
     tour: Option<TourRun>,
     /// The frame budget: its controller and the volume layer.
     budgeted: BudgetedVolumes,
+    /// A frame was drawn since the last update (whose time the controller learns from).
+    drew_frame: bool,
 }
 
 /// What the update step decided; the render step draws it.
@@ -152,6 +154,7 @@ impl Running {
             last_hud: HudModel::default(),
             tour,
             budgeted: BudgetedVolumes::new(options.budget_ms.unwrap_or(settings.budget_ms)),
+            drew_frame: false,
         })
     }
 
@@ -397,8 +400,10 @@ impl Running {
         let dt = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
         self.frame_ms = 0.9 * self.frame_ms + 0.1 * dt * 1e3;
-        // The time since the last frame is what that frame cost.
-        self.budgeted.budget.observe(dt * 1e3);
+        // The time since the last frame drawn is what that frame cost.
+        if std::mem::take(&mut self.drew_frame) {
+            self.budgeted.budget.observe(dt * 1e3);
+        }
         self.tick_repeaters(universe, settings);
         self.advance(universe, dt);
         if self.surface.hidden() {
@@ -580,6 +585,7 @@ impl Running {
             |scaled| universe.frame_draws(&self.residency, &camera, scaled, settings_of),
         );
         let layer = self.budgeted.composite(&layer);
+        self.drew_frame = true;
         self.renderer
             .render_layered(&self.ctx, &mut encoder, (&view, format), layer, sprites);
         // The HUD shows this frame's plan.

@@ -149,6 +149,8 @@ impl CostModel {
             self.fixed_ms = 0.7 * self.fixed_ms + 0.3 * ms;
             return;
         }
+        // Any frame bounds the fixed part: one odd ray-free frame cannot hold it high.
+        self.fixed_ms = self.fixed_ms.min(ms);
         // At least a tenth of the frame is attributed to its rays: an overestimated
         // fixed part must not make rays look free.
         let k = (ms - self.fixed_ms).max(0.1 * ms).max(1e-9) / samples;
@@ -525,6 +527,11 @@ mod tests {
         m.observe(1e6, 1e9);
         let k = m.ms_per_sample.expect("calibrated");
         assert!(k <= 1e-5 * CostModel::MAX_STEP.sqrt() * 1.0001, "{k}");
+        // A slow frame without rays (the window's first) is forgotten by the next one.
+        let mut m = CostModel::default();
+        m.observe(0.0, 2000.0);
+        m.observe(1e6, 10.0);
+        assert_eq!(m.fixed_ms, 10.0);
         assert_eq!(clamp_budget_ms(f64::NAN), DEFAULT_BUDGET_MS);
         assert_eq!(clamp_budget_ms(1.0), 5.0);
     }
