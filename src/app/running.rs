@@ -22,6 +22,7 @@ use super::settings::Settings;
 use super::surface::WindowSurface;
 use super::{FlyOptions, TUNE_FACTOR};
 use crate::catalog::ObjectType;
+use crate::gpu::layer::BudgetedVolumes;
 use crate::gpu::target::{OffscreenTarget, Readback};
 use crate::gpu::{FrameRenderer, GpuContext, Sprites};
 use crate::residency::{GpuResidency, SlotState, gpu_residency};
@@ -70,6 +71,10 @@ pub struct Running {
     pub pending_capture: Option<Capture>,
     last_hud: HudModel,
     tour: Option<TourRun>,
+    /// The frame budget: its controller and the volume layer.
+    budgeted: BudgetedVolumes,
+    /// A frame was drawn since the last update (whose time the controller learns from).
+    drew_frame: bool,
 }
 
 /// What the update step decided; the render step draws it.
@@ -148,6 +153,8 @@ impl Running {
             pending_capture: None,
             last_hud: HudModel::default(),
             tour,
+            budgeted: BudgetedVolumes::new(options.budget_ms.unwrap_or(settings.budget_ms)),
+            drew_frame: false,
         })
     }
 
@@ -393,6 +400,10 @@ impl Running {
         let dt = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
         self.frame_ms = 0.9 * self.frame_ms + 0.1 * dt * 1e3;
+        // The time since the last frame drawn is what that frame cost.
+        if std::mem::take(&mut self.drew_frame) {
+            self.budgeted.budget.observe(dt * 1e3);
+        }
         self.tick_repeaters(universe, settings);
         self.advance(universe, dt);
         if self.surface.hidden() {
@@ -512,6 +523,7 @@ impl Running {
             ),
             message: self.message.as_ref().map(|(m, _)| m.clone()),
             adapter: self.ctx.adapter_info.name.clone(),
+            budget: self.budgeted.status(),
         }
     }
 
@@ -529,13 +541,6 @@ impl Running {
             ref in_view,
             ..
         } = *plan;
-        let overlay = self.overlay.run(
-            &self.surface.window,
-            size,
-            &self.last_hud,
-            (self.show_hud, self.show_help),
-            &mut self.search,
-        );
         let Some(frame) = self.surface.acquire(&self.ctx)? else {
             return Ok(());
         };
@@ -560,13 +565,8 @@ impl Running {
                 )
             })
             .collect();
-        let draws = universe.frame_draws(
-            &self.residency,
-            &camera,
-            size,
-            |id| per_nebula.get(&id).copied().unwrap_or_default(),
-            Lod::Full,
-        );
+        let settings_of = |id| per_nebula.get(&id).copied().unwrap_or_default();
+        let draws = universe.frame_draws(&self.residency, &camera, size, settings_of, Lod::Full);
         let sprites = universe.frame_sprites(&self.residency, &camera, size, in_view);
         let sprites = Some(Sprites {
             camera: &camera,
@@ -580,12 +580,42 @@ impl Running {
                 label: Some("Window::encoder"),
             });
         let format = self.surface.format();
+        let layer = self.budgeted.record(
+            &self.ctx,
+            &self.renderer,
+            &mut encoder,
+            size,
+            &draws,
+            |scaled| {
+                universe.frame_draws(
+                    &self.residency,
+                    &camera,
+                    scaled,
+                    settings_of,
+                    Lod::PixelMatched,
+                )
+            },
+        );
+        let layer = self.budgeted.composite(&layer);
+        self.drew_frame = true;
         self.renderer
-            .render(&self.ctx, &mut encoder, &view, format, &draws, sprites);
+            .render_layered(&self.ctx, &mut encoder, (&view, format), layer, sprites);
+        // The HUD shows this frame's plan.
+        self.last_hud.budget = self.budgeted.status();
+        let overlay = self.overlay.run(
+            &self.surface.window,
+            size,
+            &self.last_hud,
+            (self.show_hud, self.show_help),
+            &mut self.search,
+        );
         let extra = self.overlay.paint(&self.ctx, &mut encoder, &view, overlay);
 
-        // F10 and script captures.
-        let capture = self.pending_capture.take();
+        // F10 and script captures; a script's capture waits for an exact frame.
+        let capture = match self.pending_capture {
+            Some(Capture::Window(_)) if !self.budgeted.status().complete() => None,
+            _ => self.pending_capture.take(),
+        };
         let readback = match &capture {
             Some(Capture::Window(_)) if self.surface.capture_supported => {
                 let rb = Readback::new(&self.ctx, size);
