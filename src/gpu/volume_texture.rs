@@ -499,7 +499,10 @@ mod tests {
     #[test]
     fn levels_add_about_a_seventh() {
         let (full, all) = (gpu_bytes([256; 3]), volume_bytes([256; 3]));
-        assert!(all > full && all * 7 < full * 8 + full / 50, "{all} vs {full}");
+        assert!(
+            all > full && all * 7 < full * 8 + full / 50,
+            "{all} vs {full}"
+        );
     }
 
     #[test]
