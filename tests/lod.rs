@@ -5,9 +5,9 @@
 mod common;
 
 use glam::DVec3;
-use nebulon::gpu::Draw;
 use nebulon::gpu::target::OffscreenTarget;
-use nebulon::gpu::volume_texture::volume_bytes;
+use nebulon::gpu::volume_texture::{gpu_bytes, volume_bytes};
+use nebulon::gpu::{Draw, GpuLevel, GpuVolume};
 use nebulon::raymarch::NebulaView;
 use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
 use nebulon::view::{Camera, Method, RenderSettings};
@@ -211,4 +211,45 @@ fn issue_14_every_level_spans_level_0s_box() {
             d.max
         );
     }
+}
+
+#[test]
+fn issue_14_a_volume_assembled_from_levels_in_memory_draws_its_nearest_level() {
+    // What a coarse-first load does: upload the coarse levels from memory with one uniform
+    // buffer, assemble a volume of only those, and draw the nearest resident level.
+    let (dims, voxels) = odd_volume();
+    let reference = mip_reference(dims, &voxels);
+    let uniforms = GpuVolume::new_uniforms(gpu());
+    let levels: Vec<GpuLevel> = [3u32, 2]
+        .iter()
+        .map(|&k| {
+            let (kdims, kvox) = &reference[k as usize];
+            GpuLevel::upload(gpu(), &renderer().volumes, &uniforms, k, *kdims, kvox)
+                .expect("upload")
+        })
+        .collect();
+    let vol = GpuVolume::assemble(dims, dims, 1, uniforms, levels);
+    assert_eq!(
+        vol.levels.iter().map(|l| l.level).collect::<Vec<_>>(),
+        [2, 3]
+    );
+    assert_eq!(vol.nearest_level(0).level, 2, "the finest resident level");
+    assert_eq!(vol.nearest_level(5).level, 3);
+    assert_eq!(
+        vol.bytes,
+        volume_bytes(dims) - gpu_bytes(dims) - gpu_bytes(level_dims(dims, 1))
+    );
+    let settings = RenderSettings {
+        intensity: 4.0,
+        ..RenderSettings::default()
+    };
+    let camera = cam([0.9, 0.6, 2.6]);
+    let view = NebulaView::at_level(&camera, SIZE, &unit_box(), dims, 2, &settings);
+    let g = OffscreenTarget::new(gpu(), SIZE)
+        .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
+        .expect("render");
+    let (kdims, kvox) = &reference[2];
+    let c = render_rgba8(SIZE, &[(view, &CpuVolume::new(*kdims, kvox.clone()))]);
+    assert!(common::mean_brightness(&c) > 1.0);
+    assert_close("lod-assembled-level2", &g, &c);
 }

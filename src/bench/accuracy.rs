@@ -1,6 +1,8 @@
 //! `nebulon bench accuracy`: numerical error against run time. For each volume and view,
 //! every method at steps spread over [1e-4, 1e-2] is timed on the adapter (median of
 //! several frames) and on the CPU reference, and its error is measured against `exact`.
+//! One more row per case, `exact-lod`, is `exact` at the mip level the moving window picks
+//! (`Lod::PixelMatched`): the error level of detail adds, against full-resolution `exact`.
 //!
 //! Errors are computed on the CPU reference's unquantised output, clamped to [0, 1] and
 //! expressed in 1/255 units (the GPU agrees with it within 1/255, so byte images would only
@@ -17,9 +19,11 @@ use crate::gpu::target::OffscreenTarget;
 use crate::gpu::{Draw, FrameRenderer, GpuContext, GpuVolume};
 use crate::raymarch::NebulaView;
 use crate::raymarch::cpu::{CpuVolume, render_linear};
+use crate::raymarch::lod::pixel_matched_level;
 use crate::view::scene::{View, nebula_camera};
 use crate::view::{Camera, Method, NebulaPlacement, RenderSettings};
 use crate::volume::Preset;
+use crate::volume::mip::mip_reference;
 
 /// The steps of the fixed-step methods: log-spaced over the thesis's range, two per decade.
 pub const STEPS: [f32; 5] = [1e-4, 3.162e-4, 1e-3, 3.162e-3, 1e-2];
@@ -28,9 +32,13 @@ pub const STEPS: [f32; 5] = [1e-4, 3.162e-4, 1e-3, 3.162e-3, 1e-2];
 pub struct AccuracyRow {
     pub volume: String,
     pub view: String,
+    /// A method's name; `exact-lod` is `exact` at the level of detail a moving window
+    /// would pick (`Lod::PixelMatched`), measured against `exact` at full resolution.
     pub method: &'static str,
     /// `None` for `exact`, which has no step.
     pub step: Option<f32>,
+    /// The mip level sampled (0: full resolution).
+    pub level: u32,
     pub gpu_ms: f64,
     pub cpu_ms: f64,
     pub rmse_255: f64,
@@ -50,7 +58,8 @@ pub struct AccuracyCase<'a> {
     pub volume_name: String,
     pub view_name: String,
     pub gpu: &'a GpuVolume,
-    pub cpu: &'a CpuVolume,
+    /// Every mip level on the CPU, finest first.
+    pub cpu: &'a [CpuVolume],
     pub placement: NebulaPlacement,
     pub camera: Camera,
 }
@@ -72,6 +81,53 @@ fn time_ms(frames: usize, mut f: impl FnMut()) -> f64 {
     median(&mut t)
 }
 
+/// The error of one image against the reference: (RMSE, max), both in 1/255.
+fn error_255(got: &[f64], reference: &[f64]) -> (f64, f64) {
+    let (mut sq, mut max) = (0.0f64, 0.0f64);
+    for (a, b) in got.iter().zip(reference) {
+        let d = (a - b).abs();
+        sq += d * d;
+        max = max.max(d);
+    }
+    ((sq / got.len().max(1) as f64).sqrt(), max)
+}
+
+/// One row: a method, its step and the level it samples.
+struct Variant {
+    name: &'static str,
+    method: Method,
+    step: Option<f32>,
+    level: u32,
+}
+
+/// The variants of one case: `exact`, every fixed-step method at every step, and `exact`
+/// at the pixel-matched level of detail.
+fn variants(case: &AccuracyCase<'_>, size: [u32; 2]) -> Vec<Variant> {
+    let plain = |method: Method, step| Variant {
+        name: method.name(),
+        method,
+        step,
+        level: 0,
+    };
+    let mut v = vec![plain(Method::Exact, None)];
+    for m in [Method::Riemann, Method::RiemannLast, Method::Midpoint] {
+        v.extend(STEPS.iter().map(|&s| plain(m, Some(s))));
+    }
+    let level = pixel_matched_level(
+        &case.camera,
+        size,
+        &case.placement,
+        case.cpu[0].dims,
+        case.cpu.len() as u32,
+    );
+    v.push(Variant {
+        name: "exact-lod",
+        level,
+        ..plain(Method::Exact, None)
+    });
+    v
+}
+
 pub fn run(
     ctx: &GpuContext,
     renderer: &FrameRenderer,
@@ -89,15 +145,16 @@ pub fn run(
             intensity,
             ..RenderSettings::default()
         };
-        let view_of = |s: &RenderSettings| {
-            NebulaView::new(&case.camera, size, &case.placement, case.cpu.dims, s)
+        let dims = case.cpu[0].dims;
+        let view_of = |s: &RenderSettings, level| {
+            NebulaView::at_level(&case.camera, size, &case.placement, dims, level, s)
         };
         // Exposure from the exact image at intensity 1 (early exit off: nothing saturates).
         let probe = RenderSettings {
             early_exit: false,
             ..settings_for(Method::Exact, None, 1.0)
         };
-        let exact1 = render_linear(size, &[(view_of(&probe), case.cpu)]);
+        let exact1 = render_linear(size, &[(view_of(&probe, 0), &case.cpu[0])]);
         let mut values: Vec<f32> = exact1.iter().flat_map(|p| p.to_array()).collect();
         values.sort_by(f32::total_cmp);
         let p99 = values[(values.len() as f64 * 0.99) as usize].max(1e-6);
@@ -106,15 +163,12 @@ pub fn run(
         let exact_settings = settings_for(Method::Exact, None, intensity);
         let reference = to_255(&render_linear(
             size,
-            &[(view_of(&exact_settings), case.cpu)],
+            &[(view_of(&exact_settings, 0), &case.cpu[0])],
         ));
-        let mut variants: Vec<(Method, Option<f32>)> = vec![(Method::Exact, None)];
-        for m in [Method::Riemann, Method::RiemannLast, Method::Midpoint] {
-            variants.extend(STEPS.iter().map(|&s| (m, Some(s))));
-        }
-        for (method, step) in variants {
-            let s = settings_for(method, step, intensity);
-            let view = view_of(&s);
+        for variant in variants(case, size) {
+            let s = settings_for(variant.method, variant.step, intensity);
+            let view = view_of(&s, variant.level);
+            let cpu = &case.cpu[variant.level as usize];
             let draws = [Draw {
                 volume: case.gpu,
                 view,
@@ -125,24 +179,19 @@ pub fn run(
             });
             let mut img = Vec::new();
             let cpu_ms = time_ms(cpu_frames, || {
-                img = render_linear(size, &[(view, case.cpu)]);
+                img = render_linear(size, &[(view, cpu)]);
             });
-            let got = to_255(&img);
-            let (mut sq, mut max) = (0.0f64, 0.0f64);
-            for (a, b) in got.iter().zip(&reference) {
-                let d = (a - b).abs();
-                sq += d * d;
-                max = max.max(d);
-            }
+            let (rmse_255, max_255) = error_255(&to_255(&img), &reference);
             rows.push(AccuracyRow {
                 volume: case.volume_name.clone(),
                 view: case.view_name.clone(),
-                method: method.name(),
-                step,
+                method: variant.name,
+                step: variant.step,
+                level: variant.level,
                 gpu_ms,
                 cpu_ms,
-                rmse_255: (sq / got.len().max(1) as f64).sqrt(),
-                max_255: max,
+                rmse_255,
+                max_255,
                 intensity,
             });
         }
@@ -199,16 +248,17 @@ impl AccuracyReport {
             self.size[0], self.size[1], self.adapter
         );
         eprintln!(
-            "{:<14} {:<7} {:<13} {:>9} {:>9} {:>10} {:>9} {:>9}",
-            "volume", "view", "method", "step", "gpu ms", "cpu ms", "rmse/255", "max/255"
+            "{:<14} {:<7} {:<13} {:>9} {:>5} {:>9} {:>10} {:>9} {:>9}",
+            "volume", "view", "method", "step", "level", "gpu ms", "cpu ms", "rmse/255", "max/255"
         );
         for r in &self.rows {
             eprintln!(
-                "{:<14} {:<7} {:<13} {:>9} {:>9.2} {:>10.1} {:>9.3} {:>9.2}",
+                "{:<14} {:<7} {:<13} {:>9} {:>5} {:>9.2} {:>10.1} {:>9.3} {:>9.2}",
                 r.volume,
                 r.view,
                 r.method,
                 r.step.map_or("-".to_owned(), |s| format!("{s:.2e}")),
+                r.level,
                 r.gpu_ms,
                 r.cpu_ms,
                 r.rmse_255,
@@ -324,12 +374,12 @@ impl AccuracyReport {
 }
 
 /// The volumes of the study: five analytic presets and three nebulae at `voxels`, each on
-/// the GPU and on the CPU.
+/// the GPU and on the CPU (every mip level).
 pub fn study_volumes(
     ctx: &GpuContext,
     renderer: &FrameRenderer,
     voxels: u32,
-) -> anyhow::Result<Vec<(Preset, GpuVolume, CpuVolume)>> {
+) -> anyhow::Result<Vec<(Preset, GpuVolume, Vec<CpuVolume>)>> {
     let presets = [
         Preset::Const,
         Preset::Ramp,
@@ -343,7 +393,10 @@ pub fn study_volumes(
     let mut volumes = Vec::new();
     for p in presets {
         let (file, gpu_volume) = upload_file(ctx, renderer, &preset_volume(p, voxels)?)?;
-        let cpu = CpuVolume::new(file.dims(), file.read_voxels()?);
+        let cpu = mip_reference(file.dims(), &file.read_voxels()?)
+            .into_iter()
+            .map(|(dims, voxels)| CpuVolume::new(dims, voxels))
+            .collect();
         volumes.push((p, gpu_volume, cpu));
     }
     Ok(volumes)
@@ -351,7 +404,7 @@ pub fn study_volumes(
 
 /// Every volume of the study from far, near and inside, unit radius at the origin.
 pub fn study_cases(
-    volumes: &[(Preset, GpuVolume, CpuVolume)],
+    volumes: &[(Preset, GpuVolume, Vec<CpuVolume>)],
     fov_y_rad: f64,
 ) -> Vec<AccuracyCase<'_>> {
     let placement = NebulaPlacement {
@@ -368,7 +421,7 @@ pub fn study_cases(
                 gpu: g,
                 cpu: c,
                 placement,
-                camera: nebula_camera(&placement, c.dims, view, None, fov_y_rad),
+                camera: nebula_camera(&placement, c[0].dims, view, None, fov_y_rad),
             });
         }
     }

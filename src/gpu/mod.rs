@@ -11,7 +11,7 @@ pub mod volume_renderer;
 pub mod volume_texture;
 
 pub use context::{AdapterPreference, GpuContext};
-pub use volume_renderer::{Draw, GpuVolume, VolumeRenderer};
+pub use volume_renderer::{Draw, GpuLevel, GpuVolume, VolumeRenderer};
 
 use crate::view::Camera;
 
