@@ -10,7 +10,8 @@ use nebulon::gpu::volume_texture::{gpu_bytes, volume_bytes};
 use nebulon::gpu::{Draw, GpuLevel, GpuVolume};
 use nebulon::raymarch::NebulaView;
 use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
-use nebulon::view::{Camera, Method, RenderSettings};
+use nebulon::universe::{Headless, Universe};
+use nebulon::view::{Camera, Lod, Method, RenderSettings};
 use nebulon::volume::mip::{MipBuilder, level_count, level_dims, mip_reference};
 use nebulon::volume::occupancy::{Occupancy, OccupancyBuilder};
 
@@ -252,4 +253,46 @@ fn issue_14_a_volume_assembled_from_levels_in_memory_draws_its_nearest_level() {
     let c = render_rgba8(SIZE, &[(view, &CpuVolume::new(*kdims, kvox.clone()))]);
     assert!(common::mean_brightness(&c) > 1.0);
     assert_close("lod-assembled-level2", &g, &c);
+}
+
+#[test]
+fn issue_14_frame_draws_sample_level_0_at_full_and_a_small_level_far_away_when_pixel_matched() {
+    let dir = std::env::temp_dir().join(format!("nebulon-lod-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let (dims, voxels) = odd_volume();
+    nebulon::volume::format::write(&dir.join("n.vol"), dims, &voxels).expect("vol");
+    let dsc = dir.join("n.dsc");
+    let body = "Nebula \"N\" { Mesh \"n.vol\" Position [10 0 0] Radius 1 }";
+    std::fs::write(&dsc, body).expect("dsc");
+    let universe = Universe::load(&[dsc], Some(16)).expect("loads");
+    let centre = DVec3::new(10.0, 0.0, 0.0);
+    let level_from = |distance_ly: f64, lod: Lod| {
+        let camera = Camera::look_at(
+            centre + DVec3::new(0.0, 0.0, distance_ly),
+            centre,
+            DVec3::Y,
+            45f64.to_radians(),
+        );
+        let mut headless = Headless::new(&universe, gpu(), SIZE);
+        headless.move_to(&camera).expect("loads");
+        let draws = universe.frame_draws(
+            headless.residency(),
+            &camera,
+            SIZE,
+            |_| RenderSettings::default(),
+            lod,
+        );
+        assert_eq!(draws.len(), 1, "the nebula is drawn");
+        draws[0].view.level
+    };
+    let coarsest = level_count(dims) - 1;
+    // 45 voxels over 2 ly, its near face 59.5 ly away on 64 rows: about 17 voxels a pixel.
+    assert_eq!(level_from(60.0, Lod::PixelMatched), coarsest);
+    assert_eq!(level_from(60.0, Lod::Full), 0);
+    assert_eq!(
+        level_from(3.0, Lod::PixelMatched),
+        0,
+        "near, voxels are larger than pixels"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
