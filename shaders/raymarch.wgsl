@@ -15,6 +15,26 @@
 // The loops are written for a SIMD rasterizer as well as a GPU: llvmpipe runs both sides
 // of every branch under a lane mask, so the per-iteration work stays out of branches and
 // branches only pick values (docs/numerics.md, "No work inside branches").
+//
+// Runtime checks: src/gpu/volume_renderer.rs creates this module without the checks wgpu
+// would add (`ShaderRuntimeChecks::unchecked()`: no clamp per textureLoad or array index,
+// no extra counter per loop, no guard per integer division). That is sound because the
+// shader keeps each in range itself:
+// - `integrate` returns at once unless the ray's lattice origin `g0` and direction `dg`
+//   are finite (a NaN or infinite uniform draws nothing). Every lattice position after
+//   that is g0 + s·dg with s between 0 and the ray's exit from the box, so it is finite;
+// - `field` clamps a finite g to [0, dims − 1] before `floor`, so both corners i0 and
+//   i1 = min(i0 + 1, dims − 1) lie in the texture; `brick_exit` clamps the same way, so
+//   floor(g / brick) lies in [0, last brick] = [0, ceil(dims / brick) − 1], the
+//   occupancy texture's size; `integrate_exact` clamps its corners in integers;
+//   every load reads mip level 0, which always exists;
+// - the one array index, `CUBE[index]`, is clamped to the array;
+// - every loop counts its iterations (`samples`, `cells`) and stops at
+//   `nebula.max_samples`; each iteration, `continue` included, adds one;
+// - there is no integer division or modulo.
+// The CPU port (src/raymarch/cpu.rs) asserts the bounds on every load it mirrors
+// (`every_load_stays_inside_the_volume_and_the_brick_grid` drives it through the edge
+// cases).
 
 struct Nebula {
     clip_from_box: mat4x4<f32>,
@@ -98,7 +118,7 @@ const CUBE: array<u32, BOX_VERTICES> = array<u32, BOX_VERTICES>(
 
 @vertex
 fn vs_main(@builtin(vertex_index) index: u32) -> VertexOutput {
-    let corner = CUBE[index];
+    let corner = CUBE[min(index, BOX_VERTICES - 1u)];
     let sign = vec3<f32>(
         select(-1.0, 1.0, (corner & 1u) != 0u),
         select(-1.0, 1.0, (corner & 2u) != 0u),
@@ -386,6 +406,10 @@ fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
     let vpu = nebula.voxels_per_unit;
     let g0 = origin * vpu + 0.5 * (vec3<f32>(nebula.dims) - vec3<f32>(1.0));
     let dg = dir * vpu;
+    // NaN fails both comparisons: only finite rays march ("Runtime checks" above).
+    if !(all(abs(g0) < vec3<f32>(BIG)) && all(abs(dg) < vec3<f32>(BIG))) {
+        return vec3<f32>(0.0);
+    }
     let inv_dg = select(vec3<f32>(1.0) / dg, vec3<f32>(0.0), abs(dg) < vec3<f32>(PARALLEL_EPS));
     // With skipping on, only the part of the span inside the occupied bricks' box can
     // carry emission: the march starts and ends there.

@@ -26,10 +26,14 @@ pub struct VolumeRenderer {
 
 impl VolumeRenderer {
     pub fn new(device: &wgpu::Device) -> Self {
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        let descriptor = wgpu::ShaderModuleDescriptor {
             label: Some("VolumeRenderer::shader"),
             source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
-        });
+        };
+        // SAFETY: see "Runtime checks" in shaders/raymarch.wgsl.
+        let shader = unsafe {
+            device.create_shader_module_trusted(descriptor, wgpu::ShaderRuntimeChecks::unchecked())
+        };
         let texture_entry = |binding, sample_type| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::FRAGMENT,

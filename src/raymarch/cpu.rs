@@ -45,7 +45,14 @@ impl CpuVolume {
         }
     }
 
+    /// The shader's `textureLoad(volume, i, 0)`. It runs without wgpu's bounds checks
+    /// ("Runtime checks" in shaders/raymarch.wgsl), so the port checks each load instead.
     fn voxel(&self, i: [i32; 3]) -> Vec3 {
+        assert!(
+            (0..3).all(|a| (0..self.dims[a] as i32).contains(&i[a])),
+            "voxel load {i:?} outside the volume {:?}",
+            self.dims
+        );
         let [w, h, _] = self.dims;
         let idx = 3 * (i[0] as usize + w as usize * (i[1] as usize + h as usize * i[2] as usize));
         // Rgba8Unorm textureLoad returns v / 255.
@@ -136,8 +143,14 @@ impl Uniforms<'_> {
         let per_brick = 1.0 / brick_size;
         let hi = (self.dims - UVec3::ONE).as_vec3();
         let brick = (g.clamp(Vec3::ZERO, hi) * per_brick).floor();
-        let occupied = self.vol.occupancy.get(brick.as_uvec3().to_array()) != 0;
         let last = (hi * per_brick).floor();
+        let index = brick.as_ivec3();
+        let bricks = self.vol.occupancy.bricks;
+        assert!(
+            (0..3).all(|a| (0..bricks[a] as i32).contains(&index[a])),
+            "occupancy load {index:?} outside the grid {bricks:?}"
+        );
+        let occupied = self.vol.occupancy.get(index.as_uvec3().to_array()) != 0;
         let ahead = inv_dg.cmpgt(Vec3::ZERO);
         let (at_last, at_first) = (brick.cmpge(last), brick.cmple(Vec3::ZERO));
         let open = (ahead & at_last) | (!ahead & at_first) | inv_dg.cmpeq(Vec3::ZERO);
@@ -311,6 +324,10 @@ impl Uniforms<'_> {
         let vpu = self.u.voxels_per_unit;
         let g0 = origin * vpu + 0.5 * (self.dims.as_vec3() - Vec3::ONE);
         let dg = dir * vpu;
+        let finite = |v: Vec3| v.abs().cmplt(Vec3::splat(BIG)).all();
+        if !(finite(g0) && finite(dg)) {
+            return Vec3::ZERO;
+        }
         let inv_dg = Vec3::select(
             dg.abs().cmplt(Vec3::splat(PARALLEL_EPS)),
             Vec3::ZERO,
@@ -455,6 +472,92 @@ pub fn render_rgba8(size: [u32; 2], draws: &[(NebulaView, &CpuVolume)]) -> image
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::raymarch::gpu_data::METHOD_RIEMANN;
+    use crate::volume::occupancy::BRICK;
+
+    /// The shader runs without wgpu's runtime checks ("Runtime checks" in
+    /// shaders/raymarch.wgsl): its own clamps must keep every load in range. This port
+    /// asserts that on each load, so rays that reach every edge case of the walks — along
+    /// faces, edges and diagonals, from corners, inside, parallel to an axis, through
+    /// volumes of one voxel and of sizes that are no multiple of a brick — must not panic.
+    #[test]
+    fn every_load_stays_inside_the_volume_and_the_brick_grid() {
+        let dims_cases = [[1, 1, 1], [9, 5, 13], [8, 8, 8], [17, 1, 3], [2, 16, 9]];
+        let mut rays = 0u32;
+        for dims in dims_cases {
+            // Emission in the first and the last voxel and one in the middle: occupied
+            // bricks at both ends of the grid, empty ones between where there are any.
+            let n = (dims[0] * dims[1] * dims[2]) as usize;
+            let mut voxels = vec![0u8; 3 * n];
+            for i in [0, n / 2, n - 1] {
+                voxels[3 * i..3 * i + 3].copy_from_slice(&[200, 100, 50]);
+            }
+            let vol = CpuVolume::new(dims, voxels);
+            let max_dim = *dims.iter().max().expect("three dims") as f32;
+            let h = Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32) / max_dim * 0.5;
+            let mut origins = Vec::new();
+            for x in [-1.0, -0.5, 0.0, 0.3, 0.5, 1.0] {
+                for y in [-1.0, -0.5, 0.0, 0.5, 1.0] {
+                    for z in [-0.5, 0.0, 0.5, 1.0, 2.0] {
+                        // Box units of h: ±1 on a face, beyond it outside.
+                        origins.push(Vec3::new(x, y, z) * 2.0 * h);
+                    }
+                }
+            }
+            let mut dirs = vec![Vec3::X, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
+            for d in [
+                [1.0, 1.0, 1.0],
+                [-1.0, 1.0, -1.0],
+                [1.0, -0.5, 0.0],
+                [0.3, 0.2, -1.0],
+            ] {
+                dirs.push(Vec3::from_array(d).normalize());
+            }
+            for method in [
+                METHOD_RIEMANN,
+                METHOD_RIEMANN_LAST,
+                METHOD_MIDPOINT,
+                METHOD_EXACT,
+            ] {
+                for flags in [0, FLAG_SKIP_EMPTY, FLAG_SKIP_EMPTY | FLAG_EARLY_EXIT] {
+                    let uniforms = NebulaUniforms {
+                        voxels_per_unit: max_dim,
+                        half_extent: h.to_array(),
+                        step: 1.0 / max_dim,
+                        dims,
+                        max_samples: 32_768,
+                        intensity: 1.0,
+                        method,
+                        flags,
+                        brick: BRICK,
+                        ..bytemuck::Zeroable::zeroed()
+                    };
+                    let u = Uniforms {
+                        u: &uniforms,
+                        vol: &vol,
+                        dims: UVec3::from_array(dims),
+                        counts: Cell::new(RayCounts::default()),
+                    };
+                    for &o in &origins {
+                        for &d in &dirs {
+                            // Aimed at the box's corners and centre as well as straight.
+                            for aim in [d, (h - o).normalize_or(d), (-o).normalize_or(d)] {
+                                let c = u.integrate(o, aim);
+                                assert!(c.is_finite(), "{dims:?} from {o} along {aim}: {c}");
+                                rays += 1;
+                            }
+                        }
+                    }
+                    // Loads happened: the test walks the lattice, not only the misses.
+                    assert!(
+                        u.counts.get().loads > 0,
+                        "{dims:?} method {method} flags {flags}"
+                    );
+                }
+            }
+        }
+        assert!(rays > 10_000);
+    }
 
     #[test]
     fn parallel_rays_on_a_face_stay_inside() {

@@ -134,7 +134,7 @@ pub enum Method {
     RiemannLast,
     /// One sample in the middle of each step; the last at the middle of its partial step.
     Midpoint,
-    /// The exact integral of the trilinear field: cell walk plus Simpson per cell.
+    /// The exact integral of the trilinear field: cell walk plus two-point Gauss–Legendre per cell.
     Exact,
 }
 
