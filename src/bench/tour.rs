@@ -69,20 +69,33 @@ pub fn run(
             f.settings.render_settings(universe.catalog_intensity(id))
         })?);
     }
-    times.sort_by(f64::total_cmp);
-    let c = headless.residency().status().counters;
-    Ok(TourBenchReport {
-        tour: name.to_owned(),
-        adapter: ctx.adapter_info.name.clone(),
-        size,
-        frames: times.len(),
-        p50_ms: percentile(&times, 0.5),
-        p90_ms: percentile(&times, 0.9),
-        p99_ms: percentile(&times, 0.99),
-        max_ms: percentile(&times, 1.0),
-        loads: c.loads_completed,
-        unloads: c.unloads,
-    })
+    Ok(TourBenchReport::of(name, ctx, size, times, &headless))
+}
+
+impl TourBenchReport {
+    /// The percentiles of `times` (ms, any order) and `headless`'s load counters.
+    fn of(
+        name: &str,
+        ctx: &GpuContext,
+        size: [u32; 2],
+        mut times: Vec<f64>,
+        headless: &Headless<'_>,
+    ) -> Self {
+        times.sort_by(f64::total_cmp);
+        let c = headless.residency().status().counters;
+        Self {
+            tour: name.to_owned(),
+            adapter: ctx.adapter_info.name.clone(),
+            size,
+            frames: times.len(),
+            p50_ms: percentile(&times, 0.5),
+            p90_ms: percentile(&times, 0.9),
+            p99_ms: percentile(&times, 0.99),
+            max_ms: percentile(&times, 1.0),
+            loads: c.loads_completed,
+            unloads: c.unloads,
+        }
+    }
 }
 
 /// [`TourBenchReport`] of frames through the frame budget, with how the rests came out.
@@ -194,21 +207,8 @@ pub fn run_adaptive(
         }
         Ok(ms)
     })?;
-    times.sort_by(f64::total_cmp);
-    let c = headless.residency().status().counters;
     Ok(AdaptiveTourReport {
-        frames: TourBenchReport {
-            tour: name.to_owned(),
-            adapter: ctx.adapter_info.name.clone(),
-            size,
-            frames: times.len(),
-            p50_ms: percentile(&times, 0.5),
-            p90_ms: percentile(&times, 0.9),
-            p99_ms: percentile(&times, 0.99),
-            max_ms: percentile(&times, 1.0),
-            loads: c.loads_completed,
-            unloads: c.unloads,
-        },
+        frames: TourBenchReport::of(name, ctx, size, times, &headless),
         budget_ms: budgeted.budget.budget_ms(),
         rest_frames,
         rest_max_diff_255,

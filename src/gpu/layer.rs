@@ -14,11 +14,10 @@
 //! volumes drawn onto the sprites (the `nebulon shot` path), as long as the composite
 //! reads texels exactly — which it does for refined tiles and for a scale of 1.
 
-use std::collections::HashMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
-use std::sync::Mutex;
 
-use super::{AdditivePipeline, Draw, FRAME_FORMAT, FrameRenderer, GpuContext};
+use super::binding::{bind_group, frame_texture, texture_entry, uniform_buffer, uniform_entry};
+use super::{Draw, FRAME_FORMAT, FrameRenderer, GpuContext, PipelineSpec, Pipelines};
 use crate::view::budget::{
     BudgetStatus, Footprint, FrameBudget, LayerPlan, TILE_PX, composite_rect, tile_grid, tile_rects,
 };
@@ -44,10 +43,7 @@ const _: () = assert!(std::mem::size_of::<CompositeUniforms>() == 32);
 /// The composite's shader, layout and pipelines (one per frame format, made on first use).
 #[derive(Debug)]
 pub struct Compositor {
-    shader: wgpu::ShaderModule,
-    bind_group_layout: wgpu::BindGroupLayout,
-    pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>>,
+    pipelines: Pipelines<wgpu::TextureFormat>,
 }
 
 impl Compositor {
@@ -56,64 +52,30 @@ impl Compositor {
             label: Some("Compositor::shader"),
             source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
         });
-        let texture = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
+        let texture = |binding| {
+            texture_entry(
+                binding,
+                wgpu::TextureSampleType::Float { filterable: false },
+                wgpu::TextureViewDimension::D2,
+            )
         };
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("Compositor::bind_group_layout"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(
-                            std::mem::size_of::<CompositeUniforms>() as u64,
-                        ),
-                    },
-                    count: None,
-                },
-                texture(1),
-                texture(2),
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("Compositor::pipeline_layout"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
+        let entries = [
+            uniform_entry::<CompositeUniforms>(0, wgpu::ShaderStages::FRAGMENT),
+            texture(1),
+            texture(2),
+        ];
         Self {
-            shader,
-            bind_group_layout,
-            pipeline_layout,
-            pipelines: Mutex::new(HashMap::new()),
+            pipelines: Pipelines::new(device, "Compositor", shader, &entries),
         }
     }
 
     fn pipeline(&self, device: &wgpu::Device, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
-        let mut pipelines = self.pipelines.lock().expect("pipeline cache lock");
-        pipelines
-            .entry(format)
-            .or_insert_with(|| {
-                AdditivePipeline {
-                    label: "Compositor::pipeline",
-                    layout: &self.pipeline_layout,
-                    shader: &self.shader,
-                    format,
-                    primitive: wgpu::PrimitiveState::default(),
-                    buffers: &[],
-                }
-                .create(device)
-            })
-            .clone()
+        self.pipelines.get(device, format, || PipelineSpec {
+            label: "Compositor::pipeline",
+            format,
+            primitive: wgpu::PrimitiveState::default(),
+            buffers: &[],
+        })
     }
 
     /// Adds `layer` onto the target of `pass` (of `format`), inside `rect` (`[x, y, w,
@@ -148,50 +110,22 @@ impl VolumeLayer {
     pub fn new(ctx: &GpuContext, compositor: &Compositor, size: [u32; 2]) -> Self {
         let [w, h] = size.map(|s| s.max(1));
         let texture = |label| {
-            ctx.device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: w,
-                        height: h,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: FRAME_FORMAT,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                        | wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                })
+            frame_texture(ctx, label, [w, h], wgpu::TextureUsages::TEXTURE_BINDING)
                 .create_view(&Default::default())
         };
         let scaled = texture("VolumeLayer::scaled");
         let full = texture("VolumeLayer::full");
-        let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("VolumeLayer::uniforms"),
-            size: std::mem::size_of::<CompositeUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("VolumeLayer::bind_group"),
-            layout: &compositor.bind_group_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&scaled),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&full),
-                },
+        let uniforms = uniform_buffer::<CompositeUniforms>(&ctx.device, "VolumeLayer::uniforms");
+        let bind_group = bind_group(
+            &ctx.device,
+            "VolumeLayer::bind_group",
+            &compositor.pipelines.bind_group_layout,
+            &[
+                uniforms.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&scaled),
+                wgpu::BindingResource::TextureView(&full),
             ],
-        });
+        );
         Self {
             size: [w, h],
             scaled,

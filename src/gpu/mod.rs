@@ -5,6 +5,7 @@
 //! ([`layer`]). The window and `nebulon shot` both draw
 //! through [`FrameRenderer`], so a screenshot is the same bytes as the window.
 
+pub(crate) mod binding;
 pub mod context;
 pub mod layer;
 pub mod points;
@@ -39,42 +40,95 @@ pub enum RenderError {
     Volume(#[from] crate::volume::VolumeError),
 }
 
-/// What differs between Nebulon's render pipelines; everything else is shared: `vs_main` /
-/// `fs_main` of one module, no depth, and additive blending (emission adds up, SPEC §3).
-pub(crate) struct AdditivePipeline<'a> {
+/// What differs between Nebulon's render pipelines of one shader; everything else is
+/// shared: `vs_main` / `fs_main` of the module, no depth, and additive blending (emission
+/// adds up, SPEC §3).
+pub(crate) struct PipelineSpec<'a> {
     pub label: &'a str,
-    pub layout: &'a wgpu::PipelineLayout,
-    pub shader: &'a wgpu::ShaderModule,
     pub format: wgpu::TextureFormat,
     pub primitive: wgpu::PrimitiveState,
     pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
 }
 
-impl AdditivePipeline<'_> {
-    pub fn create(&self, device: &wgpu::Device) -> wgpu::RenderPipeline {
+/// A shader with its one bind group layout, and its additive pipelines, one per key (the
+/// target format, and the pass where it matters), each built on first use: a scene never
+/// pays for a pipeline it does not draw with.
+#[derive(Debug)]
+pub(crate) struct Pipelines<K> {
+    shader: wgpu::ShaderModule,
+    pub bind_group_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    built: std::sync::Mutex<std::collections::HashMap<K, wgpu::RenderPipeline>>,
+}
+
+impl<K: std::hash::Hash + Eq> Pipelines<K> {
+    /// `label` names the layouts; `entries` are the bind group's.
+    pub fn new(
+        device: &wgpu::Device,
+        label: &str,
+        shader: wgpu::ShaderModule,
+        entries: &[wgpu::BindGroupLayoutEntry],
+    ) -> Self {
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(&format!("{label}::bind_group_layout")),
+            entries,
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(&format!("{label}::pipeline_layout")),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        Self {
+            shader,
+            bind_group_layout,
+            layout,
+            built: Default::default(),
+        }
+    }
+
+    /// How many pipelines exist so far (the "no pipeline the scene does not use" tests).
+    pub fn built(&self) -> usize {
+        self.built.lock().map_or(0, |p| p.len())
+    }
+
+    /// The pipeline of `key`, built from `spec` the first time it is asked for.
+    pub fn get(
+        &self,
+        device: &wgpu::Device,
+        key: K,
+        spec: impl FnOnce() -> PipelineSpec<'static>,
+    ) -> wgpu::RenderPipeline {
+        let mut built = self.built.lock().expect("pipeline cache lock");
+        built
+            .entry(key)
+            .or_insert_with(|| self.create(device, &spec()))
+            .clone()
+    }
+
+    fn create(&self, device: &wgpu::Device, spec: &PipelineSpec<'_>) -> wgpu::RenderPipeline {
         let additive = wgpu::BlendComponent {
             src_factor: wgpu::BlendFactor::One,
             dst_factor: wgpu::BlendFactor::One,
             operation: wgpu::BlendOperation::Add,
         };
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(self.label),
-            layout: Some(self.layout),
+            label: Some(spec.label),
+            layout: Some(&self.layout),
             vertex: wgpu::VertexState {
-                module: self.shader,
+                module: &self.shader,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
-                buffers: self.buffers,
+                buffers: spec.buffers,
             },
-            primitive: self.primitive,
+            primitive: spec.primitive,
             depth_stencil: None,
             multisample: wgpu::MultisampleState::default(),
             fragment: Some(wgpu::FragmentState {
-                module: self.shader,
+                module: &self.shader,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
-                    format: self.format,
+                    format: spec.format,
                     blend: Some(wgpu::BlendState {
                         color: additive,
                         alpha: wgpu::BlendComponent::REPLACE,

@@ -4,6 +4,8 @@
 
 use glam::DVec3;
 
+use super::binding::{bind_group, uniform_buffer, uniform_entry};
+use super::{PipelineSpec, Pipelines};
 use crate::view::Camera;
 
 /// Sprites never shrink below this radius in pixels, so distant objects stay visible.
@@ -83,10 +85,7 @@ pub fn sprite(
 /// Owns the sprite pipeline (built on first use) and a growable instance buffer.
 #[derive(Debug)]
 pub struct PointRenderer {
-    pipelines:
-        std::sync::Mutex<std::collections::HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>>,
-    shader: wgpu::ShaderModule,
-    layout: wgpu::PipelineLayout,
+    pipelines: Pipelines<wgpu::TextureFormat>,
     uniforms: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     instances: std::sync::Mutex<Option<(wgpu::Buffer, u64)>>,
@@ -94,50 +93,41 @@ pub struct PointRenderer {
 
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/points.wgsl");
 
+const INSTANCE_ATTRIBUTES: [wgpu::VertexAttribute; 2] =
+    wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4];
+
+/// One [`PointInstance`] per instance.
+const INSTANCE_LAYOUT: [Option<wgpu::VertexBufferLayout<'static>>; 1] =
+    [Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<PointInstance>() as u64,
+        step_mode: wgpu::VertexStepMode::Instance,
+        attributes: &INSTANCE_ATTRIBUTES,
+    })];
+
 impl PointRenderer {
     pub fn new(device: &wgpu::Device) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("PointRenderer::shader"),
             source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
         });
-        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("PointRenderer::bind_group_layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(
-                        std::mem::size_of::<PointsUniforms>() as u64
-                    ),
-                },
-                count: None,
-            }],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("PointRenderer::pipeline_layout"),
-            bind_group_layouts: &[Some(&bgl)],
-            immediate_size: 0,
-        });
-        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("PointRenderer::uniforms"),
-            size: std::mem::size_of::<PointsUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("PointRenderer::bind_group"),
-            layout: &bgl,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniforms.as_entire_binding(),
-            }],
-        });
-        Self {
-            pipelines: Default::default(),
+        let pipelines = Pipelines::new(
+            device,
+            "PointRenderer",
             shader,
-            layout,
+            &[uniform_entry::<PointsUniforms>(
+                0,
+                wgpu::ShaderStages::VERTEX,
+            )],
+        );
+        let uniforms = uniform_buffer::<PointsUniforms>(device, "PointRenderer::uniforms");
+        let bind_group = bind_group(
+            device,
+            "PointRenderer::bind_group",
+            &pipelines.bind_group_layout,
+            &[uniforms.as_entire_binding()],
+        );
+        Self {
+            pipelines,
             uniforms,
             bind_group,
             instances: Default::default(),
@@ -145,25 +135,12 @@ impl PointRenderer {
     }
 
     fn pipeline(&self, device: &wgpu::Device, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
-        let mut pipelines = self.pipelines.lock().expect("pipeline cache lock");
-        pipelines
-            .entry(format)
-            .or_insert_with(|| {
-                super::AdditivePipeline {
-                    label: "PointRenderer::pipeline",
-                    layout: &self.layout,
-                    shader: &self.shader,
-                    format,
-                    primitive: wgpu::PrimitiveState::default(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<PointInstance>() as u64,
-                        step_mode: wgpu::VertexStepMode::Instance,
-                        attributes: &wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4],
-                    })],
-                }
-                .create(device)
-            })
-            .clone()
+        self.pipelines.get(device, format, || PipelineSpec {
+            label: "PointRenderer::pipeline",
+            format,
+            primitive: wgpu::PrimitiveState::default(),
+            buffers: &INSTANCE_LAYOUT,
+        })
     }
 
     /// Uploads this frame's sprites; returns how many to draw.
@@ -224,6 +201,6 @@ impl PointRenderer {
     }
 
     pub fn pipelines_built(&self) -> usize {
-        self.pipelines.lock().map_or(0, |p| p.len())
+        self.pipelines.built()
     }
 }

@@ -1,6 +1,7 @@
 //! Headless frames: an offscreen `Rgba8Unorm` target, and [`Readback`], which copies any
 //! 4-byte colour texture (this target, or the window's surface) into an image.
 
+use super::binding::frame_texture;
 use super::layer::{BudgetedVolumes, LayerFrame};
 use super::{Draw, FRAME_FORMAT, FrameRenderer, GpuContext, RenderError, Sprites};
 
@@ -16,20 +17,12 @@ pub struct OffscreenTarget {
 impl OffscreenTarget {
     pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Self {
         let [w, h] = size.map(|s| s.max(1));
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("OffscreenTarget::texture"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FRAME_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let texture = frame_texture(
+            ctx,
+            "OffscreenTarget::texture",
+            [w, h],
+            wgpu::TextureUsages::COPY_SRC,
+        );
         let view = texture.create_view(&Default::default());
         Self {
             size: [w, h],

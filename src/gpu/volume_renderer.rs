@@ -5,9 +5,8 @@
 //! draw this frame, from one level. The uniforms themselves are built without a device in
 //! [`crate::raymarch::gpu_data`].
 
-use std::collections::HashMap;
-use std::sync::Mutex;
-
+use super::binding::{texture_entry, uniform_entry};
+use super::{PipelineSpec, Pipelines};
 use crate::raymarch::gpu_data::{BOX_VERTICES, OccupiedUniforms};
 use crate::raymarch::{NebulaUniforms, NebulaView, SHADER_SOURCE};
 use crate::view::Pass;
@@ -18,10 +17,7 @@ use crate::view::Pass;
 /// format share everything else.
 #[derive(Debug)]
 pub struct VolumeRenderer {
-    shader: wgpu::ShaderModule,
-    pub(crate) bind_group_layout: wgpu::BindGroupLayout,
-    pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(Pass, wgpu::TextureFormat), wgpu::RenderPipeline>>,
+    pipelines: Pipelines<(Pass, wgpu::TextureFormat)>,
 }
 
 impl VolumeRenderer {
@@ -34,59 +30,26 @@ impl VolumeRenderer {
         let shader = unsafe {
             device.create_shader_module_trusted(descriptor, wgpu::ShaderRuntimeChecks::unchecked())
         };
-        let texture_entry = |binding, sample_type| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type,
-                view_dimension: wgpu::TextureViewDimension::D3,
-                multisampled: false,
-            },
-            count: None,
-        };
-        let uniform_entry = |binding, visibility, size: usize| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(size as u64),
-            },
-            count: None,
-        };
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("VolumeRenderer::bind_group_layout"),
-            entries: &[
-                uniform_entry(
-                    0,
-                    wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    std::mem::size_of::<NebulaUniforms>(),
-                ),
-                texture_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
-                texture_entry(2, wgpu::TextureSampleType::Uint),
-                uniform_entry(
-                    3,
-                    wgpu::ShaderStages::FRAGMENT,
-                    std::mem::size_of::<OccupiedUniforms>(),
-                ),
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("VolumeRenderer::pipeline_layout"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
+        let d3 = wgpu::TextureViewDimension::D3;
+        let entries = [
+            uniform_entry::<NebulaUniforms>(0, wgpu::ShaderStages::VERTEX_FRAGMENT),
+            texture_entry(1, wgpu::TextureSampleType::Float { filterable: false }, d3),
+            texture_entry(2, wgpu::TextureSampleType::Uint, d3),
+            uniform_entry::<OccupiedUniforms>(3, wgpu::ShaderStages::FRAGMENT),
+        ];
         Self {
-            shader,
-            bind_group_layout,
-            pipeline_layout,
-            pipelines: Mutex::new(HashMap::new()),
+            pipelines: Pipelines::new(device, "VolumeRenderer", shader, &entries),
         }
+    }
+
+    /// The layout of every volume level's bind group.
+    pub(crate) fn bind_group_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.pipelines.bind_group_layout
     }
 
     /// How many pipelines exist so far (the "no pipeline the scene does not use" tests).
     pub fn pipelines_built(&self) -> usize {
-        self.pipelines.lock().map_or(0, |p| p.len())
+        self.pipelines.built()
     }
 
     fn pipeline(
@@ -95,30 +58,23 @@ impl VolumeRenderer {
         pass: Pass,
         format: wgpu::TextureFormat,
     ) -> wgpu::RenderPipeline {
-        let (label, cull) = match pass {
-            Pass::Front => ("VolumeRenderer::front_pass", wgpu::Face::Back),
-            Pass::Back => ("VolumeRenderer::back_pass", wgpu::Face::Front),
-        };
-        let mut pipelines = self.pipelines.lock().expect("pipeline cache lock");
-        pipelines
-            .entry((pass, format))
-            .or_insert_with(|| {
-                super::AdditivePipeline {
-                    label,
-                    layout: &self.pipeline_layout,
-                    shader: &self.shader,
-                    format,
-                    primitive: wgpu::PrimitiveState {
-                        topology: wgpu::PrimitiveTopology::TriangleList,
-                        front_face: wgpu::FrontFace::Ccw,
-                        cull_mode: Some(cull),
-                        ..Default::default()
-                    },
-                    buffers: &[],
-                }
-                .create(device)
-            })
-            .clone()
+        self.pipelines.get(device, (pass, format), || {
+            let (label, cull) = match pass {
+                Pass::Front => ("VolumeRenderer::front_pass", wgpu::Face::Back),
+                Pass::Back => ("VolumeRenderer::back_pass", wgpu::Face::Front),
+            };
+            PipelineSpec {
+                label,
+                format,
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: Some(cull),
+                    ..Default::default()
+                },
+                buffers: &[],
+            }
+        })
     }
 
     /// Writes each draw's uniforms; call before the render pass that [`Self::draw`]s them.

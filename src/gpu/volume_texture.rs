@@ -12,6 +12,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 
 use super::RenderError;
+use super::binding::{bind_group, uniform_buffer};
 use super::context::GpuContext;
 use super::volume_renderer::{GpuLevel, GpuVolume, VolumeRenderer};
 use crate::raymarch::NebulaUniforms;
@@ -319,12 +320,7 @@ fn warn_halved(label: &str, dims: [u32; 3], out: [u32; 3], factor: u32, max_dim:
 impl GpuVolume {
     /// The uniform buffer a volume's levels share (one draw a frame writes it).
     pub fn new_uniforms(ctx: &GpuContext) -> wgpu::Buffer {
-        ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("VolumeRenderer::nebula_uniforms"),
-            size: std::mem::size_of::<NebulaUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        })
+        uniform_buffer::<NebulaUniforms>(&ctx.device, "VolumeRenderer::nebula_uniforms")
     }
 
     /// Uploads a volume with its whole mip pyramid in one pass over its voxels, halving
@@ -471,12 +467,8 @@ impl GpuLevel {
             },
             extent(occupancy.bricks),
         );
-        let occupied = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("VolumeRenderer::occupied_box"),
-            size: std::mem::size_of::<OccupiedUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let occupied =
+            uniform_buffer::<OccupiedUniforms>(&ctx.device, "VolumeRenderer::occupied_box");
         ctx.queue.write_buffer(
             &occupied,
             0,
@@ -484,28 +476,17 @@ impl GpuLevel {
         );
         let volume_view = texture.create_view(&Default::default());
         let occ_view = occ.create_view(&Default::default());
-        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("VolumeRenderer::nebula_bind_group"),
-            layout: &renderer.bind_group_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&volume_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&occ_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: occupied.as_entire_binding(),
-                },
+        let bind_group = bind_group(
+            &ctx.device,
+            "VolumeRenderer::nebula_bind_group",
+            renderer.bind_group_layout(),
+            &[
+                uniforms.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&volume_view),
+                wgpu::BindingResource::TextureView(&occ_view),
+                occupied.as_entire_binding(),
             ],
-        });
+        );
         Self {
             level,
             dims,
