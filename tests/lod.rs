@@ -15,18 +15,9 @@ use nebulon::view::{Camera, Lod, Method, RenderSettings};
 use nebulon::volume::mip::{MipBuilder, level_count, level_dims, mip_reference};
 use nebulon::volume::occupancy::{Occupancy, OccupancyBuilder};
 
-use common::{assert_close, diff, gpu, renderer, unit_box, upload, volume_from};
+use common::{assert_close, cam, diff, gpu, renderer, unit_box, upload, volume_from};
 
 const SIZE: [u32; 2] = [96, 64];
-
-fn cam(eye: [f64; 3]) -> Camera {
-    Camera::look_at(
-        DVec3::from_array(eye),
-        DVec3::ZERO,
-        DVec3::Y,
-        45f64.to_radians(),
-    )
-}
 
 /// Odd on every axis, with empty regions (so occupancy matters), a smooth shell and one
 /// lone bright voxel.

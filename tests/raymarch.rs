@@ -13,7 +13,9 @@ use nebulon::view::{Camera, Method, NebulaPlacement, PassMode, RenderSettings};
 use nebulon::volume::Preset;
 use nebulon::volume::generate::generate;
 
-use common::{assert_close, diff, gpu, mean_brightness, renderer, unit_box, upload, volume_from};
+use common::{
+    assert_close, cam, diff, gpu, mean_brightness, renderer, unit_box, upload, volume_from,
+};
 
 const SIZE: [u32; 2] = [96, 64];
 
@@ -24,15 +26,6 @@ fn render_both(
     settings: &RenderSettings,
 ) -> (image::RgbaImage, image::RgbaImage) {
     common::render_both(SIZE, dims, voxels, camera, &unit_box(), settings)
-}
-
-fn cam(eye: [f64; 3]) -> Camera {
-    Camera::look_at(
-        DVec3::from_array(eye),
-        DVec3::ZERO,
-        DVec3::Y,
-        45f64.to_radians(),
-    )
 }
 
 fn analytic_volumes() -> Vec<(&'static str, [u32; 3], Vec<u8>)> {

@@ -118,6 +118,16 @@ pub fn renderer() -> &'static FrameRenderer {
     R.get_or_init(|| FrameRenderer::new(gpu()))
 }
 
+/// A camera at `eye` looking at the origin, y up, 45° field of view.
+pub fn cam(eye: [f64; 3]) -> Camera {
+    Camera::look_at(
+        DVec3::from_array(eye),
+        DVec3::ZERO,
+        DVec3::Y,
+        45f64.to_radians(),
+    )
+}
+
 /// A unit-radius box at the origin, axis-aligned.
 pub fn unit_box() -> NebulaPlacement {
     NebulaPlacement {
