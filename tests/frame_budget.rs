@@ -146,6 +146,18 @@ fn issue_14_a_cheap_scene_is_drawn_at_full_resolution_and_exact() {
     let draws = scene.draws(SIZE);
     let direct = target.render(gpu(), renderer(), &draws).expect("direct");
     let mut budgeted = BudgetedVolumes::new(33.0);
+    // One frame of the scene at rest.
+    let still_frame = |budgeted: &mut BudgetedVolumes| {
+        target
+            .render_budgeted(
+                gpu(),
+                renderer(),
+                budgeted,
+                (&draws, |s| scene.draws(s)),
+                None,
+            )
+            .expect("frame")
+    };
     // A fast renderer (1 ms a frame) while the camera moves.
     for i in 0..6 {
         let mut camera = scene.camera;
@@ -157,15 +169,7 @@ fn issue_14_a_cheap_scene_is_drawn_at_full_resolution_and_exact() {
             .expect("frame");
         budgeted.budget.observe(1.0);
     }
-    let layer = target
-        .render_budgeted(
-            gpu(),
-            renderer(),
-            &mut budgeted,
-            (&draws, |s| scene.draws(s)),
-            None,
-        )
-        .expect("frame");
+    let layer = still_frame(&mut budgeted);
     assert_eq!(
         layer.plan,
         LayerPlan::Scaled {
@@ -177,15 +181,7 @@ fn issue_14_a_cheap_scene_is_drawn_at_full_resolution_and_exact() {
     let img = target.read_back(gpu()).expect("read back");
     assert!(diff(&img, &direct).max <= 1);
     // The next frame of the same scene only composites, and is still exact.
-    let layer = target
-        .render_budgeted(
-            gpu(),
-            renderer(),
-            &mut budgeted,
-            (&draws, |s| scene.draws(s)),
-            None,
-        )
-        .expect("frame");
+    let layer = still_frame(&mut budgeted);
     assert_eq!(layer.plan, LayerPlan::Full);
     assert!(diff(&target.read_back(gpu()).expect("read"), &direct).max <= 1);
 }

@@ -176,7 +176,7 @@ fn timed_load(
     let first_visible = std::sync::Mutex::new(None);
     let publish = |preview: GpuVolume| {
         // Visible once the GPU has the levels: wait for the uploads as a frame would.
-        let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
+        let _ = ctx.submit_and_wait([]);
         let mut f = first_visible
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
@@ -188,9 +188,7 @@ fn timed_load(
         LoadOutcome::Failed(e) => anyhow::bail!("{e}"),
         LoadOutcome::Cancelled => anyhow::bail!("the load was cancelled"),
     };
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    ctx.submit_and_wait([])?;
     let load_secs = t.elapsed().as_secs_f64();
     let first_visible = first_visible
         .into_inner()

@@ -12,6 +12,7 @@ use serde::Serialize;
 use nebulon::bench;
 use nebulon::gpu::FrameRenderer;
 use nebulon::raymarch::cpu::CpuVolume;
+use nebulon::tour::{Timeline, Tour};
 use nebulon::universe::{DEMO_START, Universe};
 use nebulon::view::{Intensity, Method, RenderSettings, Step};
 
@@ -196,28 +197,10 @@ fn render(args: &RenderArgs) -> anyhow::Result<bench::render::RenderBenchReport>
     run(&demo_scenes(&volumes, fov))
 }
 
-fn render_tour(args: &RenderArgs) -> anyhow::Result<bench::tour::TourBenchReport> {
+/// The demo universe and `--tour` compiled against it from the demo's start, with the
+/// tour's name; `--fps` checked.
+fn tour_bench_setup(args: &RenderArgs) -> anyhow::Result<(Universe, Tour, Timeline, String)> {
     let path = args.tour.as_ref().expect("called with --tour");
-    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
-        return Err(anyhow!("--fps {} must be in (0, 1000]", args.fps));
-    }
-    let universe = Universe::load(&[], args.volume_size)?;
-    let start = universe.start_camera(DEMO_START, args.pose.fov_rad()?);
-    let (_, timeline) =
-        load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
-    let name = path.display().to_string();
-    bench::tour::run(&gpu()?, &universe, &name, &timeline, args.size, args.fps)
-}
-
-fn render_tour_adaptive(args: &RenderArgs) -> anyhow::Result<bench::tour::AdaptiveTourReport> {
-    let path = args.tour.as_ref().expect("--adaptive requires --tour");
-    let (lo, hi) = nebulon::view::budget::BUDGET_RANGE_MS;
-    if !(args.budget_ms >= lo && args.budget_ms <= hi) {
-        return Err(anyhow!(
-            "--budget-ms {} must be in [{lo}, {hi}]",
-            args.budget_ms
-        ));
-    }
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
         return Err(anyhow!("--fps {} must be in (0, 1000]", args.fps));
     }
@@ -225,7 +208,23 @@ fn render_tour_adaptive(args: &RenderArgs) -> anyhow::Result<bench::tour::Adapti
     let start = universe.start_camera(DEMO_START, args.pose.fov_rad()?);
     let (tour, timeline) =
         load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
-    let name = path.display().to_string();
+    Ok((universe, tour, timeline, path.display().to_string()))
+}
+
+fn render_tour(args: &RenderArgs) -> anyhow::Result<bench::tour::TourBenchReport> {
+    let (universe, _, timeline, name) = tour_bench_setup(args)?;
+    bench::tour::run(&gpu()?, &universe, &name, &timeline, args.size, args.fps)
+}
+
+fn render_tour_adaptive(args: &RenderArgs) -> anyhow::Result<bench::tour::AdaptiveTourReport> {
+    let (lo, hi) = nebulon::view::budget::BUDGET_RANGE_MS;
+    if !(args.budget_ms >= lo && args.budget_ms <= hi) {
+        return Err(anyhow!(
+            "--budget-ms {} must be in [{lo}, {hi}]",
+            args.budget_ms
+        ));
+    }
+    let (universe, tour, timeline, name) = tour_bench_setup(args)?;
     bench::tour::run_adaptive(
         &gpu()?,
         &universe,

@@ -30,6 +30,19 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
+    /// Submits `commands` and blocks until the GPU has finished all work so far (headless
+    /// frames, benchmarks, and the upload between slabs, whose staging it frees).
+    pub fn submit_and_wait(
+        &self,
+        commands: impl IntoIterator<Item = wgpu::CommandBuffer>,
+    ) -> Result<(), RenderError> {
+        self.queue.submit(commands);
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| RenderError::Device(e.to_string()))
+    }
+
     /// A headless context.
     pub fn new_headless(preference: AdapterPreference) -> Result<Self, RenderError> {
         Self::new_headless_with(preference, wgpu::InstanceFlags::default().with_env())

@@ -90,11 +90,7 @@ impl OffscreenTarget {
         sprites: Option<Sprites<'_>>,
     ) -> Result<(), RenderError> {
         let encoder = self.record(ctx, renderer, draws, sprites);
-        ctx.queue.submit([encoder.finish()]);
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Device(e.to_string()))?;
-        Ok(())
+        ctx.submit_and_wait([encoder.finish()])
     }
 
     /// Renders a frame through the frame budget's layer (the window's path: see
@@ -121,10 +117,7 @@ impl OffscreenTarget {
             layer,
             sprites,
         );
-        ctx.queue.submit([encoder.finish()]);
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Device(e.to_string()))?;
+        ctx.submit_and_wait([encoder.finish()])?;
         Ok(frame)
     }
 

@@ -217,16 +217,6 @@ fn extent([w, h, d]: [u32; 3]) -> wgpu::Extent3d {
     }
 }
 
-/// Submits what was written and waits, so wgpu's staging copies are freed before the next
-/// slab.
-fn flush(ctx: &GpuContext) -> Result<(), RenderError> {
-    ctx.queue.submit([]);
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map(|_| ())
-        .map_err(|e| RenderError::Device(e.to_string()))
-}
-
 /// Level 0's slabs, read (or taken from memory) and expanded to RGBA or box-filtered.
 struct Slabs<'a> {
     voxels: Voxels<'a>,
@@ -386,7 +376,8 @@ impl GpuVolume {
                     t.write(ctx, kz, rgba);
                 });
             }
-            flush(ctx)?;
+            // Wait, so wgpu's staging copy of this slab is freed before the next.
+            ctx.submit_and_wait([])?;
             z0 = z1;
             progress(z0 as f32 / d as f32);
         }
@@ -432,7 +423,7 @@ impl GpuLevel {
                 target.occupancy.add_slice(z, data, 4);
             }
             target.write(ctx, z0, &slab);
-            flush(ctx)?;
+            ctx.submit_and_wait([])?;
         }
         Ok(target.finish(ctx, renderer, uniforms))
     }
