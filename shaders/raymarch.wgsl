@@ -83,6 +83,13 @@ struct Occupied {
 
 @group(0) @binding(3) var<uniform> occupied_box: Occupied;
 
+// The pipeline's specialization (src/gpu/volume_renderer.rs sets them from the draw's
+// `method` and `flags`, which the CPU port reads): a SIMD rasterizer runs both sides of a
+// branch on a uniform, so the method and the savings are constants of the pipeline.
+override METHOD: u32 = 0u;
+override SKIP_EMPTY: bool = true;
+override EARLY_EXIT: bool = true;
+
 const METHOD_RIEMANN: u32 = 0u;
 const METHOD_RIEMANN_LAST: u32 = 1u;
 const METHOD_MIDPOINT: u32 = 2u;
@@ -203,30 +210,78 @@ fn field(g: vec3<f32>) -> vec3<f32> {
 }
 
 // g's occupancy brick: x = how far along the ray from lattice position g the ray stays
-// inside it, y = 1 when it holds emission, 0 when the field is zero throughout. The
-// outermost bricks extend to infinity because the clamped field is constant beyond the
-// outer voxel centres. `inv_dg` is 1 / dg per axis, 0 on an axis the ray runs parallel to
-// (it never leaves the brick that way). No branches: on a SIMD rasterizer both sides run.
-fn brick_exit(g: vec3<f32>, inv_dg: vec3<f32>) -> vec2<f32> {
+// inside it, y = 1 when it holds emission, 0 when the field is zero throughout.
+// `inv_b` is 1 / dg per axis and +BIG on an axis the ray runs parallel to (it never
+// leaves the brick that way); `ahead` is the offset of the face ahead from the brick's
+// lower face: the brick's edge along a positive axis (and a parallel one), else 0. At
+// the volume's edge a ray may leave an outermost brick into the half voxel the box has
+// beyond the outer voxel centres, where the clamped field is that brick's: its exit
+// there is 0, costing one lookup, never a sample. No branches: on a SIMD rasterizer
+// both sides run.
+fn brick_exit(g: vec3<f32>, inv_b: vec3<f32>, ahead: vec3<f32>) -> vec2<f32> {
     let brick_size = f32(nebula.brick);
     // A power of two: multiplying by its reciprocal is exact.
     let per_brick = 1.0 / brick_size;
     let hi = vec3<f32>(nebula.dims - vec3<u32>(1u));
     let brick = floor(clamp(g, vec3<f32>(0.0), hi) * per_brick);
     let occupied = textureLoad(occupancy, vec3<i32>(brick), 0).r != 0u;
-    let last = floor(hi * per_brick);
-    let ahead = inv_dg > vec3<f32>(0.0);
-    // The face ahead on each axis, at infinity beyond an outermost brick or along an axis
-    // the ray runs parallel to.
-    let open = select(brick <= vec3<f32>(0.0), brick >= last, ahead) | (inv_dg == vec3<f32>(0.0));
-    let face = (brick + select(vec3<f32>(0.0), vec3<f32>(1.0), ahead)) * brick_size;
-    let t = select((face - g) * inv_dg, vec3<f32>(BIG), open);
+    let t = (brick * brick_size + ahead - g) * inv_b;
     let exit = min(min(t.x, t.y), t.z);
     return vec2<f32>(max(exit, 0.0), select(0.0, 1.0, occupied));
 }
 
+// The per-ray constants of `brick_exit`: (inv_b, ahead).
+fn brick_walk(dg: vec3<f32>) -> array<vec3<f32>, 2> {
+    let inv_b = select(vec3<f32>(1.0) / dg, vec3<f32>(BIG), abs(dg) < vec3<f32>(PARALLEL_EPS));
+    let ahead = select(vec3<f32>(0.0), vec3<f32>(f32(nebula.brick)), inv_b > vec3<f32>(0.0));
+    return array<vec3<f32>, 2>(inv_b, ahead);
+}
+
 fn saturated(sum: vec3<f32>) -> bool {
     return all(sum * nebula.intensity >= vec3<f32>(1.0));
+}
+
+// Lattice points (or cells) per loop iteration: 4, written out in each loop below.
+// llvmpipe pays a loop iteration's control (its masks, the brick lookup, the early-exit
+// test) per iteration rather than per sample, and does not unroll a loop this large
+// itself (docs/numerics.md, "Groups of four").
+//
+// The per-ray constants of the fixed-step walk: the lattice position and direction, the
+// span's start s0 and length, and the last sample that can be non-zero (relative to s0).
+struct StepRay {
+    g0: vec3<f32>,
+    dg: vec3<f32>,
+    s0: f32,
+    length: f32,
+    last: f32,
+}
+
+// The fixed-step walk's running state.
+struct Steps {
+    sum: vec3<f32>,
+    // Loop work so far, against the cap: lattice points taken and brick jumps.
+    samples: u32,
+    // False from the first lattice point past the span, past `last` or past the cap.
+    live: bool,
+}
+
+// Lattice point k of the fixed-step quadrature: (its left end a, where it is sampled,
+// its weight), all relative to the span's start.
+fn lattice(k: u32, length: f32) -> vec3<f32> {
+    let step = nebula.step;
+    let a = f32(k) * step;
+    let b = min(a + step, length);
+    let s = select(a, 0.5 * (a + b), METHOD == METHOD_MIDPOINT);
+    let weight = select(b - a, step, METHOD == METHOD_RIEMANN);
+    return vec3<f32>(a, s, weight);
+}
+
+// Takes lattice point k: a point that is not live gets weight 0.
+fn take_point(ray: StepRay, st: Steps, k: u32) -> Steps {
+    let p = lattice(k, ray.length);
+    let live = st.live && p.x < ray.length && p.y <= ray.last && st.samples < nebula.max_samples;
+    let f = field(ray.g0 + (ray.s0 + p.y) * ray.dg);
+    return Steps(st.sum + f * select(0.0, p.z, live), st.samples + select(0u, 1u, live), live);
 }
 
 // Fixed-step quadrature over [s0, s1] on the lattice s0 + kΔ (SPEC §3, thesis Listing 5.3).
@@ -235,165 +290,229 @@ fn saturated(sum: vec3<f32>) -> bool {
 // midpoint: sample at the middle of each step (the last at the middle of its partial step).
 // Only the samples in [m0, m1] ⊆ [s0, s1] are taken: outside it the field is zero. The
 // lattice and the weights still follow [s0, s1], so the sum is the full span's.
-fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32, method: u32) -> vec3<f32> {
+//
+// Each iteration first looks up the brick of its first lattice point. When that brick is
+// empty, every lattice point up to the brick's exit reads zero, and the iteration starts
+// after the last one at or before the exit instead. Then it takes 4 consecutive lattice
+// points, whatever bricks they fall in: a point in an empty brick reads zero and adds
+// nothing. The lattice never changes, so neither does the sum.
+fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32) -> vec3<f32> {
     let step = nebula.step;
-    let length = s1 - s0;
-    let cap = nebula.max_samples;
-    let flags = nebula.flags;
-    let offset = select(0.0, 0.5 * step, method == METHOD_MIDPOINT);
-    // The last sample that can be non-zero, relative to s0.
-    let last = m1 - s0;
-    var sum = vec3<f32>(0.0);
+    let ray = StepRay(g0, dg, s0, s1 - s0, m1 - s0);
+    let offset = select(0.0, 0.5 * step, METHOD == METHOD_MIDPOINT);
+    let walk = brick_walk(dg);
+    var st = Steps(vec3<f32>(0.0), 0u, true);
     // Start one lattice point early: a sample before m0 reads zero, one missed would not.
     var k = u32(clamp(floor((m0 - s0 - offset) / step) - 1.0, 0.0, 4.0e9));
-    var samples = 0u;
-    // Samples before this (relative) position lie in a brick already known to hold
-    // emission, so they need no occupancy lookup.
-    var occupied_until = -1.0;
     loop {
-        let a = f32(k) * step;
-        if a >= length || samples >= cap {
+        let first = lattice(k, ray.length);
+        if first.x >= ray.length || first.y > ray.last || st.samples >= nebula.max_samples {
             break;
         }
-        let b = min(a + step, length);
-        var s = a;
-        var weight = step;
-        if method == METHOD_RIEMANN_LAST {
-            weight = b - a;
-        } else if method == METHOD_MIDPOINT {
-            s = 0.5 * (a + b);
-            weight = b - a;
+        if SKIP_EMPTY {
+            let brick = brick_exit(g0 + (s0 + first.y) * dg, walk[0], walk[1]);
+            let k_exit = u32(clamp(floor((first.y + brick.x - offset) / step), 0.0, 4.0e9));
+            let jump = brick.y == 0.0;
+            k = select(k, max(k + 1u, k_exit + 1u), jump);
+            st.samples += select(0u, 1u, jump);
         }
-        if s > last {
-            break;
-        }
-        let g = g0 + (s0 + s) * dg;
-        if (flags & FLAG_SKIP_EMPTY) != 0u && s >= occupied_until {
-            let brick = brick_exit(g, inv_dg);
-            if brick.y == 0.0 {
-                // Every lattice sample up to the brick exit reads zero: jump past the last
-                // one at or before it, so the lattice itself is unchanged.
-                let k_exit = u32(clamp(floor((s + brick.x - offset) / step), 0.0, 4.0e9));
-                k = max(k + 1u, k_exit + 1u);
-                samples += 1u;
-                continue;
-            }
-            occupied_until = s + brick.x;
-        }
-        sum += field(g) * weight;
-        samples += 1u;
-        k += 1u;
-        if (flags & FLAG_EARLY_EXIT) != 0u && saturated(sum) {
+        st = take_point(ray, st, k);
+        st = take_point(ray, st, k + 1u);
+        st = take_point(ray, st, k + 2u);
+        st = take_point(ray, st, k + 3u);
+        k += 4u;
+        if !st.live || (EARLY_EXIT && saturated(st.sum)) {
             break;
         }
     }
-    return sum;
+    return st.sum;
 }
 
-// The trilinear field inside one lattice cell from its 8 corner values, at the cell-local
-// position w ∈ [0, 1]³ measured from the ray's entry side (corner cABC: A, B, C = 1 on the
-// far side along x, y, z).
-fn trilinear(
+// The 8 corners of a lattice cell, indexed from the ray's entry side (cABC: A, B, C = 1
+// on the far side along x, y, z).
+struct Corners {
     c000: vec3<f32>, c100: vec3<f32>, c010: vec3<f32>, c110: vec3<f32>,
     c001: vec3<f32>, c101: vec3<f32>, c011: vec3<f32>, c111: vec3<f32>,
-    w: vec3<f32>,
-) -> vec3<f32> {
-    let x00 = mix(c000, c100, w.x);
-    let x10 = mix(c010, c110, w.x);
-    let x01 = mix(c001, c101, w.x);
-    let x11 = mix(c011, c111, w.x);
+}
+
+// All 8 corners of the cell whose near and far corner are n and f (clamped to the volume).
+fn load_corners(n: vec3<i32>, f: vec3<i32>) -> Corners {
+    return Corners(
+        voxel(vec3<i32>(n.x, n.y, n.z)), voxel(vec3<i32>(f.x, n.y, n.z)),
+        voxel(vec3<i32>(n.x, f.y, n.z)), voxel(vec3<i32>(f.x, f.y, n.z)),
+        voxel(vec3<i32>(n.x, n.y, f.z)), voxel(vec3<i32>(f.x, n.y, f.z)),
+        voxel(vec3<i32>(n.x, f.y, f.z)), voxel(vec3<i32>(f.x, f.y, f.z)),
+    );
+}
+
+// One of three values by axis (0, 1, 2).
+fn by_axis(axis: u32, x: vec3<f32>, y: vec3<f32>, z: vec3<f32>) -> vec3<f32> {
+    return select(select(z, y, axis == 1u), x, axis == 0u);
+}
+
+// The corners of the next cell along `axis` (one-hot `e`), whose near and far corner are
+// n and f, from the corners `c` of the cell the ray leaves: the face the two share is
+// kept (the old far side on `axis` becomes the new near side) and only the 4 corners of
+// the new far face are loaded. A corner with A = 1 on `axis` is loaded: the one far
+// only on `axis`, far on `axis` and the next axis (a + 1 mod 3), far on `axis` and the
+// one after (a + 2 mod 3), far on all three.
+fn step_corners(c: Corners, axis: u32, e: vec3<bool>, n: vec3<i32>, f: vec3<i32>) -> Corners {
+    let e1 = e.zxy;
+    let e2 = e.yzx;
+    let only = voxel(select(n, f, e));
+    let next = voxel(select(n, f, e | e1));
+    let after = voxel(select(n, f, e | e2));
+    let all = voxel(f);
+    return Corners(
+        by_axis(axis, c.c100, c.c010, c.c001),
+        by_axis(axis, only, c.c110, c.c101),
+        by_axis(axis, c.c110, only, c.c011),
+        by_axis(axis, next, after, c.c111),
+        by_axis(axis, c.c101, c.c011, only),
+        by_axis(axis, after, c.c111, next),
+        by_axis(axis, c.c111, next, after),
+        all,
+    );
+}
+
+// The trilinear field inside one lattice cell from its corners, at the cell-local
+// position w ∈ [0, 1]³ measured from the ray's entry side.
+fn trilinear(c: Corners, w: vec3<f32>) -> vec3<f32> {
+    let x00 = mix(c.c000, c.c100, w.x);
+    let x10 = mix(c.c010, c.c110, w.x);
+    let x01 = mix(c.c001, c.c101, w.x);
+    let x11 = mix(c.c011, c.c111, w.x);
     return mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z);
+}
+
+// The per-ray constants of the exact walk.
+struct ExactRay {
+    g0: vec3<f32>,
+    dg: vec3<f32>,
+    // 1 / dg per axis, 0 on an axis the ray runs parallel to.
+    inv_dg: vec3<f32>,
+    s1: f32,
+    // The direction's sign per axis, and whether it is negative.
+    dir: vec3<f32>,
+    negative: vec3<bool>,
+    // max(dir, 0): the offset of the next plane ahead from a cell's lower corner.
+    ahead: vec3<f32>,
+}
+
+// The exact walk's running state between cells.
+struct Exact {
+    // The cell the ray is in (its lower lattice corner), where the ray enters it and the s
+    // at which it reaches the next integer plane on each axis.
+    cell: vec3<f32>,
+    s: f32,
+    t_max: vec3<f32>,
+    sum: vec3<f32>,
+    // Loop work so far, against the cap: cells walked and restarts.
+    cells: u32,
+    // False from the first cell at or past s1 or past the cap.
+    live: bool,
+    // The axis of the plane the ray left the last cell through.
+    axis: u32,
+}
+
+// The near and far corner of a cell (its lattice offsets on each axis toward the ray's
+// entry and exit side), clamped to the volume.
+fn near_far(ray: ExactRay, cell: vec3<f32>) -> array<vec3<i32>, 2> {
+    let hi = vec3<i32>(nebula.dims) - vec3<i32>(1);
+    let ci = vec3<i32>(cell);
+    let near = select(vec3<i32>(0), vec3<i32>(1), ray.negative);
+    return array<vec3<i32>, 2>(clamp(ci + near, vec3<i32>(0), hi), clamp(ci + vec3<i32>(1) - near, vec3<i32>(0), hi));
+}
+
+// s at which the ray from `cell` reaches the next integer plane on each axis, from the
+// integer cell index (so the walk does not drift).
+fn plane_ahead(ray: ExactRay, cell: vec3<f32>) -> vec3<f32> {
+    return select((cell + ray.ahead - ray.g0) * ray.inv_dg, vec3<f32>(BIG), ray.inv_dg == vec3<f32>(0.0));
+}
+
+// Integrates the cell the walk is in from its corners `c`, then steps into the next cell.
+fn take_cell(ray: ExactRay, w: Exact, c: Corners) -> Exact {
+    // Gauss–Legendre nodes at mid ± half/√3.
+    let node = 0.5773502691896258;
+    let live = w.live && w.s < ray.s1 && w.cells < nebula.max_samples;
+    let s_next = min(min(w.t_max.x, w.t_max.y), w.t_max.z);
+    // The axis whose plane comes first (x before y before z on a tie).
+    let axis = select(select(2u, 1u, w.t_max.y == s_next), 0u, w.t_max.x == s_next);
+    let s_end = min(s_next, ray.s1);
+    let half = 0.5 * (s_end - w.s);
+    let mid = w.s + half;
+    // Cell-local positions of the two nodes, from the entry side.
+    let la = ray.g0 + (mid - node * half) * ray.dg - w.cell;
+    let lb = ray.g0 + (mid + node * half) * ray.dg - w.cell;
+    let fa = trilinear(c, select(la, vec3<f32>(1.0) - la, ray.negative));
+    let fb = trilinear(c, select(lb, vec3<f32>(1.0) - lb, ray.negative));
+    let take = live && s_end > w.s;
+    let e = vec3<bool>(axis == 0u, axis == 1u, axis == 2u);
+    let cell = w.cell + select(vec3<f32>(0.0), ray.dir, e);
+    return Exact(
+        cell,
+        select(w.s, s_end, take),
+        select(w.t_max, plane_ahead(ray, cell), e),
+        w.sum + select(vec3<f32>(0.0), half * (fa + fb), take),
+        w.cells + select(0u, 1u, live),
+        live,
+        axis,
+    );
+}
+
+// The corners of the cell the walk has just stepped into, from those of the cell it left.
+fn next_corners(ray: ExactRay, w: Exact, c: Corners) -> Corners {
+    let nf = near_far(ray, w.cell);
+    let e = vec3<bool>(w.axis == 0u, w.axis == 1u, w.axis == 2u);
+    return step_corners(c, w.axis, e, nf[0], nf[1]);
 }
 
 // The exact integral of the trilinear field (SPEC §3) over [s0, s1]: walk the lattice
 // cells the ray crosses (Amanatides–Woo). Inside a cell the field along the ray is a cubic
-// in s, which two-point Gauss–Legendre integrates exactly, from the cell's 8 corner values
-// (loaded once per cell, where Simpson's rule on `field` took 16 loads for 2 evaluations).
-// Corners are indexed from the ray's entry side (cABC: A, B, C = 1 on the far side along
-// x, y, z).
+// in s, which two-point Gauss–Legendre integrates exactly from the cell's 8 corner values.
 //
-// Every iteration does the same work and has no branch around work: on a SIMD rasterizer
-// (llvmpipe) both sides of a branch run, so work in a branch costs every ray. Keeping the
-// shared face of consecutive cells (4 loads a step, not 8) was measured there and lost:
-// choosing the face and shifting the corners cost more arithmetic than 4 Rgba8Unorm
-// loads.
+// Each iteration first looks up the brick of the cell the ray is in: when that brick is
+// empty and goes on past the cell, the walk restarts at the brick's exit (a cell lies
+// inside one brick: brick faces are lattice planes). Then it integrates 4 consecutive
+// cells: the first loads its 8 corners, each next one keeps the face it shares with the
+// one before and loads only its 4 new corners. A cell in an empty brick adds nothing.
 fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
-    let cap = nebula.max_samples;
-    let flags = nebula.flags;
-    let skip_empty = (flags & FLAG_SKIP_EMPTY) != 0u;
-    let hi = vec3<i32>(nebula.dims) - vec3<i32>(1);
-    let step = sign(dg);
-    let negative = step < vec3<f32>(0.0);
-    let parallel = inv_dg == vec3<f32>(0.0);
-    // Lattice offset of the near and far corner on each axis.
-    let near = select(vec3<i32>(0), vec3<i32>(1), negative);
-    let far = vec3<i32>(1) - near;
-    let ahead = max(step, vec3<f32>(0.0));
-    // Gauss–Legendre nodes at mid ± half/√3.
-    let node = 0.5773502691896258;
-    var cell = floor(g0 + s0 * dg);
-    // s at which the ray reaches the next integer plane on each axis.
-    var t_max = select((cell + ahead - g0) * inv_dg, vec3<f32>(BIG), parallel);
-    var s = s0;
-    var sum = vec3<f32>(0.0);
-    var cells = 0u;
+    let dir = sign(dg);
+    let ray = ExactRay(g0, dg, inv_dg, s1, dir, dir < vec3<f32>(0.0), max(dir, vec3<f32>(0.0)));
+    let walk = brick_walk(dg);
+    let start = floor(g0 + s0 * dg);
+    var w = Exact(start, s0, plane_ahead(ray, start), vec3<f32>(0.0), 0u, true, 0u);
     loop {
-        if s >= s1 || cells >= cap {
+        if w.s >= s1 || w.cells >= nebula.max_samples {
             break;
         }
-        // The cap counts cells walked, so it cuts GPU and CPU rays at the same plane.
-        cells += 1u;
-        let s_next = min(min(t_max.x, t_max.y), t_max.z);
-        // The axis whose plane comes first (x before y before z on a tie).
-        let axis = select(select(2u, 1u, t_max.y == s_next), 0u, t_max.x == s_next);
-        let s_end = min(s_next, s1);
-        let mid = 0.5 * (s + s_end);
-        let proper = s_end > s;
-        // A cell lies inside one brick (brick faces are lattice planes). When that brick
-        // is empty and goes on past this cell, the walk restarts at its exit.
-        var restart = false;
-        var s_exit = 0.0;
-        if skip_empty {
-            let brick = brick_exit(g0 + mid * dg, inv_dg);
-            s_exit = mid + brick.x;
-            restart = proper && brick.y == 0.0 && s_exit > s_end;
+        if SKIP_EMPTY {
+            let s_end = min(min(min(w.t_max.x, w.t_max.y), w.t_max.z), s1);
+            let mid = 0.5 * (w.s + s_end);
+            let brick = brick_exit(g0 + mid * dg, walk[0], walk[1]);
+            let s_exit = mid + brick.x;
+            let restart = s_end > w.s && brick.y == 0.0 && s_exit > s_end;
+            let s = select(w.s, min(s_exit, s1), restart);
+            let cell = select(w.cell, floor(g0 + s * dg), vec3<bool>(restart));
+            w.s = s;
+            w.cell = cell;
+            w.t_max = select(w.t_max, plane_ahead(ray, cell), vec3<bool>(restart));
+            w.cells += select(0u, 1u, restart);
         }
-        let ci = vec3<i32>(cell);
-        let n = clamp(ci + near, vec3<i32>(0), hi);
-        let f = clamp(ci + far, vec3<i32>(0), hi);
-        let c000 = voxel(vec3<i32>(n.x, n.y, n.z));
-        let c100 = voxel(vec3<i32>(f.x, n.y, n.z));
-        let c010 = voxel(vec3<i32>(n.x, f.y, n.z));
-        let c110 = voxel(vec3<i32>(f.x, f.y, n.z));
-        let c001 = voxel(vec3<i32>(n.x, n.y, f.z));
-        let c101 = voxel(vec3<i32>(f.x, n.y, f.z));
-        let c011 = voxel(vec3<i32>(n.x, f.y, f.z));
-        let c111 = voxel(vec3<i32>(f.x, f.y, f.z));
-        let half = 0.5 * (s_end - s);
-        // Cell-local positions of the two nodes, from the entry side.
-        let la = g0 + (mid - node * half) * dg - cell;
-        let lb = g0 + (mid + node * half) * dg - cell;
-        let wa = select(la, vec3<f32>(1.0) - la, negative);
-        let wb = select(lb, vec3<f32>(1.0) - lb, negative);
-        let fa = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wa);
-        let fb = trilinear(c000, c100, c010, c110, c001, c101, c011, c111, wb);
-        let take = proper && !restart;
-        sum += select(vec3<f32>(0.0), half * (fa + fb), take);
-        s = select(s, s_end, take);
-        // Step into the next cell on `axis`, or restart at the empty brick's exit;
-        // recomputing t_max from the integer cell index keeps the walk free of drift.
-        let on_axis = vec3<bool>(axis == 0u, axis == 1u, axis == 2u) & vec3<bool>(!restart);
-        cell += select(vec3<f32>(0.0), step, on_axis);
-        if restart {
-            s = min(s_exit, s1);
-            cell = floor(g0 + s * dg);
-        }
-        t_max = select(t_max, (cell + ahead - g0) * inv_dg, (on_axis | vec3<bool>(restart)) & !parallel);
-        if (flags & FLAG_EARLY_EXIT) != 0u && saturated(sum) {
+        let nf = near_far(ray, w.cell);
+        var c = load_corners(nf[0], nf[1]);
+        w = take_cell(ray, w, c);
+        c = next_corners(ray, w, c);
+        w = take_cell(ray, w, c);
+        c = next_corners(ray, w, c);
+        w = take_cell(ray, w, c);
+        c = next_corners(ray, w, c);
+        w = take_cell(ray, w, c);
+        if !w.live || (EARLY_EXIT && saturated(w.sum)) {
             break;
         }
     }
-    return sum;
+    return w.sum;
 }
 
 // C = intensity · ∫ c(u(s)) ds for the ray from `origin` along unit `dir` (box space).
@@ -414,19 +533,18 @@ fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
     // With skipping on, only the part of the span inside the occupied bricks' box can
     // carry emission: the march starts and ends there.
     var m = span;
-    if (nebula.flags & FLAG_SKIP_EMPTY) != 0u {
+    if SKIP_EMPTY {
         let occ = intersect_range(g0, dg, occupied_box.lo, occupied_box.hi);
         m = vec2<f32>(max(span.x, occ.x), min(span.y, occ.y));
         if m.y < m.x {
             return vec3<f32>(0.0);
         }
     }
-    let method = nebula.method;
     var sum: vec3<f32>;
-    if method == METHOD_EXACT {
+    if METHOD == METHOD_EXACT {
         sum = integrate_exact(g0, dg, inv_dg, m.x, m.y);
     } else {
-        sum = integrate_steps(g0, dg, inv_dg, span.x, span.y, m.x, m.y, method);
+        sum = integrate_steps(g0, dg, span.x, span.y, m.x, m.y);
     }
     return sum * nebula.intensity;
 }

@@ -75,6 +75,7 @@ impl Compositor {
             format,
             primitive: wgpu::PrimitiveState::default(),
             buffers: &[],
+            constants: Vec::new(),
         })
     }
 

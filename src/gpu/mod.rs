@@ -48,10 +48,13 @@ pub(crate) struct PipelineSpec<'a> {
     pub format: wgpu::TextureFormat,
     pub primitive: wgpu::PrimitiveState,
     pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    /// Values of the shader's pipeline-overridable constants, by name.
+    pub constants: Vec<(&'a str, f64)>,
 }
 
 /// A shader with its one bind group layout, and its additive pipelines, one per key (the
-/// target format, and the pass where it matters), each built on first use: a scene never
+/// target format, and the pass and the shader's constants where they matter), each built
+/// on first use: a scene never
 /// pays for a pipeline it does not draw with.
 #[derive(Debug)]
 pub(crate) struct Pipelines<K> {
@@ -117,7 +120,10 @@ impl<K: std::hash::Hash + Eq> Pipelines<K> {
             vertex: wgpu::VertexState {
                 module: &self.shader,
                 entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &spec.constants,
+                    ..Default::default()
+                },
                 buffers: spec.buffers,
             },
             primitive: spec.primitive,
@@ -126,7 +132,10 @@ impl<K: std::hash::Hash + Eq> Pipelines<K> {
             fragment: Some(wgpu::FragmentState {
                 module: &self.shader,
                 entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &spec.constants,
+                    ..Default::default()
+                },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: spec.format,
                     blend: Some(wgpu::BlendState {

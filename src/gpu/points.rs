@@ -140,6 +140,7 @@ impl PointRenderer {
             format,
             primitive: wgpu::PrimitiveState::default(),
             buffers: &INSTANCE_LAYOUT,
+            constants: Vec::new(),
         })
     }
 

@@ -7,17 +7,33 @@
 
 use super::binding::{texture_entry, uniform_entry};
 use super::{PipelineSpec, Pipelines};
-use crate::raymarch::gpu_data::{BOX_VERTICES, OccupiedUniforms};
+use crate::raymarch::gpu_data::{BOX_VERTICES, FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, OccupiedUniforms};
 use crate::raymarch::{NebulaUniforms, NebulaView, SHADER_SOURCE};
 use crate::view::Pass;
 
-/// Owns the raymarch shader, its bind group layout and its pipelines, one per pass and
-/// target format, each created on first use: a scene that never goes inside a nebula never
+/// Owns the raymarch shader, its bind group layout and its pipelines, one per pass, target
+/// format, method and savings (the shader's `METHOD`, `SKIP_EMPTY` and `EARLY_EXIT`
+/// constants), each created on first use: a scene that never goes inside a nebula never
 /// builds the back-face pipeline, and the window's surface format and the screenshot
 /// format share everything else.
 #[derive(Debug)]
 pub struct VolumeRenderer {
-    pipelines: Pipelines<(Pass, wgpu::TextureFormat)>,
+    pipelines: Pipelines<PipelineKey>,
+}
+
+/// A bool pipeline constant from one of `flags`' bits.
+fn flag(flags: u32, bit: u32) -> f64 {
+    if flags & bit != 0 { 1.0 } else { 0.0 }
+}
+
+/// What selects a raymarch pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    pass: Pass,
+    format: wgpu::TextureFormat,
+    /// `NebulaUniforms::method` and `NebulaUniforms::flags` of the draw.
+    method: u32,
+    flags: u32,
 }
 
 impl VolumeRenderer {
@@ -52,20 +68,15 @@ impl VolumeRenderer {
         self.pipelines.built()
     }
 
-    fn pipeline(
-        &self,
-        device: &wgpu::Device,
-        pass: Pass,
-        format: wgpu::TextureFormat,
-    ) -> wgpu::RenderPipeline {
-        self.pipelines.get(device, (pass, format), || {
-            let (label, cull) = match pass {
+    fn pipeline(&self, device: &wgpu::Device, key: PipelineKey) -> wgpu::RenderPipeline {
+        self.pipelines.get(device, key, || {
+            let (label, cull) = match key.pass {
                 Pass::Front => ("VolumeRenderer::front_pass", wgpu::Face::Back),
                 Pass::Back => ("VolumeRenderer::back_pass", wgpu::Face::Front),
             };
             PipelineSpec {
                 label,
-                format,
+                format: key.format,
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face: wgpu::FrontFace::Ccw,
@@ -73,6 +84,11 @@ impl VolumeRenderer {
                     ..Default::default()
                 },
                 buffers: &[],
+                constants: vec![
+                    ("METHOD", f64::from(key.method)),
+                    ("SKIP_EMPTY", flag(key.flags, FLAG_SKIP_EMPTY)),
+                    ("EARLY_EXIT", flag(key.flags, FLAG_EARLY_EXIT)),
+                ],
             }
         })
     }
@@ -94,7 +110,13 @@ impl VolumeRenderer {
         draws: &[Draw<'_>],
     ) {
         for d in draws {
-            pass.set_pipeline(&self.pipeline(device, d.view.pass, format));
+            let key = PipelineKey {
+                pass: d.view.pass,
+                format,
+                method: d.view.uniforms.method,
+                flags: d.view.uniforms.flags,
+            };
+            pass.set_pipeline(&self.pipeline(device, key));
             pass.set_bind_group(0, &d.level().bind_group, &[]);
             pass.draw(0..BOX_VERTICES, 0..1);
         }

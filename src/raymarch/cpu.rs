@@ -12,7 +12,7 @@ use glam::{IVec3, Mat4, UVec3, Vec3};
 use rayon::prelude::*;
 
 use super::gpu_data::{
-    BIG, FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, METHOD_EXACT, METHOD_MIDPOINT, METHOD_RIEMANN_LAST,
+    BIG, FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, METHOD_EXACT, METHOD_MIDPOINT, METHOD_RIEMANN,
     NebulaUniforms, NebulaView, OccupiedUniforms, PARALLEL_EPS,
 };
 use crate::view::Pass;
@@ -99,6 +99,71 @@ fn mix(a: Vec3, b: Vec3, t: f32) -> Vec3 {
     a * (1.0 - t) + b * t
 }
 
+/// Lattice points (or cells) per loop iteration, as the shader writes them out.
+const GROUP: u32 = 4;
+
+// struct StepRay, Steps, ExactRay, Exact (see the shader)
+struct StepRay {
+    g0: Vec3,
+    dg: Vec3,
+    s0: f32,
+    length: f32,
+    last: f32,
+}
+
+#[derive(Clone, Copy)]
+struct Steps {
+    sum: Vec3,
+    samples: u32,
+    live: bool,
+}
+
+struct ExactRay {
+    g0: Vec3,
+    dg: Vec3,
+    inv_dg: Vec3,
+    s1: f32,
+    dir: Vec3,
+    negative: glam::BVec3,
+    ahead: Vec3,
+}
+
+impl ExactRay {
+    // fn plane_ahead
+    fn plane_ahead(&self, cell: Vec3) -> Vec3 {
+        Vec3::select(
+            self.inv_dg.cmpeq(Vec3::ZERO),
+            Vec3::splat(BIG),
+            (cell + self.ahead - self.g0) * self.inv_dg,
+        )
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Exact {
+    cell: Vec3,
+    s: f32,
+    t_max: Vec3,
+    sum: Vec3,
+    cells: u32,
+    live: bool,
+    axis: usize,
+}
+
+/// The per-ray constants of `brick_exit` (the shader's `brick_walk`).
+#[derive(Clone, Copy)]
+struct BrickWalk {
+    inv_b: Vec3,
+    ahead: Vec3,
+}
+
+/// Corner k of a cell (bit 0, 1, 2 of k: far side along x, y, z) from its near and far
+/// corner.
+fn corner(k: usize, n: IVec3, f: IVec3) -> IVec3 {
+    let pick = |a: usize| if k & (1 << a) != 0 { f[a] } else { n[a] };
+    IVec3::new(pick(0), pick(1), pick(2))
+}
+
 impl Uniforms<'_> {
     // fn view_dir
     fn view_dir(&self, pixel: [f32; 2]) -> Vec3 {
@@ -137,13 +202,12 @@ impl Uniforms<'_> {
     }
 
     // fn brick_exit
-    fn brick_exit(&self, g: Vec3, inv_dg: Vec3) -> [f32; 2] {
+    fn brick_exit(&self, g: Vec3, walk: BrickWalk) -> [f32; 2] {
         self.count(|c| c.bricks += 1);
         let brick_size = self.u.brick as f32;
         let per_brick = 1.0 / brick_size;
         let hi = (self.dims - UVec3::ONE).as_vec3();
         let brick = (g.clamp(Vec3::ZERO, hi) * per_brick).floor();
-        let last = (hi * per_brick).floor();
         let index = brick.as_ivec3();
         let bricks = self.vol.occupancy.bricks;
         assert!(
@@ -151,168 +215,245 @@ impl Uniforms<'_> {
             "occupancy load {index:?} outside the grid {bricks:?}"
         );
         let occupied = self.vol.occupancy.get(index.as_uvec3().to_array()) != 0;
-        let ahead = inv_dg.cmpgt(Vec3::ZERO);
-        let (at_last, at_first) = (brick.cmpge(last), brick.cmple(Vec3::ZERO));
-        let open = (ahead & at_last) | (!ahead & at_first) | inv_dg.cmpeq(Vec3::ZERO);
-        let face = (brick + Vec3::select(ahead, Vec3::ONE, Vec3::ZERO)) * brick_size;
-        let t = Vec3::select(open, Vec3::splat(BIG), (face - g) * inv_dg);
+        let t = (brick * brick_size + walk.ahead - g) * walk.inv_b;
         let exit = t.x.min(t.y).min(t.z);
         [exit.max(0.0), if occupied { 1.0 } else { 0.0 }]
+    }
+
+    // fn brick_walk
+    fn brick_walk(&self, dg: Vec3) -> BrickWalk {
+        let inv_b = Vec3::select(
+            dg.abs().cmplt(Vec3::splat(PARALLEL_EPS)),
+            Vec3::splat(BIG),
+            Vec3::ONE / dg,
+        );
+        let ahead = Vec3::select(
+            inv_b.cmpgt(Vec3::ZERO),
+            Vec3::splat(self.u.brick as f32),
+            Vec3::ZERO,
+        );
+        BrickWalk { inv_b, ahead }
     }
 
     fn saturated(&self, sum: Vec3) -> bool {
         (sum * self.u.intensity).cmpge(Vec3::ONE).all()
     }
 
-    // fn integrate_steps
-    #[allow(clippy::too_many_arguments)]
-    fn integrate_steps(
-        &self,
-        g0: Vec3,
-        dg: Vec3,
-        inv_dg: Vec3,
-        s0: f32,
-        s1: f32,
-        m0: f32,
-        m1: f32,
-        method: u32,
-    ) -> Vec3 {
+    // fn lattice
+    fn lattice(&self, k: u32, length: f32) -> [f32; 3] {
         let step = self.u.step;
-        let length = s1 - s0;
-        let cap = self.u.max_samples;
-        let flags = self.u.flags;
-        let offset = if method == METHOD_MIDPOINT {
-            0.5 * step
+        let a = k as f32 * step;
+        let b = (a + step).min(length);
+        let method = self.u.method;
+        let s = if method == METHOD_MIDPOINT {
+            0.5 * (a + b)
         } else {
-            0.0
+            a
         };
-        let last = m1 - s0;
-        let mut sum = Vec3::ZERO;
-        let mut k = (((m0 - s0 - offset) / step).floor() - 1.0).clamp(0.0, 4.0e9) as u32;
-        let mut samples = 0u32;
-        let mut occupied_until = -1.0f32;
-        loop {
-            let a = k as f32 * step;
-            if a >= length || samples >= cap {
-                break;
-            }
-            let b = (a + step).min(length);
-            let mut s = a;
-            let mut weight = step;
-            if method == METHOD_RIEMANN_LAST {
-                weight = b - a;
-            } else if method == METHOD_MIDPOINT {
-                s = 0.5 * (a + b);
-                weight = b - a;
-            }
-            if s > last {
-                break;
-            }
-            let g = g0 + (s0 + s) * dg;
-            if flags & FLAG_SKIP_EMPTY != 0 && s >= occupied_until {
-                let brick = self.brick_exit(g, inv_dg);
-                if brick[1] == 0.0 {
-                    let k_exit = ((s + brick[0] - offset) / step).floor().clamp(0.0, 4.0e9) as u32;
-                    k = (k + 1).max(k_exit.saturating_add(1));
-                    samples += 1;
-                    continue;
-                }
-                occupied_until = s + brick[0];
-            }
-            let f = self.field(g);
+        let weight = if method == METHOD_RIEMANN {
+            step
+        } else {
+            b - a
+        };
+        [a, s, weight]
+    }
+
+    // fn take_point
+    fn take_point(&self, ray: &StepRay, st: Steps, k: u32) -> Steps {
+        let [a, s, weight] = self.lattice(k, ray.length);
+        let live = st.live && a < ray.length && s <= ray.last && st.samples < self.u.max_samples;
+        let f = self.field(ray.g0 + (ray.s0 + s) * ray.dg);
+        if live {
             self.count(|c| {
                 c.evaluated += 1;
                 c.nonzero += u64::from(f != Vec3::ZERO);
             });
-            sum += f * weight;
-            samples += 1;
-            k += 1;
-            if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
+        }
+        Steps {
+            sum: st.sum + f * if live { weight } else { 0.0 },
+            samples: st.samples + u32::from(live),
+            live,
+        }
+    }
+
+    // fn integrate_steps
+    #[allow(clippy::too_many_arguments)]
+    fn integrate_steps(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32, m0: f32, m1: f32) -> Vec3 {
+        let step = self.u.step;
+        let ray = StepRay {
+            g0,
+            dg,
+            s0,
+            length: s1 - s0,
+            last: m1 - s0,
+        };
+        let offset = if self.u.method == METHOD_MIDPOINT {
+            0.5 * step
+        } else {
+            0.0
+        };
+        let walk = self.brick_walk(dg);
+        let mut st = Steps {
+            sum: Vec3::ZERO,
+            samples: 0,
+            live: true,
+        };
+        let mut k = (((m0 - s0 - offset) / step).floor() - 1.0).clamp(0.0, 4.0e9) as u32;
+        loop {
+            let [a, s, _] = self.lattice(k, ray.length);
+            if a >= ray.length || s > ray.last || st.samples >= self.u.max_samples {
+                break;
+            }
+            if self.skip_empty() {
+                let brick = self.brick_exit(g0 + (s0 + s) * dg, walk);
+                if brick[1] == 0.0 {
+                    let k_exit = ((s + brick[0] - offset) / step).floor().clamp(0.0, 4.0e9) as u32;
+                    k = (k + 1).max(k_exit.saturating_add(1));
+                    st.samples += 1;
+                }
+            }
+            for u in 0..GROUP {
+                st = self.take_point(&ray, st, k + u);
+            }
+            k += GROUP;
+            if !st.live || (self.early_exit() && self.saturated(st.sum)) {
                 break;
             }
         }
-        sum
+        st.sum
+    }
+
+    fn skip_empty(&self) -> bool {
+        self.u.flags & FLAG_SKIP_EMPTY != 0
+    }
+
+    fn early_exit(&self) -> bool {
+        self.u.flags & FLAG_EARLY_EXIT != 0
+    }
+
+    // fn near_far
+    fn near_far(&self, ray: &ExactRay, cell: Vec3) -> [IVec3; 2] {
+        let hi = self.dims.as_ivec3() - 1;
+        let ci = cell.as_ivec3();
+        let near = IVec3::select(ray.negative, IVec3::ONE, IVec3::ZERO);
+        [
+            (ci + near).clamp(IVec3::ZERO, hi),
+            (ci + IVec3::ONE - near).clamp(IVec3::ZERO, hi),
+        ]
+    }
+
+    // fn load_corners (c[bits]: bit 0, 1, 2 = far side along x, y, z)
+    fn load_corners(&self, [n, f]: [IVec3; 2]) -> [Vec3; 8] {
+        std::array::from_fn(|k| self.voxel(corner(k, n, f)))
+    }
+
+    // fn step_corners: the face shared with the cell left through `axis` is kept, the 4
+    // corners on the far side of `axis` are loaded. Corner k is on the far side of `axis`
+    // when bit `axis` of k is set; otherwise it was corner k | (1 << axis) of the old cell.
+    fn step_corners(&self, c: &[Vec3; 8], axis: usize, [n, f]: [IVec3; 2]) -> [Vec3; 8] {
+        std::array::from_fn(|k| {
+            if k & (1 << axis) != 0 {
+                self.voxel(corner(k, n, f))
+            } else {
+                c[k | (1 << axis)]
+            }
+        })
+    }
+
+    // fn take_cell
+    fn take_cell(&self, ray: &ExactRay, w: Exact, c: &[Vec3; 8]) -> Exact {
+        let node = 0.577_350_26_f32;
+        let live = w.live && w.s < ray.s1 && w.cells < self.u.max_samples;
+        let s_next = w.t_max.x.min(w.t_max.y).min(w.t_max.z);
+        let axis = if w.t_max.x == s_next {
+            0
+        } else if w.t_max.y == s_next {
+            1
+        } else {
+            2
+        };
+        let s_end = s_next.min(ray.s1);
+        let half = 0.5 * (s_end - w.s);
+        let mid = w.s + half;
+        let take = live && s_end > w.s;
+        let mut sum = w.sum;
+        if take {
+            let la = ray.g0 + (mid - node * half) * ray.dg - w.cell;
+            let lb = ray.g0 + (mid + node * half) * ray.dg - w.cell;
+            let fa = trilinear(c, Vec3::select(ray.negative, Vec3::ONE - la, la));
+            let fb = trilinear(c, Vec3::select(ray.negative, Vec3::ONE - lb, lb));
+            self.count(|k| {
+                k.evaluated += 1;
+                k.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
+            });
+            sum += half * (fa + fb);
+        }
+        let mut cell = w.cell;
+        cell[axis] += ray.dir[axis];
+        let mut t_max = w.t_max;
+        t_max[axis] = ray.plane_ahead(cell)[axis];
+        Exact {
+            cell,
+            s: if take { s_end } else { w.s },
+            t_max,
+            sum,
+            cells: w.cells + u32::from(live),
+            live,
+            axis,
+        }
     }
 
     // fn integrate_exact
     fn integrate_exact(&self, g0: Vec3, dg: Vec3, inv_dg: Vec3, s0: f32, s1: f32) -> Vec3 {
-        let cap = self.u.max_samples;
-        let flags = self.u.flags;
-        let skip_empty = flags & FLAG_SKIP_EMPTY != 0;
-        let hi = self.dims.as_ivec3() - 1;
-        let step = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
-        let negative = step.cmplt(Vec3::ZERO);
-        let parallel = inv_dg.cmpeq(Vec3::ZERO);
-        let near = IVec3::select(negative, IVec3::ONE, IVec3::ZERO);
-        let far = IVec3::ONE - near;
-        let ahead = step.max(Vec3::ZERO);
-        let node = 0.577_350_26_f32;
-        let mut cell = (g0 + s0 * dg).floor();
-        let mut t_max = Vec3::select(parallel, Vec3::splat(BIG), (cell + ahead - g0) * inv_dg);
-        let mut s = s0;
-        let mut sum = Vec3::ZERO;
-        let mut cells = 0u32;
+        let dir = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
+        let ray = ExactRay {
+            g0,
+            dg,
+            inv_dg,
+            s1,
+            dir,
+            negative: dir.cmplt(Vec3::ZERO),
+            ahead: dir.max(Vec3::ZERO),
+        };
+        let walk = self.brick_walk(dg);
+        let start = (g0 + s0 * dg).floor();
+        let mut w = Exact {
+            cell: start,
+            s: s0,
+            t_max: ray.plane_ahead(start),
+            sum: Vec3::ZERO,
+            cells: 0,
+            live: true,
+            axis: 0,
+        };
         loop {
-            if s >= s1 || cells >= cap {
+            if w.s >= s1 || w.cells >= self.u.max_samples {
                 break;
             }
-            cells += 1;
-            let s_next = t_max.x.min(t_max.y).min(t_max.z);
-            let axis = if t_max.x == s_next {
-                0
-            } else if t_max.y == s_next {
-                1
-            } else {
-                2
-            };
-            let s_end = s_next.min(s1);
-            let mid = 0.5 * (s + s_end);
-            let proper = s_end > s;
-            let mut restart = false;
-            let mut s_exit = 0.0;
-            if skip_empty {
-                let brick = self.brick_exit(g0 + mid * dg, inv_dg);
-                s_exit = mid + brick[0];
-                restart = proper && brick[1] == 0.0 && s_exit > s_end;
-            }
-            // The cell's corners, c[bits] with bit 0, 1, 2 = far side along x, y, z.
-            let ci = cell.as_ivec3();
-            let n = (ci + near).clamp(IVec3::ZERO, hi);
-            let f = (ci + far).clamp(IVec3::ZERO, hi);
-            let c: [Vec3; 8] = std::array::from_fn(|k| {
-                let pick = |a: usize| if k & (1 << a) != 0 { f[a] } else { n[a] };
-                self.voxel(IVec3::new(pick(0), pick(1), pick(2)))
-            });
-            if proper && !restart {
-                let half = 0.5 * (s_end - s);
-                let la = g0 + (mid - node * half) * dg - cell;
-                let lb = g0 + (mid + node * half) * dg - cell;
-                let wa = Vec3::select(negative, Vec3::ONE - la, la);
-                let wb = Vec3::select(negative, Vec3::ONE - lb, lb);
-                let fa = trilinear(&c, wa);
-                let fb = trilinear(&c, wb);
-                self.count(|k| {
-                    k.evaluated += 1;
-                    k.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
-                });
-                sum += half * (fa + fb);
-                s = s_end;
-            }
-            if restart {
-                s = s_exit.min(s1);
-                cell = (g0 + s * dg).floor();
-                t_max = Vec3::select(parallel, Vec3::splat(BIG), (cell + ahead - g0) * inv_dg);
-            } else {
-                cell[axis] += step[axis];
-                if inv_dg[axis] != 0.0 {
-                    t_max[axis] = (cell[axis] + ahead[axis] - g0[axis]) * inv_dg[axis];
+            if self.skip_empty() {
+                let s_end = w.t_max.x.min(w.t_max.y).min(w.t_max.z).min(s1);
+                let mid = 0.5 * (w.s + s_end);
+                let brick = self.brick_exit(g0 + mid * dg, walk);
+                let s_exit = mid + brick[0];
+                if s_end > w.s && brick[1] == 0.0 && s_exit > s_end {
+                    w.s = s_exit.min(s1);
+                    w.cell = (g0 + w.s * dg).floor();
+                    w.t_max = ray.plane_ahead(w.cell);
+                    w.cells += 1;
                 }
             }
-            if flags & FLAG_EARLY_EXIT != 0 && self.saturated(sum) {
+            let mut c = self.load_corners(self.near_far(&ray, w.cell));
+            for u in 0..GROUP {
+                w = self.take_cell(&ray, w, &c);
+                if u + 1 < GROUP {
+                    c = self.step_corners(&c, w.axis, self.near_far(&ray, w.cell));
+                }
+            }
+            if !w.live || (self.early_exit() && self.saturated(w.sum)) {
                 break;
             }
         }
-        sum
+        w.sum
     }
 
     // fn integrate
@@ -334,7 +475,7 @@ impl Uniforms<'_> {
             Vec3::ONE / dg,
         );
         let mut m = span;
-        if self.u.flags & FLAG_SKIP_EMPTY != 0 {
+        if self.skip_empty() {
             let occ = self.vol.occupied;
             let r = intersect_range(g0, dg, Vec3::from_array(occ.lo), Vec3::from_array(occ.hi));
             m = [span[0].max(r[0]), span[1].min(r[1])];
@@ -342,11 +483,10 @@ impl Uniforms<'_> {
                 return Vec3::ZERO;
             }
         }
-        let method = self.u.method;
-        let sum = if method == METHOD_EXACT {
+        let sum = if self.u.method == METHOD_EXACT {
             self.integrate_exact(g0, dg, inv_dg, m[0], m[1])
         } else {
-            self.integrate_steps(g0, dg, inv_dg, span[0], span[1], m[0], m[1], method)
+            self.integrate_steps(g0, dg, span[0], span[1], m[0], m[1])
         };
         sum * self.u.intensity
     }
@@ -472,7 +612,7 @@ pub fn render_rgba8(size: [u32; 2], draws: &[(NebulaView, &CpuVolume)]) -> image
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::raymarch::gpu_data::METHOD_RIEMANN;
+    use crate::raymarch::gpu_data::METHOD_RIEMANN_LAST;
     use crate::volume::occupancy::BRICK;
 
     /// The shader runs without wgpu's runtime checks ("Runtime checks" in
@@ -480,6 +620,92 @@ mod tests {
     /// asserts that on each load, so rays that reach every edge case of the walks — along
     /// faces, edges and diagonals, from corners, inside, parallel to an axis, through
     /// volumes of one voxel and of sizes that are no multiple of a brick — must not panic.
+    /// The exact walk keeps the face a cell shares with the one before and loads only the
+    /// other 4 corners: along rays in every octant, through the volume's edges, where the
+    /// clamped corners coincide, the corners it holds are always the 8 a full load of the
+    /// cell gives.
+    #[test]
+    fn the_corners_kept_across_a_face_are_the_new_cells_corners() {
+        let dims = [9, 7, 11];
+        let n = (dims[0] * dims[1] * dims[2]) as usize;
+        let mut seed = 12_345u32;
+        let voxels: Vec<u8> = (0..3 * n)
+            .map(|_| {
+                seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                (seed >> 24) as u8
+            })
+            .collect();
+        let vol = CpuVolume::new(dims, voxels);
+        let uniforms = NebulaUniforms {
+            dims,
+            max_samples: 32_768,
+            brick: BRICK,
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let u = Uniforms {
+            u: &uniforms,
+            vol: &vol,
+            dims: UVec3::from_array(dims),
+            counts: Cell::new(RayCounts::default()),
+        };
+        let mut steps = 0;
+        for d in [
+            [1.0, 0.3, 0.2],
+            [-0.4, 1.0, 0.7],
+            [0.2, -0.5, -1.0],
+            [-1.0, -1.0, 1.0],
+            [0.0, 0.6, -1.0],
+            [1.0, 0.0, 0.0],
+        ] {
+            let dg = Vec3::from_array(d).normalize() * 3.0;
+            let inv_dg = Vec3::select(
+                dg.abs().cmplt(Vec3::splat(PARALLEL_EPS)),
+                Vec3::ZERO,
+                Vec3::ONE / dg,
+            );
+            let dir = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
+            for g0 in [
+                Vec3::new(-0.5, -0.5, -0.5),
+                Vec3::new(4.2, 3.1, 5.3),
+                Vec3::new(8.4, 0.2, 10.4),
+            ] {
+                let ray = ExactRay {
+                    g0,
+                    dg,
+                    inv_dg,
+                    s1: 8.0,
+                    dir,
+                    negative: dir.cmplt(Vec3::ZERO),
+                    ahead: dir.max(Vec3::ZERO),
+                };
+                let start = g0.floor();
+                let mut w = Exact {
+                    cell: start,
+                    s: 0.0,
+                    t_max: ray.plane_ahead(start),
+                    sum: Vec3::ZERO,
+                    cells: 0,
+                    live: true,
+                    axis: 0,
+                };
+                let mut c = u.load_corners(u.near_far(&ray, w.cell));
+                for _ in 0..24 {
+                    w = u.take_cell(&ray, w, &c);
+                    c = u.step_corners(&c, w.axis, u.near_far(&ray, w.cell));
+                    assert_eq!(
+                        c,
+                        u.load_corners(u.near_far(&ray, w.cell)),
+                        "cell {} after axis {} along {dg} from {g0}",
+                        w.cell,
+                        w.axis
+                    );
+                    steps += 1;
+                }
+            }
+        }
+        assert_eq!(steps, 6 * 3 * 24);
+    }
+
     #[test]
     fn every_load_stays_inside_the_volume_and_the_brick_grid() {
         let dims_cases = [[1, 1, 1], [9, 5, 13], [8, 8, 8], [17, 1, 3], [2, 16, 9]];
