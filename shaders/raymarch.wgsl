@@ -291,9 +291,9 @@ fn take_point(ray: StepRay, st: Steps, k: u32) -> Steps {
 // Only the samples in [m0, m1] ⊆ [s0, s1] are taken: outside it the field is zero. The
 // lattice and the weights still follow [s0, s1], so the sum is the full span's.
 //
-// Each iteration first looks up the brick of its first lattice point. When that brick is
-// empty, every lattice point up to the brick's exit reads zero, and the iteration starts
-// after the last one at or before the exit instead. Then it takes 4 consecutive lattice
+// Each iteration first looks up the brick of its first lattice point. While that brick is
+// empty, every lattice point up to the brick's exit reads zero, and the iteration moves
+// on to the first one after the exit and looks again. Then it takes 4 consecutive lattice
 // points, whatever bricks they fall in: a point in an empty brick reads zero and adds
 // nothing. The lattice never changes, so neither does the sum.
 fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32) -> vec3<f32> {
@@ -309,12 +309,19 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: 
         if first.x >= ray.length || first.y > ray.last || st.samples >= nebula.max_samples {
             break;
         }
+        // Past every empty brick in a row, one lookup each (a lookup is an eighth of a
+        // lattice point's loads): the group then starts in an occupied brick.
         if SKIP_EMPTY {
-            let brick = brick_exit(g0 + (s0 + first.y) * dg, walk[0], walk[1]);
-            let k_exit = u32(clamp(floor((first.y + brick.x - offset) / step), 0.0, 4.0e9));
-            let jump = brick.y == 0.0;
-            k = select(k, max(k + 1u, k_exit + 1u), jump);
-            st.samples += select(0u, 1u, jump);
+            loop {
+                let p = lattice(k, ray.length);
+                let brick = brick_exit(g0 + (s0 + p.y) * dg, walk[0], walk[1]);
+                if brick.y != 0.0 || p.x >= ray.length || p.y > ray.last || st.samples >= nebula.max_samples {
+                    break;
+                }
+                let k_exit = u32(clamp(floor((p.y + brick.x - offset) / step), 0.0, 4.0e9));
+                k = max(k + 1u, k_exit + 1u);
+                st.samples += 1u;
+            }
         }
         st = take_point(ray, st, k);
         st = take_point(ray, st, k + 1u);
@@ -473,9 +480,11 @@ fn next_corners(ray: ExactRay, w: Exact, c: Corners) -> Corners {
 //
 // Each iteration first looks up the brick of the cell the ray is in: when that brick is
 // empty and goes on past the cell, the walk restarts at the brick's exit (a cell lies
-// inside one brick: brick faces are lattice planes). Then it integrates 4 consecutive
-// cells: the first loads its 8 corners, each next one keeps the face it shares with the
-// one before and loads only its 4 new corners. A cell in an empty brick adds nothing.
+// inside one brick: brick faces are lattice planes). Unlike the fixed step's, this lookup
+// does not repeat until it finds an occupied brick: measured, that cost 5 % here. Then it
+// integrates 4 consecutive cells: the first loads its 8 corners, each next one keeps the
+// face it shares with the one before and loads only its 4 new corners. A cell in an
+// empty brick adds nothing.
 fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
     let dir = sign(dg);
     let ray = ExactRay(g0, dg, inv_dg, s1, dir, dir < vec3<f32>(0.0), max(dir, vec3<f32>(0.0)));

@@ -305,8 +305,16 @@ impl Uniforms<'_> {
                 break;
             }
             if self.skip_empty() {
-                let brick = self.brick_exit(g0 + (s0 + s) * dg, walk);
-                if brick[1] == 0.0 {
+                loop {
+                    let [a, s, _] = self.lattice(k, ray.length);
+                    let brick = self.brick_exit(g0 + (s0 + s) * dg, walk);
+                    if brick[1] != 0.0
+                        || a >= ray.length
+                        || s > ray.last
+                        || st.samples >= self.u.max_samples
+                    {
+                        break;
+                    }
                     let k_exit = ((s + brick[0] - offset) / step).floor().clamp(0.0, 4.0e9) as u32;
                     k = (k + 1).max(k_exit.saturating_add(1));
                     st.samples += 1;
