@@ -164,7 +164,16 @@ fn corner(k: usize, n: IVec3, f: IVec3) -> IVec3 {
     IVec3::new(pick(0), pick(1), pick(2))
 }
 
-impl Uniforms<'_> {
+impl<'a> Uniforms<'a> {
+    fn new(u: &'a NebulaUniforms, vol: &'a CpuVolume) -> Self {
+        Self {
+            u,
+            vol,
+            dims: UVec3::from_array(vol.dims),
+            counts: Cell::new(RayCounts::default()),
+        }
+    }
+
     // fn view_dir
     fn view_dir(&self, pixel: [f32; 2]) -> Vec3 {
         let u = self.u;
@@ -567,12 +576,7 @@ pub fn shade_pixel_counted(
     volume: &CpuVolume,
     pixel: [f32; 2],
 ) -> (Vec3, RayCounts) {
-    let u = Uniforms {
-        u: &view.uniforms,
-        vol: volume,
-        dims: UVec3::from_array([volume.dims[0], volume.dims[1], volume.dims[2]]),
-        counts: Cell::new(RayCounts::default()),
-    };
+    let u = Uniforms::new(&view.uniforms, volume);
     if view.pass == Pass::Front && view.camera_in_raster_box {
         // From inside no face of the rasterized box faces the camera: the front pass
         // draws nothing.
@@ -650,12 +654,7 @@ mod tests {
             brick: BRICK,
             ..bytemuck::Zeroable::zeroed()
         };
-        let u = Uniforms {
-            u: &uniforms,
-            vol: &vol,
-            dims: UVec3::from_array(dims),
-            counts: Cell::new(RayCounts::default()),
-        };
+        let u = Uniforms::new(&uniforms, &vol);
         let mut steps = 0;
         for d in [
             [1.0, 0.3, 0.2],
@@ -766,12 +765,7 @@ mod tests {
                         brick: BRICK,
                         ..bytemuck::Zeroable::zeroed()
                     };
-                    let u = Uniforms {
-                        u: &uniforms,
-                        vol: &vol,
-                        dims: UVec3::from_array(dims),
-                        counts: Cell::new(RayCounts::default()),
-                    };
+                    let u = Uniforms::new(&uniforms, &vol);
                     for &o in &origins {
                         for &d in &dirs {
                             // Aimed at the box's corners and centre as well as straight.
