@@ -26,11 +26,12 @@
 // - `field` clamps a finite g to [0, dims − 1] before `floor`, so both corners i0 and
 //   i1 = min(i0 + 1, dims − 1) lie in the texture; `brick_exit` clamps the same way, so
 //   floor(g / brick) lies in [0, last brick] = [0, ceil(dims / brick) − 1], the
-//   occupancy texture's size; `integrate_exact` clamps its corners in integers;
+//   occupancy texture's size; `near_far` clamps the exact walk's corners in integers;
 //   every load reads mip level 0, which always exists;
 // - the one array index, `CUBE[index]`, is clamped to the array;
-// - every loop counts its iterations (`samples`, `cells`) and stops at
-//   `nebula.max_samples`; each iteration, `continue` included, adds one;
+// - every loop counts its work (`samples`, `cells`) and stops at `nebula.max_samples`:
+//   each iteration of a loop adds at least one (a lattice point, a cell, a jump past an
+//   empty brick or a restart) or ends it;
 // - there is no integer division or modulo.
 // The CPU port (src/raymarch/cpu.rs) asserts the bounds on every load it mirrors
 // (`every_load_stays_inside_the_volume_and_the_brick_grid` drives it through the edge
@@ -58,9 +59,10 @@ struct Nebula {
     // Per-ray cap on loop iterations (steps or cells).
     max_samples: u32,
     intensity: f32,
-    // One of the METHOD_* constants.
+    // One of the METHOD_* constants, and FLAG_* bits. The shader reads the pipeline's
+    // METHOD, SKIP_EMPTY and EARLY_EXIT, which the renderer sets from these two (and the
+    // CPU port reads these).
     method: u32,
-    // FLAG_* bits.
     flags: u32,
     // Edge of an occupancy brick, in voxels.
     brick: u32,
