@@ -24,8 +24,7 @@
 //   are finite (a NaN or infinite uniform draws nothing). Every lattice position after
 //   that is g0 + s·dg with s between 0 and a bounded multiple of the span: the ray's exit
 //   from the box, or a few lattice points past it (a group's points that are no longer
-//   live, a lookup after a jump), at most 4e9 steps of at most 1e-2 (the clamp on k), so
-//   it is finite;
+//   live, a lookup after a jump), and k itself is clamped to 4e9, so it is finite;
 // - `field` clamps a finite g to [0, dims − 1] before `floor`, so both corners i0 and
 //   i1 = min(i0 + 1, dims − 1) lie in the texture; `brick_exit` clamps the same way, so
 //   floor(g / brick) lies in [0, last brick] = [0, ceil(dims / brick) − 1], the
