@@ -361,13 +361,21 @@ fn by_axis(axis: u32, x: vec3<f32>, y: vec3<f32>, z: vec3<f32>) -> vec3<f32> {
     return select(select(z, y, axis == 1u), x, axis == 0u);
 }
 
-// The corners of the next cell along `axis` (one-hot `e`), whose near and far corner are
-// n and f, from the corners `c` of the cell the ray leaves: the face the two share is
-// kept (the old far side on `axis` becomes the new near side) and only the 4 corners of
-// the new far face are loaded. A corner with A = 1 on `axis` is loaded: the one far
-// only on `axis`, far on `axis` and the next axis (a + 1 mod 3), far on `axis` and the
-// one after (a + 2 mod 3), far on all three.
-fn step_corners(c: Corners, axis: u32, e: vec3<bool>, n: vec3<i32>, f: vec3<i32>) -> Corners {
+// The axis (0, 1, 2) as a one-hot mask.
+fn one_hot(axis: u32) -> vec3<bool> {
+    return vec3<bool>(axis == 0u, axis == 1u, axis == 2u);
+}
+
+// The corners of the next cell along `axis`, whose near and far corner are nf, from the
+// corners `c` of the cell the ray leaves: the face the two share is kept (the old far
+// side on `axis` becomes the new near side) and only the 4 corners of the new far face
+// are loaded. A corner with A = 1 on `axis` is loaded: the one far only on `axis`, far on
+// `axis` and the next axis (a + 1 mod 3), far on `axis` and the one after (a + 2 mod 3),
+// far on all three.
+fn step_corners(c: Corners, axis: u32, nf: array<vec3<i32>, 2>) -> Corners {
+    let n = nf[0];
+    let f = nf[1];
+    let e = one_hot(axis);
     let e1 = e.zxy;
     let e2 = e.yzx;
     let only = voxel(select(n, f, e));
@@ -458,7 +466,7 @@ fn take_cell(ray: ExactRay, w: Exact, c: Corners) -> Exact {
     let fa = trilinear(c, select(la, vec3<f32>(1.0) - la, ray.negative));
     let fb = trilinear(c, select(lb, vec3<f32>(1.0) - lb, ray.negative));
     let take = live && s_end > w.s;
-    let e = vec3<bool>(axis == 0u, axis == 1u, axis == 2u);
+    let e = one_hot(axis);
     let cell = w.cell + select(vec3<f32>(0.0), ray.dir, e);
     return Exact(
         cell,
@@ -469,13 +477,6 @@ fn take_cell(ray: ExactRay, w: Exact, c: Corners) -> Exact {
         live,
         axis,
     );
-}
-
-// The corners of the cell the walk has just stepped into, from those of the cell it left.
-fn next_corners(ray: ExactRay, w: Exact, c: Corners) -> Corners {
-    let nf = near_far(ray, w.cell);
-    let e = vec3<bool>(w.axis == 0u, w.axis == 1u, w.axis == 2u);
-    return step_corners(c, w.axis, e, nf[0], nf[1]);
 }
 
 // The exact integral of the trilinear field (SPEC §3) over [s0, s1]: walk the lattice
@@ -515,11 +516,11 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1:
         let nf = near_far(ray, w.cell);
         var c = load_corners(nf[0], nf[1]);
         w = take_cell(ray, w, c);
-        c = next_corners(ray, w, c);
+        c = step_corners(c, w.axis, near_far(ray, w.cell));
         w = take_cell(ray, w, c);
-        c = next_corners(ray, w, c);
+        c = step_corners(c, w.axis, near_far(ray, w.cell));
         w = take_cell(ray, w, c);
-        c = next_corners(ray, w, c);
+        c = step_corners(c, w.axis, near_far(ray, w.cell));
         w = take_cell(ray, w, c);
         if !w.live || (EARLY_EXIT && saturated(w.sum)) {
             break;

@@ -286,7 +286,6 @@ impl<'a> Uniforms<'a> {
     }
 
     // fn integrate_steps
-    #[allow(clippy::too_many_arguments)]
     fn integrate_steps(&self, g0: Vec3, dg: Vec3, s0: f32, s1: f32, m0: f32, m1: f32) -> Vec3 {
         let step = self.u.step;
         let ray = StepRay {
