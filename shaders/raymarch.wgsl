@@ -72,8 +72,9 @@ struct Nebula {
 
 @group(0) @binding(0) var<uniform> nebula: Nebula;
 @group(0) @binding(1) var volume: texture_3d<f32>;
-// Max of every channel over an 8³ brick plus a one-voxel apron; 0 means the trilinear
-// field is exactly zero everywhere a sample in that brick can reach.
+// Per 8³ brick, its leap: 0 when the trilinear field may be non-zero somewhere a sample in
+// the brick can reach (the max of every channel over the brick plus a one-voxel apron is
+// non-zero), else the Chebyshev distance in bricks to the nearest such brick (`brick_exit`).
 @group(0) @binding(2) var occupancy: texture_3d<u32>;
 
 // Lattice-space box around every occupied brick (one per volume, written at upload; see
@@ -213,25 +214,33 @@ fn field(g: vec3<f32>) -> vec3<f32> {
     return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
 }
 
-// g's occupancy brick: x = how far along the ray from lattice position g the ray stays
-// inside it, y = 1 when it holds emission, 0 when the field is zero throughout.
+// g's occupancy brick: x = how far along the ray from lattice position g the field stays
+// zero for certain, y = 1 when the brick holds emission (x is then its own exit), 0 when
+// it is empty. The occupancy texture holds each brick's leap (src/volume/occupancy.rs): 0
+// when it holds emission, else its Chebyshev distance in bricks to the nearest one that
+// does, so the cube of bricks within leap − 1 of it is all empty and x is the exit from
+// that cube: one lookup leaves a whole empty region, not only one brick.
 // `inv_b` is 1 / dg per axis and +BIG on an axis the ray runs parallel to (it never
-// leaves the brick that way); `ahead` is the offset of the face ahead from the brick's
+// leaves the cube that way); `ahead` is the offset of the face ahead from the brick's
 // lower face: the brick's edge along a positive axis (and a parallel one), else 0. At
 // the volume's edge a ray may leave an outermost brick into the half voxel the box has
 // beyond the outer voxel centres, where the clamped field is that brick's: its exit
-// there is 0, costing one lookup, never a sample. No branches: on a SIMD rasterizer
-// both sides run.
+// there is 0, costing one lookup, never a sample. A cube reaching past the grid is still
+// all empty where the clamped field reads. No branches: on a SIMD rasterizer both sides
+// run.
 fn brick_exit(g: vec3<f32>, inv_b: vec3<f32>, ahead: vec3<f32>) -> vec2<f32> {
     let brick_size = f32(nebula.brick);
     // A power of two: multiplying by its reciprocal is exact.
     let per_brick = 1.0 / brick_size;
     let hi = vec3<f32>(nebula.dims - vec3<u32>(1u));
     let brick = floor(clamp(g, vec3<f32>(0.0), hi) * per_brick);
-    let occupied = textureLoad(occupancy, vec3<i32>(brick), 0).r != 0u;
-    let t = (brick * brick_size + ahead - g) * inv_b;
+    let leap = textureLoad(occupancy, vec3<i32>(brick), 0).r;
+    // The cube's half-width beyond the brick, toward the face ahead on each axis.
+    let reach = f32(max(leap, 1u) - 1u);
+    let out = select(vec3<f32>(-reach), vec3<f32>(reach), ahead > vec3<f32>(0.0));
+    let t = ((brick + out) * brick_size + ahead - g) * inv_b;
     let exit = min(min(t.x, t.y), t.z);
-    return vec2<f32>(max(exit, 0.0), select(0.0, 1.0, occupied));
+    return vec2<f32>(max(exit, 0.0), select(0.0, 1.0, leap == 0u));
 }
 
 // The per-ray constants of `brick_exit`: (inv_b, ahead).
@@ -296,8 +305,8 @@ fn take_point(ray: StepRay, st: Steps, k: u32) -> Steps {
 // lattice and the weights still follow [s0, s1], so the sum is the full span's.
 //
 // Each iteration first looks up the brick of its first lattice point. While that brick is
-// empty, every lattice point up to the brick's exit reads zero, and the iteration moves
-// on to the first one after the exit and looks again. Then it takes 4 consecutive lattice
+// empty, every lattice point up to the exit from the cube of empty bricks around it reads
+// zero, and the iteration moves on to the first one after the exit and looks again. Then it takes 4 consecutive lattice
 // points, whatever bricks they fall in: a point in an empty brick reads zero and adds
 // nothing. The lattice never changes, so neither does the sum.
 fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32) -> vec3<f32> {
@@ -313,7 +322,7 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: 
         if first.x >= ray.length || first.y > ray.last || st.samples >= nebula.max_samples {
             break;
         }
-        // Past every empty brick in a row, one lookup each (a lookup is an eighth of a
+        // Past every empty cube in a row, one lookup each (a lookup is an eighth of a
         // lattice point's loads): the group then starts in an occupied brick.
         if SKIP_EMPTY {
             loop {
@@ -484,9 +493,11 @@ fn take_cell(ray: ExactRay, w: Exact, c: Corners) -> Exact {
 // in s, which two-point Gauss–Legendre integrates exactly from the cell's 8 corner values.
 //
 // Each iteration first looks up the brick of the cell the ray is in: when that brick is
-// empty and goes on past the cell, the walk restarts at the brick's exit (a cell lies
-// inside one brick: brick faces are lattice planes). Unlike the fixed step's, this lookup
-// does not repeat until it finds an occupied brick: measured, that cost 5 % here. Then it
+// empty and goes on past the cell, the walk restarts where the ray leaves the cube of
+// empty bricks around it (`brick_exit`; a cell lies inside one brick: brick faces are
+// lattice planes). Unlike the fixed step's, this lookup does not repeat until it finds an
+// occupied brick: measured, a second restart cost 20 % here, more than the cells it saves
+// (docs/numerics.md, "Leaps"). Then it
 // integrates 4 consecutive cells: the first loads its 8 corners, each next one keeps the
 // face it shares with the one before and loads only its 4 new corners. A cell in an
 // empty brick adds nothing.

@@ -1,6 +1,7 @@
 //! Issue 13: the skipping structures — rays that start and end at the box around the
-//! occupied bricks, and the exact walk that restarts past an empty brick and refills its
-//! shared corners — leave the image unchanged. Each case renders with skipping on and off
+//! occupied bricks, leaps past a whole cube of empty bricks from one lookup, and the exact
+//! walk that restarts past empty space and refills its shared corners — leave the image
+//! unchanged. Each case renders with skipping on and off
 //! on the GPU and compares with the CPU reference; the CPU walk itself must evaluate every
 //! sample where the field is non-zero (its counts with skipping equal those without).
 
@@ -22,7 +23,12 @@ const N: u32 = 32;
 /// World position of lattice coordinate `g` on one axis of an N³ volume in the unit box
 /// (box half-extent 0.5 = world 1; g = b·N + (N − 1)/2).
 fn world(g: f64) -> f64 {
-    2.0 * (g - (N as f64 - 1.0) / 2.0) / N as f64
+    world_in(N, g)
+}
+
+/// The same for an n³ volume.
+fn world_in(n: u32, g: f64) -> f64 {
+    2.0 * (g - (n as f64 - 1.0) / 2.0) / n as f64
 }
 
 fn cam(eye: [f64; 3], target: [f64; 3]) -> Camera {
@@ -47,7 +53,16 @@ fn settings(method: Method, skip_empty: bool) -> RenderSettings {
 /// Skipping on against off on the GPU, the GPU against the CPU reference, and the CPU's
 /// non-zero evaluations with skipping against those without, ray by ray.
 fn check(what: &str, voxels: &[u8], poses: &[(&str, Camera)], min_brightness: f64) {
-    let dims = [N; 3];
+    check_dims(what, [N; 3], voxels, poses, min_brightness);
+}
+
+fn check_dims(
+    what: &str,
+    dims: [u32; 3],
+    voxels: &[u8],
+    poses: &[(&str, Camera)],
+    min_brightness: f64,
+) {
     let cpu = CpuVolume::new(dims, voxels.to_vec());
     for (pose, camera) in poses {
         for method in [Method::Riemann, Method::Midpoint, Method::Exact] {
@@ -193,6 +208,51 @@ fn issue_13_bricks_in_a_checkerboard() {
         ("inside", cam([0.1, 0.05, 0.15], [-0.2, -1.0, 0.3])),
     ];
     check("checkerboard", &voxels, &poses, 1.0);
+}
+
+#[test]
+fn issue_13_leaps_across_wide_empty_space() {
+    // 64³ (8³ bricks) with three small features far apart: most empty bricks are 2 to 6
+    // bricks from the nearest occupied one, so one lookup leaps a cube of up to 11³
+    // bricks. A leap one brick too far on any axis would jump over a feature's edge.
+    const M: u32 = 64;
+    let blob = |c: u32| (4..=9).contains(&c);
+    let voxels = volume_from([M; 3], |i, j, k| {
+        if blob(i) && blob(j) && blob(k) {
+            [(100 + i * 9) as u8, (80 + j * 7) as u8, 150]
+        } else if [i, j, k] == [55, 40, 31] {
+            [255, 255, 120]
+        } else if (28..=31).contains(&i) && j == 57 && k == 6 {
+            [90, 230, 255]
+        } else {
+            [0; 3]
+        }
+    });
+    let occ = Occupancy::from_rgb([M; 3], &voxels);
+    assert_eq!(occ.leap.iter().copied().max(), Some(6));
+    assert!(occ.leap.iter().filter(|&&l| l >= 3).count() > 100);
+    let w = |g: f64| world_in(M, g);
+    let poses = [
+        // Along the diagonal from past the blob's corner: rays cross the whole empty
+        // middle before and after the features.
+        (
+            "diagonal",
+            cam([-2.0, -2.0, -1.5], [w(30.0), w(30.0), w(25.0)]),
+        ),
+        // At the one voxel along x: the leaps end on its apron.
+        (
+            "at_the_voxel",
+            cam([3.0, w(40.0), w(31.0)], [w(55.0), w(40.0), w(31.0)]),
+        ),
+        // Grazing the blob's top face from across the volume.
+        (
+            "grazing_the_blob",
+            cam([2.5, w(7.0), w(9.9)], [w(6.0), w(7.0), w(9.6)]),
+        ),
+        // Inside the empty middle, looking at the line.
+        ("inside", cam([0.1, 0.0, -0.1], [w(29.5), w(57.0), w(6.0)])),
+    ];
+    check_dims("leaps", [M; 3], &voxels, &poses, 0.0);
 }
 
 #[test]

@@ -450,7 +450,7 @@ impl GpuLevel {
         });
         ctx.queue.write_texture(
             occ.as_image_copy(),
-            &occupancy.data,
+            &occupancy.leap,
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
                 bytes_per_row: Some(bx),

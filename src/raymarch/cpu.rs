@@ -223,10 +223,16 @@ impl<'a> Uniforms<'a> {
             (0..3).all(|a| (0..bricks[a] as i32).contains(&index[a])),
             "occupancy load {index:?} outside the grid {bricks:?}"
         );
-        let occupied = self.vol.occupancy.get(index.as_uvec3().to_array()) != 0;
-        let t = (brick * brick_size + walk.ahead - g) * walk.inv_b;
+        let leap = u32::from(self.vol.occupancy.leap_at(index.as_uvec3().to_array()));
+        let reach = (leap.max(1) - 1) as f32;
+        let out = Vec3::select(
+            walk.ahead.cmpgt(Vec3::ZERO),
+            Vec3::splat(reach),
+            Vec3::splat(-reach),
+        );
+        let t = ((brick + out) * brick_size + walk.ahead - g) * walk.inv_b;
         let exit = t.x.min(t.y).min(t.z);
-        [exit.max(0.0), if occupied { 1.0 } else { 0.0 }]
+        [exit.max(0.0), if leap == 0 { 1.0 } else { 0.0 }]
     }
 
     // fn brick_walk

@@ -4,6 +4,11 @@
 //! look" (a sample at lattice position g reads voxels floor(g) and floor(g)+1), so skipping
 //! it cannot change the image. Built in one streaming pass, slice by slice, while a volume
 //! is uploaded.
+//!
+//! What the GPU reads is the *leap* grid derived from it ([`Occupancy::leap`]): 0 for a
+//! brick that holds emission, and for an empty one its Chebyshev distance (in bricks, at
+//! most 255) to the nearest brick that does. Every brick within that distance − 1 is empty
+//! too, so one lookup lets a ray leave a whole cube of empty bricks, not only its own.
 
 /// Edge of an occupancy brick in voxels (the shader reads it from its uniforms).
 pub const BRICK: u32 = 8;
@@ -14,6 +19,10 @@ pub struct Occupancy {
     pub bricks: [u32; 3],
     /// Max channel value per brick, x fastest.
     pub data: Vec<u8>,
+    /// Per brick, x fastest: 0 when it holds emission, else its Chebyshev distance in bricks
+    /// to the nearest brick that does (255 when that is farther or there is none). The
+    /// cube of bricks within `leap − 1` of an empty brick is all empty.
+    pub leap: Vec<u8>,
 }
 
 impl Occupancy {
@@ -27,9 +36,18 @@ impl Occupancy {
         builder.finish()
     }
 
-    pub fn get(&self, brick: [u32; 3]) -> u8 {
+    fn index(&self, brick: [u32; 3]) -> usize {
         let [bx, by, _] = self.bricks;
-        self.data[(brick[0] + bx * (brick[1] + by * brick[2])) as usize]
+        (brick[0] + bx * (brick[1] + by * brick[2])) as usize
+    }
+
+    pub fn get(&self, brick: [u32; 3]) -> u8 {
+        self.data[self.index(brick)]
+    }
+
+    /// The brick's [`Occupancy::leap`].
+    pub fn leap_at(&self, brick: [u32; 3]) -> u8 {
+        self.leap[self.index(brick)]
     }
 
     /// The first and last brick index per axis over all bricks that hold emission, or
@@ -79,6 +97,7 @@ impl OccupancyBuilder {
             occupancy: Occupancy {
                 bricks,
                 data: vec![0; (bricks[0] * bricks[1] * bricks[2]) as usize],
+                leap: Vec::new(),
             },
         }
     }
@@ -126,8 +145,49 @@ impl OccupancyBuilder {
     }
 
     pub fn finish(self) -> Occupancy {
-        self.occupancy
+        let mut occupancy = self.occupancy;
+        occupancy.leap = leaps(occupancy.bricks, &occupancy.data);
+        occupancy
     }
+}
+
+/// The leap grid of [`Occupancy::leap`]: a breadth-first search from every occupied brick
+/// over the 26 neighbours, whose distance is the Chebyshev distance.
+fn leaps(bricks: [u32; 3], data: &[u8]) -> Vec<u8> {
+    let [bx, by, bz] = bricks.map(|b| b as i64);
+    let mut leap = vec![u8::MAX; data.len()];
+    let mut frontier: Vec<usize> = Vec::new();
+    for (i, &v) in data.iter().enumerate() {
+        if v != 0 {
+            leap[i] = 0;
+            frontier.push(i);
+        }
+    }
+    let mut distance = 0u8;
+    while !frontier.is_empty() && distance < u8::MAX - 1 {
+        distance += 1;
+        let mut next = Vec::new();
+        for &i in &frontier {
+            let i = i as i64;
+            let (x, y, z) = (i % bx, (i / bx) % by, i / (bx * by));
+            for dz in -1..=1 {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let (nx, ny, nz) = (x + dx, y + dy, z + dz);
+                        if (0..bx).contains(&nx) && (0..by).contains(&ny) && (0..bz).contains(&nz) {
+                            let n = (nx + bx * (ny + by * nz)) as usize;
+                            if leap[n] > distance {
+                                leap[n] = distance;
+                                next.push(n);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        frontier = next;
+    }
+    leap
 }
 
 #[cfg(test)]
@@ -153,5 +213,57 @@ mod tests {
         let occ = Occupancy::from_rgb(dims, &v);
         assert_eq!(occ.get([2, 0, 0]), 1);
         assert_eq!(occ.get([0, 0, 0]), 0);
+    }
+
+    /// Chebyshev distance in bricks from `b` to the nearest occupied brick, by brute force.
+    fn chebyshev(occ: &Occupancy, b: [u32; 3]) -> Option<u32> {
+        let [bx, by, bz] = occ.bricks;
+        let mut best = None;
+        for z in 0..bz {
+            for y in 0..by {
+                for x in 0..bx {
+                    if occ.get([x, y, z]) != 0 {
+                        let d = [x.abs_diff(b[0]), y.abs_diff(b[1]), z.abs_diff(b[2])]
+                            .into_iter()
+                            .max()
+                            .unwrap();
+                        best = Some(best.map_or(d, |m: u32| m.min(d)));
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn leap_is_the_chebyshev_distance_to_the_nearest_occupied_brick() {
+        // 80 × 48 × 40 voxels (10 × 6 × 5 bricks), lit at two places far apart.
+        let dims = [80, 48, 40];
+        let mut v = vec![0u8; 80 * 48 * 40 * 3];
+        let idx = |x: usize, y: usize, z: usize| 3 * (x + 80 * (y + 48 * z));
+        v[idx(3, 3, 3)] = 7;
+        v[idx(76, 30, 20) + 2] = 200;
+        let occ = Occupancy::from_rgb(dims, &v);
+        assert_eq!(occ.bricks, [10, 6, 5]);
+        let mut seen = [0usize; 10];
+        for z in 0..5 {
+            for y in 0..6 {
+                for x in 0..10 {
+                    let b = [x, y, z];
+                    let want = chebyshev(&occ, b).unwrap();
+                    assert_eq!(u32::from(occ.leap_at(b)), want, "brick {b:?}");
+                    assert_eq!(occ.leap_at(b) == 0, occ.get(b) != 0, "brick {b:?}");
+                    seen[want as usize] += 1;
+                }
+            }
+        }
+        // Leaps of 1 to 4 bricks all occur.
+        assert!(seen[1..=4].iter().all(|&n| n > 0), "{seen:?}");
+    }
+
+    #[test]
+    fn leap_without_emission_is_the_cap() {
+        let occ = Occupancy::from_rgb([20, 9, 33], &vec![0u8; 20 * 9 * 33 * 3]);
+        assert!(occ.leap.iter().all(|&l| l == u8::MAX));
     }
 }
