@@ -403,14 +403,33 @@ fn step_corners(c: Corners, axis: u32, nf: array<vec3<i32>, 2>) -> Corners {
     );
 }
 
-// The trilinear field inside one lattice cell from its corners, at the cell-local
-// position w ∈ [0, 1]³ measured from the ray's entry side.
-fn trilinear(c: Corners, w: vec3<f32>) -> vec3<f32> {
-    let x00 = mix(c.c000, c.c100, w.x);
-    let x10 = mix(c.c010, c.c110, w.x);
-    let x01 = mix(c.c001, c.c101, w.x);
-    let x11 = mix(c.c011, c.c111, w.x);
-    return mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z);
+// a + t·d, fused.
+fn lerp(a: vec3<f32>, d: vec3<f32>, t: f32) -> vec3<f32> {
+    return fma(vec3<f32>(t), d, a);
+}
+
+// The trilinear field inside one lattice cell from its corners, at two cell-local
+// positions wa and wb ∈ [0, 1]³ measured from the ray's entry side: f(wa) + f(wb). The two
+// share the differences along x, and every lerp is one fma (docs/numerics.md, "The exact
+// cell").
+fn trilinear_pair(c: Corners, wa: vec3<f32>, wb: vec3<f32>) -> vec3<f32> {
+    let d00 = c.c100 - c.c000;
+    let d10 = c.c110 - c.c010;
+    let d01 = c.c101 - c.c001;
+    let d11 = c.c111 - c.c011;
+    let a00 = lerp(c.c000, d00, wa.x);
+    let a10 = lerp(c.c010, d10, wa.x);
+    let a01 = lerp(c.c001, d01, wa.x);
+    let a11 = lerp(c.c011, d11, wa.x);
+    let a0 = lerp(a00, a10 - a00, wa.y);
+    let a1 = lerp(a01, a11 - a01, wa.y);
+    let b00 = lerp(c.c000, d00, wb.x);
+    let b10 = lerp(c.c010, d10, wb.x);
+    let b01 = lerp(c.c001, d01, wb.x);
+    let b11 = lerp(c.c011, d11, wb.x);
+    let b0 = lerp(b00, b10 - b00, wb.y);
+    let b1 = lerp(b01, b11 - b01, wb.y);
+    return lerp(a0, a1 - a0, wa.z) + lerp(b0, b1 - b0, wb.z);
 }
 
 // The per-ray constants of the exact walk.
@@ -472,8 +491,7 @@ fn take_cell(ray: ExactRay, w: Exact, c: Corners) -> Exact {
     // Cell-local positions of the two nodes, from the entry side.
     let la = ray.g0 + (mid - node * half) * ray.dg - w.cell;
     let lb = ray.g0 + (mid + node * half) * ray.dg - w.cell;
-    let fa = trilinear(c, select(la, vec3<f32>(1.0) - la, ray.negative));
-    let fb = trilinear(c, select(lb, vec3<f32>(1.0) - lb, ray.negative));
+    let f = trilinear_pair(c, select(la, vec3<f32>(1.0) - la, ray.negative), select(lb, vec3<f32>(1.0) - lb, ray.negative));
     let take = live && s_end > w.s;
     let e = one_hot(axis);
     let cell = w.cell + select(vec3<f32>(0.0), ray.dir, e);
@@ -481,7 +499,7 @@ fn take_cell(ray: ExactRay, w: Exact, c: Corners) -> Exact {
         cell,
         select(w.s, s_end, take),
         select(w.t_max, plane_ahead(ray, cell), e),
-        w.sum + select(vec3<f32>(0.0), half * (fa + fb), take),
+        w.sum + select(vec3<f32>(0.0), half * f, take),
         w.cells + select(0u, 1u, live),
         live,
         axis,

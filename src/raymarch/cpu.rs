@@ -402,13 +402,16 @@ impl<'a> Uniforms<'a> {
         if take {
             let la = ray.g0 + (mid - node * half) * ray.dg - w.cell;
             let lb = ray.g0 + (mid + node * half) * ray.dg - w.cell;
-            let fa = trilinear(c, Vec3::select(ray.negative, Vec3::ONE - la, la));
-            let fb = trilinear(c, Vec3::select(ray.negative, Vec3::ONE - lb, lb));
+            let f = trilinear_pair(
+                c,
+                Vec3::select(ray.negative, Vec3::ONE - la, la),
+                Vec3::select(ray.negative, Vec3::ONE - lb, lb),
+            );
             self.count(|k| {
                 k.evaluated += 1;
                 k.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
             });
-            sum += half * (fa + fb);
+            sum += half * f;
         }
         let mut cell = w.cell;
         cell[axis] += ray.dir[axis];
@@ -527,13 +530,27 @@ fn slab(o: f32, d: f32, h: f32) -> [f32; 2] {
     [t1.min(t2), t1.max(t2)]
 }
 
-// fn trilinear (the corners as an array: c[bits], bit 0, 1, 2 = far along x, y, z)
-fn trilinear(c: &[Vec3; 8], w: Vec3) -> Vec3 {
-    let x00 = mix(c[0], c[1], w.x);
-    let x10 = mix(c[2], c[3], w.x);
-    let x01 = mix(c[4], c[5], w.x);
-    let x11 = mix(c[6], c[7], w.x);
-    mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z)
+// fn lerp
+fn lerp(a: Vec3, d: Vec3, t: f32) -> Vec3 {
+    Vec3::splat(t).mul_add(d, a)
+}
+
+// fn trilinear_pair (the corners as an array: c[bits], bit 0, 1, 2 = far along x, y, z)
+fn trilinear_pair(c: &[Vec3; 8], wa: Vec3, wb: Vec3) -> Vec3 {
+    let d00 = c[1] - c[0];
+    let d10 = c[3] - c[2];
+    let d01 = c[5] - c[4];
+    let d11 = c[7] - c[6];
+    let at = |w: Vec3| {
+        let x00 = lerp(c[0], d00, w.x);
+        let x10 = lerp(c[2], d10, w.x);
+        let x01 = lerp(c[4], d01, w.x);
+        let x11 = lerp(c[6], d11, w.x);
+        let y0 = lerp(x00, x10 - x00, w.y);
+        let y1 = lerp(x01, x11 - x01, w.y);
+        lerp(y0, y1 - y0, w.z)
+    };
+    at(wa) + at(wb)
 }
 
 // fn range_slab
