@@ -25,7 +25,7 @@
 //   that is g0 + s·dg with s between 0 and a bounded multiple of the span: the ray's exit
 //   from the box, or a few lattice points past it (a group's points that are no longer
 //   live, a lookup after a jump), and k itself is clamped to 4e9, so it is finite;
-// - `field` clamps a finite g to [0, dims − 1] before `floor`, so both corners i0 and
+// - `footprint` clamps a finite g to [0, dims − 1] before `floor`, so both corners i0 and
 //   i1 = min(i0 + 1, dims − 1) lie in the texture; `brick_exit` clamps the same way, so
 //   floor(g / brick) lies in [0, last brick] = [0, ceil(dims / brick) − 1], the
 //   occupancy texture's size; `near_far` clamps the exact walk's corners in integers;
@@ -198,20 +198,24 @@ fn voxel(i: vec3<i32>) -> vec3<f32> {
     return textureLoad(volume, i, 0).rgb;
 }
 
-// The trilinear field with clamp-to-edge at lattice position g (voxel centres at integers),
-// interpolated in f32: hardware filtering weights can have as few as 8 fractional bits.
-fn field(g: vec3<f32>) -> vec3<f32> {
+// Where the trilinear field with clamp-to-edge reads at lattice position g (voxel centres
+// at integers): the lower corner i0 and the upper corner i1 of its cell (clamped to the
+// volume), and g's position f in that cell. The field there is `trilinear` of the 8
+// corners at f, interpolated in f32: hardware filtering weights can have as few as 8
+// fractional bits.
+struct Footprint {
+    i0: vec3<i32>,
+    i1: vec3<i32>,
+    f: vec3<f32>,
+}
+
+fn footprint(g: vec3<f32>) -> Footprint {
     let hi = vec3<f32>(nebula.dims - vec3<u32>(1u));
     let gc = clamp(g, vec3<f32>(0.0), hi);
     let base = floor(gc);
-    let f = gc - base;
     let i0 = vec3<i32>(base);
     let i1 = min(i0 + vec3<i32>(1), vec3<i32>(nebula.dims) - vec3<i32>(1));
-    let c00 = mix(voxel(vec3<i32>(i0.x, i0.y, i0.z)), voxel(vec3<i32>(i1.x, i0.y, i0.z)), f.x);
-    let c10 = mix(voxel(vec3<i32>(i0.x, i1.y, i0.z)), voxel(vec3<i32>(i1.x, i1.y, i0.z)), f.x);
-    let c01 = mix(voxel(vec3<i32>(i0.x, i0.y, i1.z)), voxel(vec3<i32>(i1.x, i0.y, i1.z)), f.x);
-    let c11 = mix(voxel(vec3<i32>(i0.x, i1.y, i1.z)), voxel(vec3<i32>(i1.x, i1.y, i1.z)), f.x);
-    return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
+    return Footprint(i0, i1, gc - base);
 }
 
 // g's occupancy brick: x = how far along the ray from lattice position g the field stays
@@ -289,12 +293,68 @@ fn lattice(k: u32, length: f32) -> vec3<f32> {
     return vec3<f32>(a, s, weight);
 }
 
-// Takes lattice point k: a point that is not live gets weight 0.
-fn take_point(ray: StepRay, st: Steps, k: u32) -> Steps {
-    let p = lattice(k, ray.length);
-    let live = st.live && p.x < ray.length && p.y <= ray.last && st.samples < nebula.max_samples;
-    let f = field(ray.g0 + (ray.s0 + p.y) * ray.dg);
-    return Steps(st.sum + f * select(0.0, p.z, live), st.samples + select(0u, 1u, live), live);
+// Takes lattice points k to k + 3: a point is live while it lies inside the span, at or
+// before the last plane that can be non-zero and under the cap; one that is not gets
+// weight 0 and ends the ray. The sum adds the points in order. (Written out: with the
+// test in a function of its own this was 4 % slower.) Their voxel loads go corner by corner across the four points:
+// each point's first corners open new cache lines, and four misses in flight overlap
+// where one point's misses would wait in turn (docs/numerics.md, "Loads in flight").
+fn take_points(ray: StepRay, st: Steps, k: u32) -> Steps {
+    let m = nebula.max_samples;
+    let p0 = lattice(k + 0u, ray.length);
+    let l0 = st.live && p0.x < ray.length && p0.y <= ray.last && st.samples < m;
+    let n0 = st.samples + select(0u, 1u, l0);
+    let p1 = lattice(k + 1u, ray.length);
+    let l1 = l0 && p1.x < ray.length && p1.y <= ray.last && n0 < m;
+    let n1 = n0 + select(0u, 1u, l1);
+    let p2 = lattice(k + 2u, ray.length);
+    let l2 = l1 && p2.x < ray.length && p2.y <= ray.last && n1 < m;
+    let n2 = n1 + select(0u, 1u, l2);
+    let p3 = lattice(k + 3u, ray.length);
+    let l3 = l2 && p3.x < ray.length && p3.y <= ray.last && n2 < m;
+    let n3 = n2 + select(0u, 1u, l3);
+    let a = footprint(ray.g0 + (ray.s0 + p0.y) * ray.dg);
+    let b = footprint(ray.g0 + (ray.s0 + p1.y) * ray.dg);
+    let c = footprint(ray.g0 + (ray.s0 + p2.y) * ray.dg);
+    let d = footprint(ray.g0 + (ray.s0 + p3.y) * ray.dg);
+    // Written out: a select on a constant vector between i0 and i1 was not folded (+3 %).
+    let a000 = voxel(vec3<i32>(a.i0.x, a.i0.y, a.i0.z));
+    let b000 = voxel(vec3<i32>(b.i0.x, b.i0.y, b.i0.z));
+    let c000 = voxel(vec3<i32>(c.i0.x, c.i0.y, c.i0.z));
+    let d000 = voxel(vec3<i32>(d.i0.x, d.i0.y, d.i0.z));
+    let a010 = voxel(vec3<i32>(a.i0.x, a.i1.y, a.i0.z));
+    let b010 = voxel(vec3<i32>(b.i0.x, b.i1.y, b.i0.z));
+    let c010 = voxel(vec3<i32>(c.i0.x, c.i1.y, c.i0.z));
+    let d010 = voxel(vec3<i32>(d.i0.x, d.i1.y, d.i0.z));
+    let a001 = voxel(vec3<i32>(a.i0.x, a.i0.y, a.i1.z));
+    let b001 = voxel(vec3<i32>(b.i0.x, b.i0.y, b.i1.z));
+    let c001 = voxel(vec3<i32>(c.i0.x, c.i0.y, c.i1.z));
+    let d001 = voxel(vec3<i32>(d.i0.x, d.i0.y, d.i1.z));
+    let a011 = voxel(vec3<i32>(a.i0.x, a.i1.y, a.i1.z));
+    let b011 = voxel(vec3<i32>(b.i0.x, b.i1.y, b.i1.z));
+    let c011 = voxel(vec3<i32>(c.i0.x, c.i1.y, c.i1.z));
+    let d011 = voxel(vec3<i32>(d.i0.x, d.i1.y, d.i1.z));
+    let a100 = voxel(vec3<i32>(a.i1.x, a.i0.y, a.i0.z));
+    let b100 = voxel(vec3<i32>(b.i1.x, b.i0.y, b.i0.z));
+    let c100 = voxel(vec3<i32>(c.i1.x, c.i0.y, c.i0.z));
+    let d100 = voxel(vec3<i32>(d.i1.x, d.i0.y, d.i0.z));
+    let a110 = voxel(vec3<i32>(a.i1.x, a.i1.y, a.i0.z));
+    let b110 = voxel(vec3<i32>(b.i1.x, b.i1.y, b.i0.z));
+    let c110 = voxel(vec3<i32>(c.i1.x, c.i1.y, c.i0.z));
+    let d110 = voxel(vec3<i32>(d.i1.x, d.i1.y, d.i0.z));
+    let a101 = voxel(vec3<i32>(a.i1.x, a.i0.y, a.i1.z));
+    let b101 = voxel(vec3<i32>(b.i1.x, b.i0.y, b.i1.z));
+    let c101 = voxel(vec3<i32>(c.i1.x, c.i0.y, c.i1.z));
+    let d101 = voxel(vec3<i32>(d.i1.x, d.i0.y, d.i1.z));
+    let a111 = voxel(vec3<i32>(a.i1.x, a.i1.y, a.i1.z));
+    let b111 = voxel(vec3<i32>(b.i1.x, b.i1.y, b.i1.z));
+    let c111 = voxel(vec3<i32>(c.i1.x, c.i1.y, c.i1.z));
+    let d111 = voxel(vec3<i32>(d.i1.x, d.i1.y, d.i1.z));
+    var sum = st.sum + trilinear(Corners(a000, a100, a010, a110, a001, a101, a011, a111), a.f) * select(0.0, p0.z, l0);
+    sum = sum + trilinear(Corners(b000, b100, b010, b110, b001, b101, b011, b111), b.f) * select(0.0, p1.z, l1);
+    sum = sum + trilinear(Corners(c000, c100, c010, c110, c001, c101, c011, c111), c.f) * select(0.0, p2.z, l2);
+    sum = sum + trilinear(Corners(d000, d100, d010, d110, d001, d101, d011, d111), d.f) * select(0.0, p3.z, l3);
+    return Steps(sum, n3, l3);
 }
 
 // Fixed-step quadrature over [s0, s1] on the lattice s0 + kΔ (SPEC §3, thesis Listing 5.3).
@@ -336,10 +396,7 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: 
                 st.samples += 1u;
             }
         }
-        st = take_point(ray, st, k);
-        st = take_point(ray, st, k + 1u);
-        st = take_point(ray, st, k + 2u);
-        st = take_point(ray, st, k + 3u);
+        st = take_points(ray, st, k);
         k += 4u;
         if !st.live || (EARLY_EXIT && saturated(st.sum)) {
             break;
@@ -401,6 +458,16 @@ fn step_corners(c: Corners, axis: u32, nf: array<vec3<i32>, 2>) -> Corners {
         by_axis(axis, c.c111, next, after),
         all,
     );
+}
+
+// The trilinear field inside one lattice cell from its corners at the cell-local position
+// w ∈ [0, 1]³: along x, then y, then z.
+fn trilinear(c: Corners, w: vec3<f32>) -> vec3<f32> {
+    let x00 = mix(c.c000, c.c100, w.x);
+    let x10 = mix(c.c010, c.c110, w.x);
+    let x01 = mix(c.c001, c.c101, w.x);
+    let x11 = mix(c.c011, c.c111, w.x);
+    return mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z);
 }
 
 // a + t·d, fused.

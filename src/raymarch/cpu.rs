@@ -194,20 +194,13 @@ impl<'a> Uniforms<'a> {
         self.vol.voxel(i.to_array())
     }
 
-    // fn field
-    fn field(&self, g: Vec3) -> Vec3 {
+    // fn footprint: the cell's lower and upper corner, and g's position in the cell
+    fn footprint(&self, g: Vec3) -> ([IVec3; 2], Vec3) {
         let hi = (self.dims - UVec3::ONE).as_vec3();
         let gc = g.clamp(Vec3::ZERO, hi);
         let base = gc.floor();
-        let f = gc - base;
         let i0 = base.as_ivec3();
-        let i1 = (i0 + 1).min(self.dims.as_ivec3() - 1);
-        let v = |x: i32, y: i32, z: i32| self.voxel(IVec3::new(x, y, z));
-        let c00 = mix(v(i0.x, i0.y, i0.z), v(i1.x, i0.y, i0.z), f.x);
-        let c10 = mix(v(i0.x, i1.y, i0.z), v(i1.x, i1.y, i0.z), f.x);
-        let c01 = mix(v(i0.x, i0.y, i1.z), v(i1.x, i0.y, i1.z), f.x);
-        let c11 = mix(v(i0.x, i1.y, i1.z), v(i1.x, i1.y, i1.z), f.x);
-        mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z)
+        ([i0, (i0 + 1).min(self.dims.as_ivec3() - 1)], gc - base)
     }
 
     // fn brick_exit
@@ -273,22 +266,29 @@ impl<'a> Uniforms<'a> {
         [a, s, weight]
     }
 
-    // fn take_point
-    fn take_point(&self, ray: &StepRay, st: Steps, k: u32) -> Steps {
-        let [a, s, weight] = self.lattice(k, ray.length);
-        let live = st.live && a < ray.length && s <= ray.last && st.samples < self.u.max_samples;
-        let f = self.field(ray.g0 + (ray.s0 + s) * ray.dg);
-        if live {
-            self.count(|c| {
-                c.evaluated += 1;
-                c.nonzero += u64::from(f != Vec3::ZERO);
-            });
+    // fn take_points: the same values as the shader's; it orders the 32 loads corner by
+    // corner across the four points, which changes no value.
+    fn take_points(&self, ray: &StepRay, st: Steps, k: u32) -> Steps {
+        let mut st = st;
+        for u in 0..GROUP {
+            let [a, s, weight] = self.lattice(k + u, ray.length);
+            let live =
+                st.live && a < ray.length && s <= ray.last && st.samples < self.u.max_samples;
+            let (corners, w) = self.footprint(ray.g0 + (ray.s0 + s) * ray.dg);
+            let f = trilinear(&self.load_corners(corners), w);
+            if live {
+                self.count(|c| {
+                    c.evaluated += 1;
+                    c.nonzero += u64::from(f != Vec3::ZERO);
+                });
+            }
+            st = Steps {
+                sum: st.sum + f * if live { weight } else { 0.0 },
+                samples: st.samples + u32::from(live),
+                live,
+            };
         }
-        Steps {
-            sum: st.sum + f * if live { weight } else { 0.0 },
-            samples: st.samples + u32::from(live),
-            live,
-        }
+        st
     }
 
     // fn integrate_steps
@@ -334,9 +334,7 @@ impl<'a> Uniforms<'a> {
                     st.samples += 1;
                 }
             }
-            for u in 0..GROUP {
-                st = self.take_point(&ray, st, k + u);
-            }
+            st = self.take_points(&ray, st, k);
             k += GROUP;
             if !st.live || (self.early_exit() && self.saturated(st.sum)) {
                 break;
@@ -528,6 +526,15 @@ fn slab(o: f32, d: f32, h: f32) -> [f32; 2] {
     let t1 = (-h - o) / d;
     let t2 = (h - o) / d;
     [t1.min(t2), t1.max(t2)]
+}
+
+// fn trilinear (the corners as an array: c[bits], bit 0, 1, 2 = far along x, y, z)
+fn trilinear(c: &[Vec3; 8], w: Vec3) -> Vec3 {
+    let x00 = mix(c[0], c[1], w.x);
+    let x10 = mix(c[2], c[3], w.x);
+    let x01 = mix(c[4], c[5], w.x);
+    let x11 = mix(c[6], c[7], w.x);
+    mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z)
 }
 
 // fn lerp
