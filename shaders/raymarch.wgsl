@@ -475,28 +475,32 @@ fn lerp(a: vec3<f32>, d: vec3<f32>, t: f32) -> vec3<f32> {
     return fma(vec3<f32>(t), d, a);
 }
 
+// The differences along x between a cell's corners: far − near on each of the 4 x edges.
+struct AlongX {
+    d00: vec3<f32>,
+    d10: vec3<f32>,
+    d01: vec3<f32>,
+    d11: vec3<f32>,
+}
+
+// The trilinear field inside a cell at the cell-local position w from its corners and
+// their differences along x, every lerp one fma.
+fn trilinear_fma(c: Corners, d: AlongX, w: vec3<f32>) -> vec3<f32> {
+    let x00 = lerp(c.c000, d.d00, w.x);
+    let x10 = lerp(c.c010, d.d10, w.x);
+    let x01 = lerp(c.c001, d.d01, w.x);
+    let x11 = lerp(c.c011, d.d11, w.x);
+    let y0 = lerp(x00, x10 - x00, w.y);
+    let y1 = lerp(x01, x11 - x01, w.y);
+    return lerp(y0, y1 - y0, w.z);
+}
+
 // The trilinear field inside one lattice cell from its corners, at two cell-local
 // positions wa and wb ∈ [0, 1]³ measured from the ray's entry side: f(wa) + f(wb). The two
-// share the differences along x, and every lerp is one fma (docs/numerics.md, "The exact
-// cell").
+// share the differences along x (docs/numerics.md, "The exact cell").
 fn trilinear_pair(c: Corners, wa: vec3<f32>, wb: vec3<f32>) -> vec3<f32> {
-    let d00 = c.c100 - c.c000;
-    let d10 = c.c110 - c.c010;
-    let d01 = c.c101 - c.c001;
-    let d11 = c.c111 - c.c011;
-    let a00 = lerp(c.c000, d00, wa.x);
-    let a10 = lerp(c.c010, d10, wa.x);
-    let a01 = lerp(c.c001, d01, wa.x);
-    let a11 = lerp(c.c011, d11, wa.x);
-    let a0 = lerp(a00, a10 - a00, wa.y);
-    let a1 = lerp(a01, a11 - a01, wa.y);
-    let b00 = lerp(c.c000, d00, wb.x);
-    let b10 = lerp(c.c010, d10, wb.x);
-    let b01 = lerp(c.c001, d01, wb.x);
-    let b11 = lerp(c.c011, d11, wb.x);
-    let b0 = lerp(b00, b10 - b00, wb.y);
-    let b1 = lerp(b01, b11 - b01, wb.y);
-    return lerp(a0, a1 - a0, wa.z) + lerp(b0, b1 - b0, wb.z);
+    let d = AlongX(c.c100 - c.c000, c.c110 - c.c010, c.c101 - c.c001, c.c111 - c.c011);
+    return trilinear_fma(c, d, wa) + trilinear_fma(c, d, wb);
 }
 
 // The per-ray constants of the exact walk.
