@@ -432,31 +432,37 @@ fn one_hot(axis: u32) -> vec3<bool> {
     return vec3<bool>(axis == 0u, axis == 1u, axis == 2u);
 }
 
-// The corners of the next cell along `axis`, whose near and far corner are nf, from the
-// corners `c` of the cell the ray leaves: the face the two share is kept (the old far
-// side on `axis` becomes the new near side) and only the 4 corners of the new far face
-// are loaded. A corner with A = 1 on `axis` is loaded: the one far only on `axis`, far on
-// `axis` and the next axis (a + 1 mod 3), far on `axis` and the one after (a + 2 mod 3),
-// far on all three.
-fn step_corners(c: Corners, axis: u32, nf: array<vec3<i32>, 2>) -> Corners {
-    let n = nf[0];
-    let f = nf[1];
+// The far face of a cell entered across `axis`: its 4 corners with A = 1 on `axis` — the
+// one far only on `axis` (`only`), far on `axis` and the next axis, a + 1 mod 3 (`next`),
+// far on `axis` and the one after, a + 2 mod 3 (`after`), far on all three (`all`).
+struct Face {
+    only: vec3<f32>,
+    next: vec3<f32>,
+    after: vec3<f32>,
+    all: vec3<f32>,
+}
+
+// The lattice index of far-face corner `which` (0: only, 1: next, 2: after) of the cell
+// entered across `axis` whose near and far corner are nf (`all` is nf[1] itself).
+fn face_corner(axis: u32, nf: array<vec3<i32>, 2>, which: u32) -> vec3<i32> {
     let e = one_hot(axis);
-    let e1 = e.zxy;
-    let e2 = e.yzx;
-    let only = voxel(select(n, f, e));
-    let next = voxel(select(n, f, e | e1));
-    let after = voxel(select(n, f, e | e2));
-    let all = voxel(f);
+    let far = select(select(e | e.yzx, e | e.zxy, which == 1u), e, which == 0u);
+    return select(nf[0], nf[1], far);
+}
+
+// The corners of the next cell along `axis` from the corners `c` of the cell the ray
+// leaves and the next cell's far face: the face the two share is kept (the old far side
+// on `axis` becomes the new near side), the far face is the one loaded.
+fn shift_corners(c: Corners, axis: u32, face: Face) -> Corners {
     return Corners(
         by_axis(axis, c.c100, c.c010, c.c001),
-        by_axis(axis, only, c.c110, c.c101),
-        by_axis(axis, c.c110, only, c.c011),
-        by_axis(axis, next, after, c.c111),
-        by_axis(axis, c.c101, c.c011, only),
-        by_axis(axis, after, c.c111, next),
-        by_axis(axis, c.c111, next, after),
-        all,
+        by_axis(axis, face.only, c.c110, c.c101),
+        by_axis(axis, c.c110, face.only, c.c011),
+        by_axis(axis, face.next, face.after, c.c111),
+        by_axis(axis, c.c101, c.c011, face.only),
+        by_axis(axis, face.after, c.c111, face.next),
+        by_axis(axis, c.c111, face.next, face.after),
+        face.all,
     );
 }
 
@@ -548,33 +554,53 @@ fn plane_ahead(ray: ExactRay, cell: vec3<f32>) -> vec3<f32> {
     return select((cell + ray.ahead - ray.g0) * ray.inv_dg, vec3<f32>(BIG), ray.inv_dg == vec3<f32>(0.0));
 }
 
-// Integrates the cell the walk is in from its corners `c`, then steps into the next cell.
-fn take_cell(ray: ExactRay, w: Exact, c: Corners) -> Exact {
-    // Gauss–Legendre nodes at mid ± half/√3.
-    let node = 0.5773502691896258;
+// One cell's piece of the ray: the cell, the middle and half length of the piece, and
+// whether it counts (a piece past s1 or the cap, or of zero length, does not).
+struct Piece {
+    cell: vec3<f32>,
+    mid: f32,
+    half: f32,
+    take: bool,
+}
+
+// The walk after a step out of the cell it is in, and that cell's piece.
+struct Stepped {
+    w: Exact,
+    piece: Piece,
+}
+
+// Steps the walk out of the cell it is in (no loads, no sum).
+fn step_cell(ray: ExactRay, w: Exact) -> Stepped {
     let live = w.live && w.s < ray.s1 && w.cells < nebula.max_samples;
     let s_next = min(min(w.t_max.x, w.t_max.y), w.t_max.z);
     // The axis whose plane comes first (x before y before z on a tie).
     let axis = select(select(2u, 1u, w.t_max.y == s_next), 0u, w.t_max.x == s_next);
     let s_end = min(s_next, ray.s1);
     let half = 0.5 * (s_end - w.s);
-    let mid = w.s + half;
-    // Cell-local positions of the two nodes, from the entry side.
-    let la = ray.g0 + (mid - node * half) * ray.dg - w.cell;
-    let lb = ray.g0 + (mid + node * half) * ray.dg - w.cell;
-    let f = trilinear_pair(c, select(la, vec3<f32>(1.0) - la, ray.negative), select(lb, vec3<f32>(1.0) - lb, ray.negative));
     let take = live && s_end > w.s;
     let e = one_hot(axis);
     let cell = w.cell + select(vec3<f32>(0.0), ray.dir, e);
-    return Exact(
+    let next = Exact(
         cell,
         select(w.s, s_end, take),
         select(w.t_max, plane_ahead(ray, cell), e),
-        w.sum + select(vec3<f32>(0.0), half * f, take),
+        w.sum,
         w.cells + select(0u, 1u, live),
         live,
         axis,
     );
+    return Stepped(next, Piece(w.cell, w.s + half, half, take));
+}
+
+// The integral over one piece from its cell's corners `c`.
+fn integrate_piece(ray: ExactRay, p: Piece, c: Corners) -> vec3<f32> {
+    // Gauss–Legendre nodes at mid ± half/√3.
+    let node = 0.5773502691896258;
+    // Cell-local positions of the two nodes, from the entry side.
+    let la = ray.g0 + (p.mid - node * p.half) * ray.dg - p.cell;
+    let lb = ray.g0 + (p.mid + node * p.half) * ray.dg - p.cell;
+    let f = trilinear_pair(c, select(la, vec3<f32>(1.0) - la, ray.negative), select(lb, vec3<f32>(1.0) - lb, ray.negative));
+    return select(vec3<f32>(0.0), p.half * f, p.take);
 }
 
 // The exact integral of the trilinear field (SPEC §3) over [s0, s1]: walk the lattice
@@ -586,10 +612,12 @@ fn take_cell(ray: ExactRay, w: Exact, c: Corners) -> Exact {
 // empty bricks around it (`brick_exit`; a cell lies inside one brick: brick faces are
 // lattice planes). Unlike the fixed step's, this lookup does not repeat until it finds an
 // occupied brick: measured, a second restart cost 20 % here, more than the cells it saves
-// (docs/numerics.md, "Leaps"). Then it
-// integrates 4 consecutive cells: the first loads its 8 corners, each next one keeps the
-// face it shares with the one before and loads only its 4 new corners. A cell in an
-// empty brick adds nothing.
+// (docs/numerics.md, "Leaps"). Then it integrates 4 consecutive cells: the first loads its
+// 8 corners, each next one keeps the face it shares with the one before and loads only
+// its 4 new corners. The group first steps through its 4 cells (no loads), then loads the
+// far faces corner by corner across the cells, so that their cache misses are in flight
+// together, then shifts the corners and integrates the cells in order (docs/numerics.md,
+// "Loads in flight"). A cell in an empty brick adds nothing.
 fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
     let dir = sign(dg);
     let ray = ExactRay(g0, dg, inv_dg, s1, dir, dir < vec3<f32>(0.0), max(dir, vec3<f32>(0.0)));
@@ -613,15 +641,32 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1:
             w.t_max = select(w.t_max, plane_ahead(ray, cell), vec3<bool>(restart));
             w.cells += select(0u, 1u, restart);
         }
-        let nf = near_far(ray, w.cell);
-        var c = load_corners(nf[0], nf[1]);
-        w = take_cell(ray, w, c);
-        c = step_corners(c, w.axis, near_far(ray, w.cell));
-        w = take_cell(ray, w, c);
-        c = step_corners(c, w.axis, near_far(ray, w.cell));
-        w = take_cell(ray, w, c);
-        c = step_corners(c, w.axis, near_far(ray, w.cell));
-        w = take_cell(ray, w, c);
+        let nf0 = near_far(ray, w.cell);
+        let r0 = step_cell(ray, w);
+        let nf1 = near_far(ray, r0.w.cell);
+        let r1 = step_cell(ray, r0.w);
+        let nf2 = near_far(ray, r1.w.cell);
+        let r2 = step_cell(ray, r1.w);
+        let nf3 = near_far(ray, r2.w.cell);
+        let r3 = step_cell(ray, r2.w);
+        let c0 = load_corners(nf0[0], nf0[1]);
+        let only1 = voxel(face_corner(r0.w.axis, nf1, 0u));
+        let only2 = voxel(face_corner(r1.w.axis, nf2, 0u));
+        let only3 = voxel(face_corner(r2.w.axis, nf3, 0u));
+        let next1 = voxel(face_corner(r0.w.axis, nf1, 1u));
+        let next2 = voxel(face_corner(r1.w.axis, nf2, 1u));
+        let next3 = voxel(face_corner(r2.w.axis, nf3, 1u));
+        let after1 = voxel(face_corner(r0.w.axis, nf1, 2u));
+        let after2 = voxel(face_corner(r1.w.axis, nf2, 2u));
+        let after3 = voxel(face_corner(r2.w.axis, nf3, 2u));
+        let c1 = shift_corners(c0, r0.w.axis, Face(only1, next1, after1, voxel(nf1[1])));
+        let c2 = shift_corners(c1, r1.w.axis, Face(only2, next2, after2, voxel(nf2[1])));
+        let c3 = shift_corners(c2, r2.w.axis, Face(only3, next3, after3, voxel(nf3[1])));
+        w = r3.w;
+        w.sum += integrate_piece(ray, r0.piece, c0);
+        w.sum += integrate_piece(ray, r1.piece, c1);
+        w.sum += integrate_piece(ray, r2.piece, c2);
+        w.sum += integrate_piece(ray, r3.piece, c3);
         if !w.live || (EARLY_EXIT && saturated(w.sum)) {
             break;
         }

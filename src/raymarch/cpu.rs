@@ -139,6 +139,15 @@ impl ExactRay {
     }
 }
 
+/// One cell's piece of the ray (the shader's `Piece`).
+#[derive(Clone, Copy)]
+struct Piece {
+    cell: Vec3,
+    mid: f32,
+    half: f32,
+    take: bool,
+}
+
 #[derive(Clone, Copy)]
 struct Exact {
     cell: Vec3,
@@ -367,10 +376,12 @@ impl<'a> Uniforms<'a> {
         std::array::from_fn(|k| self.voxel(corner(k, n, f)))
     }
 
-    // fn step_corners: the face shared with the cell left through `axis` is kept, the 4
-    // corners on the far side of `axis` are loaded. Corner k is on the far side of `axis`
-    // when bit `axis` of k is set; otherwise it was corner k | (1 << axis) of the old cell.
-    fn step_corners(&self, c: &[Vec3; 8], axis: usize, [n, f]: [IVec3; 2]) -> [Vec3; 8] {
+    // fn shift_corners, with the loads of the far face (`face_corner`) folded in: the face
+    // shared with the cell left through `axis` is kept, the 4 corners on the far side of
+    // `axis` are loaded. Corner k is on the far side of `axis` when bit `axis` of k is set;
+    // otherwise it was corner k | (1 << axis) of the old cell. (The shader loads the far
+    // faces of a group's cells first, corner by corner across the cells; no value changes.)
+    fn shift_corners(&self, c: &[Vec3; 8], axis: usize, [n, f]: [IVec3; 2]) -> [Vec3; 8] {
         std::array::from_fn(|k| {
             if k & (1 << axis) != 0 {
                 self.voxel(corner(k, n, f))
@@ -380,9 +391,8 @@ impl<'a> Uniforms<'a> {
         })
     }
 
-    // fn take_cell
-    fn take_cell(&self, ray: &ExactRay, w: Exact, c: &[Vec3; 8]) -> Exact {
-        let node = 0.577_350_26_f32;
+    // fn step_cell
+    fn step_cell(&self, ray: &ExactRay, w: Exact) -> (Exact, Piece) {
         let live = w.live && w.s < ray.s1 && w.cells < self.u.max_samples;
         let s_next = w.t_max.x.min(w.t_max.y).min(w.t_max.z);
         let axis = if w.t_max.x == s_next {
@@ -394,36 +404,47 @@ impl<'a> Uniforms<'a> {
         };
         let s_end = s_next.min(ray.s1);
         let half = 0.5 * (s_end - w.s);
-        let mid = w.s + half;
         let take = live && s_end > w.s;
-        let mut sum = w.sum;
-        if take {
-            let la = ray.g0 + (mid - node * half) * ray.dg - w.cell;
-            let lb = ray.g0 + (mid + node * half) * ray.dg - w.cell;
-            let f = trilinear_pair(
-                c,
-                Vec3::select(ray.negative, Vec3::ONE - la, la),
-                Vec3::select(ray.negative, Vec3::ONE - lb, lb),
-            );
-            self.count(|k| {
-                k.evaluated += 1;
-                k.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
-            });
-            sum += half * f;
-        }
         let mut cell = w.cell;
         cell[axis] += ray.dir[axis];
         let mut t_max = w.t_max;
         t_max[axis] = ray.plane_ahead(cell)[axis];
-        Exact {
+        let next = Exact {
             cell,
             s: if take { s_end } else { w.s },
             t_max,
-            sum,
+            sum: w.sum,
             cells: w.cells + u32::from(live),
             live,
             axis,
+        };
+        let piece = Piece {
+            cell: w.cell,
+            mid: w.s + half,
+            half,
+            take,
+        };
+        (next, piece)
+    }
+
+    // fn integrate_piece
+    fn integrate_piece(&self, ray: &ExactRay, p: Piece, c: &[Vec3; 8]) -> Vec3 {
+        if !p.take {
+            return Vec3::ZERO;
         }
+        let node = 0.577_350_26_f32;
+        let la = ray.g0 + (p.mid - node * p.half) * ray.dg - p.cell;
+        let lb = ray.g0 + (p.mid + node * p.half) * ray.dg - p.cell;
+        let f = trilinear_pair(
+            c,
+            Vec3::select(ray.negative, Vec3::ONE - la, la),
+            Vec3::select(ray.negative, Vec3::ONE - lb, lb),
+        );
+        self.count(|k| {
+            k.evaluated += 1;
+            k.nonzero += u64::from(c.iter().any(|&v| v != Vec3::ZERO));
+        });
+        p.half * f
     }
 
     // fn integrate_exact
@@ -467,9 +488,11 @@ impl<'a> Uniforms<'a> {
             }
             let mut c = self.load_corners(self.near_far(&ray, w.cell));
             for u in 0..GROUP {
-                w = self.take_cell(&ray, w, &c);
+                let (next, piece) = self.step_cell(&ray, w);
+                w.sum += self.integrate_piece(&ray, piece, &c);
+                w = Exact { sum: w.sum, ..next };
                 if u + 1 < GROUP {
-                    c = self.step_corners(&c, w.axis, self.near_far(&ray, w.cell));
+                    c = self.shift_corners(&c, w.axis, self.near_far(&ray, w.cell));
                 }
             }
             if !w.live || (self.early_exit() && self.saturated(w.sum)) {
@@ -726,8 +749,8 @@ mod tests {
                 };
                 let mut c = u.load_corners(u.near_far(&ray, w.cell));
                 for _ in 0..24 {
-                    w = u.take_cell(&ray, w, &c);
-                    c = u.step_corners(&c, w.axis, u.near_far(&ray, w.cell));
+                    w = u.step_cell(&ray, w).0;
+                    c = u.shift_corners(&c, w.axis, u.near_far(&ray, w.cell));
                     assert_eq!(
                         c,
                         u.load_corners(u.near_far(&ray, w.cell)),
