@@ -294,11 +294,12 @@ fn lattice(k: u32, length: f32) -> vec3<f32> {
 }
 
 // Takes lattice points k to k + 3: a point is live while it lies inside the span, at or
-// before the last plane that can be non-zero and under the cap; one that is not gets
-// weight 0 and ends the ray. The sum adds the points in order. (Written out: with the
-// test in a function of its own this was 4 % slower.) Their voxel loads go corner by corner across the four points:
-// each point's first corners open new cache lines, and four misses in flight overlap
-// where one point's misses would wait in turn (docs/numerics.md, "Loads in flight").
+// before the last plane that can be non-zero and under the cap; one that is not gets weight
+// 0 and ends the ray. The sum adds the points in order. (Written out: with the test in a
+// function of its own this was 4 % slower.) Their voxel loads go corner by corner across
+// the four points: each point's first corners open new cache lines, and four misses in
+// flight overlap where one point's misses would wait in turn (docs/numerics.md, "Loads in
+// flight").
 fn take_points(ray: StepRay, st: Steps, k: u32) -> Steps {
     let m = nebula.max_samples;
     let p0 = lattice(k + 0u, ray.length);
@@ -366,9 +367,9 @@ fn take_points(ray: StepRay, st: Steps, k: u32) -> Steps {
 //
 // Each iteration first looks up the brick of its first lattice point. While that brick is
 // empty, every lattice point up to the exit from the cube of empty bricks around it reads
-// zero, and the iteration moves on to the first one after the exit and looks again. Then it takes 4 consecutive lattice
-// points, whatever bricks they fall in: a point in an empty brick reads zero and adds
-// nothing. The lattice never changes, so neither does the sum.
+// zero, and the iteration moves on to the first one after the exit and looks again. Then it
+// takes 4 consecutive lattice points, whatever bricks they fall in: a point in an empty
+// brick reads zero and adds nothing. The lattice never changes, so neither does the sum.
 fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32) -> vec3<f32> {
     let step = nebula.step;
     let ray = StepRay(g0, dg, s0, s1 - s0, m1 - s0);
