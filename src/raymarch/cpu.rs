@@ -129,6 +129,34 @@ struct ExactRay {
 }
 
 impl ExactRay {
+    // (integrate_exact's ray setup)
+    fn new(g0: Vec3, dg: Vec3, inv_dg: Vec3, s1: f32) -> Self {
+        let dir = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
+        Self {
+            g0,
+            dg,
+            inv_dg,
+            s1,
+            dir,
+            negative: dir.cmplt(Vec3::ZERO),
+            ahead: dir.max(Vec3::ZERO),
+        }
+    }
+
+    /// The walk's state entering the cell at `g0 + s0·dg`.
+    fn start(&self, s0: f32) -> Exact {
+        let cell = (self.g0 + s0 * self.dg).floor();
+        Exact {
+            cell,
+            s: s0,
+            t_max: self.plane_ahead(cell),
+            sum: Vec3::ZERO,
+            cells: 0,
+            live: true,
+            axis: 0,
+        }
+    }
+
     // fn plane_ahead
     fn plane_ahead(&self, cell: Vec3) -> Vec3 {
         Vec3::select(
@@ -449,27 +477,9 @@ impl<'a> Uniforms<'a> {
 
     // fn integrate_exact
     fn integrate_exact(&self, g0: Vec3, dg: Vec3, inv_dg: Vec3, s0: f32, s1: f32) -> Vec3 {
-        let dir = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
-        let ray = ExactRay {
-            g0,
-            dg,
-            inv_dg,
-            s1,
-            dir,
-            negative: dir.cmplt(Vec3::ZERO),
-            ahead: dir.max(Vec3::ZERO),
-        };
+        let ray = ExactRay::new(g0, dg, inv_dg, s1);
         let walk = self.brick_walk(dg);
-        let start = (g0 + s0 * dg).floor();
-        let mut w = Exact {
-            cell: start,
-            s: s0,
-            t_max: ray.plane_ahead(start),
-            sum: Vec3::ZERO,
-            cells: 0,
-            live: true,
-            axis: 0,
-        };
+        let mut w = ray.start(s0);
         loop {
             if w.s >= s1 || w.cells >= self.u.max_samples {
                 break;
@@ -515,11 +525,7 @@ impl<'a> Uniforms<'a> {
         if !(finite(g0) && finite(dg)) {
             return Vec3::ZERO;
         }
-        let inv_dg = Vec3::select(
-            dg.abs().cmplt(Vec3::splat(PARALLEL_EPS)),
-            Vec3::ZERO,
-            Vec3::ONE / dg,
-        );
+        let inv_dg = inv_dir(dg);
         let mut m = span;
         if self.skip_empty() {
             let occ = self.vol.occupied;
@@ -558,6 +564,15 @@ fn trilinear(c: &[Vec3; 8], w: Vec3) -> Vec3 {
     let x01 = mix(c[4], c[5], w.x);
     let x11 = mix(c[6], c[7], w.x);
     mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z)
+}
+
+// (integrate's inv_dg: 1 / dg per axis, 0 on an axis the ray runs parallel to)
+fn inv_dir(dg: Vec3) -> Vec3 {
+    Vec3::select(
+        dg.abs().cmplt(Vec3::splat(PARALLEL_EPS)),
+        Vec3::ZERO,
+        Vec3::ONE / dg,
+    )
 }
 
 // fn lerp
@@ -717,36 +732,14 @@ mod tests {
             [1.0, 0.0, 0.0],
         ] {
             let dg = Vec3::from_array(d).normalize() * 3.0;
-            let inv_dg = Vec3::select(
-                dg.abs().cmplt(Vec3::splat(PARALLEL_EPS)),
-                Vec3::ZERO,
-                Vec3::ONE / dg,
-            );
-            let dir = dg.signum() * Vec3::select(dg.cmpeq(Vec3::ZERO), Vec3::ZERO, Vec3::ONE);
+            let inv_dg = inv_dir(dg);
             for g0 in [
                 Vec3::new(-0.5, -0.5, -0.5),
                 Vec3::new(4.2, 3.1, 5.3),
                 Vec3::new(8.4, 0.2, 10.4),
             ] {
-                let ray = ExactRay {
-                    g0,
-                    dg,
-                    inv_dg,
-                    s1: 8.0,
-                    dir,
-                    negative: dir.cmplt(Vec3::ZERO),
-                    ahead: dir.max(Vec3::ZERO),
-                };
-                let start = g0.floor();
-                let mut w = Exact {
-                    cell: start,
-                    s: 0.0,
-                    t_max: ray.plane_ahead(start),
-                    sum: Vec3::ZERO,
-                    cells: 0,
-                    live: true,
-                    axis: 0,
-                };
+                let ray = ExactRay::new(g0, dg, inv_dg, 8.0);
+                let mut w = ray.start(0.0);
                 let mut c = u.load_corners(u.near_far(&ray, w.cell));
                 for _ in 0..24 {
                     w = u.step_cell(&ray, w).0;
