@@ -72,9 +72,10 @@ struct Nebula {
 
 @group(0) @binding(0) var<uniform> nebula: Nebula;
 @group(0) @binding(1) var volume: texture_3d<f32>;
-// Per 8³ brick, its leap: 0 when the trilinear field may be non-zero somewhere a sample in
-// the brick can reach (the max of every channel over the brick plus a one-voxel apron is
-// non-zero), else the Chebyshev distance in bricks to the nearest such brick (`brick_exit`).
+// Per brick (4³ voxels, `nebula.brick`), its leap: 0 when the trilinear field may be
+// non-zero somewhere a sample in the brick can reach (the max of every channel over the
+// brick plus a one-voxel apron is non-zero), else the Chebyshev distance in bricks to the
+// nearest such brick (`brick_exit`).
 @group(0) @binding(2) var occupancy: texture_3d<u32>;
 
 // Lattice-space box around every occupied brick (one per volume, written at upload; see

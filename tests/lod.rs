@@ -13,7 +13,7 @@ use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
 use nebulon::universe::{Headless, Universe};
 use nebulon::view::{Camera, Lod, Method, RenderSettings};
 use nebulon::volume::mip::{MipBuilder, level_count, level_dims, mip_reference};
-use nebulon::volume::occupancy::{Occupancy, OccupancyBuilder};
+use nebulon::volume::occupancy::{BRICK, Occupancy, OccupancyBuilder};
 
 use common::{assert_close, cam, diff, gpu, renderer, unit_box, upload, volume_from};
 
@@ -113,7 +113,7 @@ fn issue_14_a_one_voxel_feature_averages_into_each_level_and_marks_its_brick() {
             u32::from(want)
         );
         assert_eq!(
-            occ.get(p.map(|c| c / 8)),
+            occ.get(p.map(|c| c / BRICK)),
             want,
             "level {k}'s brick holds it"
         );

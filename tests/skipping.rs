@@ -12,13 +12,15 @@ use nebulon::raymarch::NebulaView;
 use nebulon::raymarch::cpu::{CpuVolume, RayCounts, shade_pixel_counted};
 use nebulon::raymarch::gpu_data::{BIG, OccupiedUniforms};
 use nebulon::view::{Camera, Method, RenderSettings};
-use nebulon::volume::occupancy::Occupancy;
+use nebulon::volume::occupancy::{BRICK, Occupancy};
 
 use common::{assert_close, diff, mean_brightness, render_both, render_gpu, unit_box, volume_from};
 
 /// Odd, so that the centre pixel's ray is the camera's axis.
 const SIZE: [u32; 2] = [81, 61];
 const N: u32 = 32;
+/// The occupancy brick's edge: the cases below are built from it.
+const B: u32 = BRICK;
 
 /// World position of lattice coordinate `g` on one axis of an N³ volume in the unit box
 /// (box half-extent 0.5 = world 1; g = b·N + (N − 1)/2).
@@ -109,26 +111,33 @@ fn check_dims(
 
 #[test]
 fn issue_13_an_empty_brick_next_to_a_full_one() {
-    // Voxels x < 15 lit: bricks 0 and 1 along x hold emission, 2 and 3 are empty, and
-    // the occupied box ends at the lattice plane x = 16.
+    // Voxels x < 2B − 1 lit: bricks 0 and 1 along x hold emission (the last lit voxel's
+    // apron ends in brick 1), the rest are empty, and the occupied box ends at the lattice
+    // plane x = 2B.
     let voxels = volume_from([N; 3], |i, j, k| {
-        if i < 15 {
+        if i < 2 * B - 1 {
             [120 + (j * 4) as u8, 60 + (k * 5) as u8, 200]
         } else {
             [0; 3]
         }
     });
     let occ = OccupiedUniforms::new(&Occupancy::from_rgb([N; 3], &voxels));
-    assert_eq!((occ.lo, occ.hi), ([-BIG; 3], [16.0, BIG, BIG]));
+    assert_eq!((occ.lo, occ.hi), ([-BIG; 3], [(2 * B) as f32, BIG, BIG]));
+    // The boundary and the middle of the full part, in world x.
+    let edge = world((2 * B) as f64);
+    let full = 0.5 * (-1.0 + edge);
     let poses = [
         // From the empty side: every ray crosses the empty bricks first.
         ("from_empty_side", cam([3.0, 0.4, 0.3], [0.0, 0.0, 0.0])),
         // Along the boundary, at a slant across it.
-        ("across", cam([0.2, -3.0, 0.5], [-0.1, 0.0, 0.0])),
-        // Inside the empty half, looking into the full one, and inside the full half
+        (
+            "across",
+            cam([edge + 0.17, -3.0, 0.5], [edge - 0.13, 0.0, 0.0]),
+        ),
+        // Inside the empty part, looking into the full one, and inside the full part
         // looking out through the empty one.
         ("inside_empty", cam([0.7, 0.1, 0.05], [-1.0, 0.0, 0.0])),
-        ("inside_full", cam([-0.5, 0.1, 0.05], [1.0, 0.2, 0.1])),
+        ("inside_full", cam([full, 0.1, 0.05], [1.0, 0.2, 0.1])),
     ];
     check("empty_next_to_full", &voxels, &poses, 2.0);
 }
@@ -137,7 +146,7 @@ fn issue_13_an_empty_brick_next_to_a_full_one() {
 fn issue_13_a_one_voxel_feature() {
     // One voxel on brick boundaries in x, y and z: its apron reaches 2 bricks per axis;
     // the occupied box is those 8 bricks, everything else is skipped.
-    let at = [16, 8, 23];
+    let at = [2 * B, B, 3 * B - 1];
     let voxels = volume_from([N; 3], |i, j, k| {
         if [i, j, k] == at {
             [255, 180, 90]
@@ -147,7 +156,7 @@ fn issue_13_a_one_voxel_feature() {
     });
     let occ = Occupancy::from_rgb([N; 3], &voxels);
     assert_eq!(occ.occupied_range(), Some(([1, 0, 2], [2, 1, 3])));
-    let (x, y, z) = (world(16.0), world(8.0), world(23.0));
+    let [x, y, z] = at.map(|c| world(c as f64));
     let poses = [
         ("outside", cam([3.0, 0.5, 0.4], [x, y, z])),
         ("along_x", cam([3.0, y, z], [x, y, z])),
@@ -158,18 +167,20 @@ fn issue_13_a_one_voxel_feature() {
 
 #[test]
 fn issue_13_a_ray_grazing_an_occupied_bricks_edge() {
-    // Voxels with y in 17..=22 and z in 17..=22 lit: only bricks y = 2, z = 2 hold emission,
-    // so the planes y = 16 and z = 16 are faces between an occupied and an empty brick.
+    // Voxels with y and z in 2B + 1 ..= 3B − 2 lit: with their aprons only bricks y = 2,
+    // z = 2 hold emission, so the planes y = 2B and z = 2B are faces between an occupied
+    // and an empty brick.
     // Rows of rays run in those planes, along their edge line, and cross them at grazing
     // angles.
     let voxels = volume_from([N; 3], |i, j, k| {
-        if (17..=22).contains(&j) && (17..=22).contains(&k) {
+        let lit = |c: u32| (2 * B + 1..=3 * B - 2).contains(&c);
+        if lit(j) && lit(k) {
             [200, (i * 6) as u8, 90]
         } else {
             [0; 3]
         }
     });
-    let face = world(16.0);
+    let face = world((2 * B) as f64);
     let poses = [
         ("in_the_face", cam([3.0, face, 0.1], [-1.0, face, 0.1])),
         ("along_the_edge", cam([3.0, face, face], [-1.0, face, face])),
@@ -190,8 +201,8 @@ fn issue_13_bricks_in_a_checkerboard() {
     // Alternating empty and occupied bricks: the exact walk restarts past every empty one
     // and refills the corners of the first cell after it.
     let voxels = volume_from([N; 3], |i, j, k| {
-        let b = (i / 8 + j / 8 + k / 8) % 2 == 0;
-        let inner = [i, j, k].iter().all(|&c| (1..7).contains(&(c % 8)));
+        let b = (i / B + j / B + k / B).is_multiple_of(2);
+        let inner = [i, j, k].iter().all(|&c| (1..B - 1).contains(&(c % B)));
         if b && inner {
             [(40 + i * 5) as u8, (30 + j * 6) as u8, (20 + k * 7) as u8]
         } else {
@@ -212,9 +223,9 @@ fn issue_13_bricks_in_a_checkerboard() {
 
 #[test]
 fn issue_13_leaps_across_wide_empty_space() {
-    // 64³ (8³ bricks) with three small features far apart: most empty bricks are 2 to 6
-    // bricks from the nearest occupied one, so one lookup leaps a cube of up to 11³
-    // bricks. A leap one brick too far on any axis would jump over a feature's edge.
+    // 64³ (16³ bricks of 4³) with three small features far apart: most empty bricks are
+    // 3 to 13 bricks from the nearest occupied one, so one lookup leaps a cube up to 25
+    // bricks wide. A leap one brick too far on any axis would jump over a feature's edge.
     const M: u32 = 64;
     let blob = |c: u32| (4..=9).contains(&c);
     let voxels = volume_from([M; 3], |i, j, k| {
@@ -229,8 +240,11 @@ fn issue_13_leaps_across_wide_empty_space() {
         }
     });
     let occ = Occupancy::from_rgb([M; 3], &voxels);
-    assert_eq!(occ.leap.iter().copied().max(), Some(6));
-    assert!(occ.leap.iter().filter(|&&l| l >= 3).count() > 100);
+    // Expected from a brute-force Chebyshev distance over the lit voxels' aprons written
+    // apart from this crate (for 8³ bricks it gives 6 and 268).
+    assert_eq!(B, 4, "the leaps expected below are for 4³ bricks");
+    assert_eq!(occ.leap.iter().copied().max(), Some(13));
+    assert_eq!(occ.leap.iter().filter(|&&l| l >= 3).count(), 3679);
     let w = |g: f64| world_in(M, g);
     let poses = [
         // Along the diagonal from past the blob's corner: rays cross the whole empty

@@ -1,4 +1,4 @@
-//! The coarse occupancy grid for empty-space skipping: for every 8³ brick of voxels, the
+//! The coarse occupancy grid for empty-space skipping: for every 4³ brick of voxels, the
 //! maximum of every channel over the brick *plus a one-voxel apron*. The raymarcher reads a
 //! brick of 0 as "the trilinear field is exactly zero wherever a sample in this brick can
 //! look" (a sample at lattice position g reads voxels floor(g) and floor(g)+1), so skipping
@@ -10,12 +10,14 @@
 //! most 255) to the nearest brick that does. Every brick within that distance − 1 is empty
 //! too, so one lookup lets a ray leave a whole cube of empty bricks, not only its own.
 
-/// Edge of an occupancy brick in voxels (the shader reads it from its uniforms).
-pub const BRICK: u32 = 8;
+/// Edge of an occupancy brick in voxels (the shader reads it from its uniforms). 4, not 8:
+/// with leaps crossing wide empty regions from one lookup, the smaller brick keeps the walk
+/// closer to where the field is non-zero (docs/numerics.md, "Leaps").
+pub const BRICK: u32 = 4;
 
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Occupancy {
-    /// Bricks per axis: ceil(dims / 8).
+    /// Bricks per axis: ceil(dims / BRICK).
     pub bricks: [u32; 3],
     /// Max channel value per brick, x fastest.
     pub data: Vec<u8>,
@@ -73,7 +75,7 @@ impl Occupancy {
     }
 }
 
-/// The bricks whose apron-extended range [8b − 1, 8b + 8] holds voxel index `i`.
+/// The bricks whose apron-extended range [Bb − 1, Bb + B] holds voxel index `i`.
 fn bricks_touching(i: u32, bricks: u32) -> impl Iterator<Item = u32> {
     let b = i / BRICK;
     let below = (i.is_multiple_of(BRICK) && b > 0).then(|| b - 1);
@@ -196,20 +198,23 @@ mod tests {
 
     #[test]
     fn apron_marks_neighbours() {
-        // 24³, one lit voxel at x = 8 (first voxel of brick 1): bricks 0 and 1 on x.
-        let dims = [24, 24, 24];
-        let mut v = vec![0u8; 24 * 24 * 24 * 3];
-        let idx = |x: usize, y: usize, z: usize| 3 * (x + 24 * (y + 24 * z));
-        v[idx(8, 12, 12) + 1] = 9;
+        // (3 bricks)³, one lit voxel at x = B (first voxel of brick 1), inside brick 1 on y
+        // and z: bricks 0 and 1 on x.
+        let b = BRICK as usize;
+        let n = 3 * b;
+        let dims = [n as u32; 3];
+        let mut v = vec![0u8; n * n * n * 3];
+        let idx = |x: usize, y: usize, z: usize| 3 * (x + n * (y + n * z));
+        v[idx(b, b + b / 2, b + b / 2) + 1] = 9;
         let occ = Occupancy::from_rgb(dims, &v);
         assert_eq!(occ.bricks, [3, 3, 3]);
         assert_eq!(occ.get([0, 1, 1]), 9);
         assert_eq!(occ.get([1, 1, 1]), 9);
         assert_eq!(occ.get([2, 1, 1]), 0);
         assert_eq!(occ.get([1, 0, 1]), 0);
-        // x = 15 (last voxel of brick 1) also reaches brick 2.
-        let mut v = vec![0u8; 24 * 24 * 24 * 3];
-        v[idx(15, 3, 3)] = 1;
+        // x = 2B − 1 (last voxel of brick 1) also reaches brick 2.
+        let mut v = vec![0u8; n * n * n * 3];
+        v[idx(2 * b - 1, b / 2, b / 2)] = 1;
         let occ = Occupancy::from_rgb(dims, &v);
         assert_eq!(occ.get([2, 0, 0]), 1);
         assert_eq!(occ.get([0, 0, 0]), 0);
@@ -237,12 +242,14 @@ mod tests {
 
     #[test]
     fn leap_is_the_chebyshev_distance_to_the_nearest_occupied_brick() {
-        // 80 × 48 × 40 voxels (10 × 6 × 5 bricks), lit at two places far apart.
-        let dims = [80, 48, 40];
-        let mut v = vec![0u8; 80 * 48 * 40 * 3];
-        let idx = |x: usize, y: usize, z: usize| 3 * (x + 80 * (y + 48 * z));
-        v[idx(3, 3, 3)] = 7;
-        v[idx(76, 30, 20) + 2] = 200;
+        // 10 × 6 × 5 bricks, lit at two places far apart.
+        let b = BRICK as usize;
+        let dims = [10 * BRICK, 6 * BRICK, 5 * BRICK];
+        let [nx, ny, nz] = dims.map(|d| d as usize);
+        let mut v = vec![0u8; nx * ny * nz * 3];
+        let idx = |x: usize, y: usize, z: usize| 3 * (x + nx * (y + ny * z));
+        v[idx(b / 2, b / 2, b / 2)] = 7;
+        v[idx(9 * b + b / 2, 4 * b - 2, 2 * b + b / 2) + 2] = 200;
         let occ = Occupancy::from_rgb(dims, &v);
         assert_eq!(occ.bricks, [10, 6, 5]);
         let mut seen = [0usize; 10];
