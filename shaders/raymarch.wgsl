@@ -72,10 +72,12 @@ struct Nebula {
 
 @group(0) @binding(0) var<uniform> nebula: Nebula;
 @group(0) @binding(1) var volume: texture_3d<f32>;
-// Per brick (4³ voxels, `nebula.brick`), its leap: 0 when the trilinear field may be
-// non-zero somewhere a sample in the brick can reach (the max of every channel over the
-// brick plus a one-voxel apron is non-zero), else the Chebyshev distance in bricks to the
-// nearest such brick (`brick_exit`).
+// Per brick (4³ voxels, `nebula.brick`), its leaps toward the 8 octants of a ray's
+// direction, one byte each (octant o in byte o % 4 of word o / 4; bit a of o set toward +a):
+// 0 when the trilinear field may be non-zero somewhere a sample in the brick can reach (the
+// max of every channel over the brick plus a one-voxel apron is non-zero), else the
+// Chebyshev distance in bricks to the nearest such brick ahead in that octant
+// (`brick_exit`, src/volume/occupancy.rs).
 @group(0) @binding(2) var occupancy: texture_3d<u32>;
 
 // Lattice-space box around every occupied brick (one per volume, written at upload; see
@@ -221,10 +223,12 @@ fn footprint(g: vec3<f32>) -> Footprint {
 
 // g's occupancy brick: x = how far along the ray from lattice position g the field stays
 // zero for certain, y = 1 when the brick holds emission (x is then its own exit), 0 when
-// it is empty. The occupancy texture holds each brick's leap (src/volume/occupancy.rs): 0
-// when it holds emission, else its Chebyshev distance in bricks to the nearest one that
-// does, so the cube of bricks within leap − 1 of it is all empty and x is the exit from
-// that cube: one lookup leaves a whole empty region, not only one brick.
+// it is empty. The occupancy texture holds each brick's leaps (src/volume/occupancy.rs): 0
+// when it holds emission, else, per octant, its Chebyshev distance in bricks to the
+// nearest one that does ahead in that octant. So the cube from the brick toward the ray's
+// octant, leap − 1 bricks beyond it on each axis, is all empty, and x is the exit from that
+// cube: one lookup leaves a whole empty region, not only one brick, and occupied bricks
+// behind the ray do not shorten it. `walk` holds the per-ray constants (`brick_walk`).
 // `inv_b` is 1 / dg per axis and +BIG on an axis the ray runs parallel to (it never
 // leaves the cube that way); `ahead` is the offset of the face ahead from the brick's
 // lower face: the brick's edge along a positive axis (and a parallel one), else 0. At
@@ -233,26 +237,38 @@ fn footprint(g: vec3<f32>) -> Footprint {
 // there is 0, costing one lookup, never a sample. A cube reaching past the grid is still
 // all empty where the clamped field reads. No branches: on a SIMD rasterizer both sides
 // run.
-fn brick_exit(g: vec3<f32>, inv_b: vec3<f32>, ahead: vec3<f32>) -> vec2<f32> {
+fn brick_exit(g: vec3<f32>, walk: BrickWalk) -> vec2<f32> {
     let brick_size = f32(nebula.brick);
     // A power of two: multiplying by its reciprocal is exact.
     let per_brick = 1.0 / brick_size;
     let hi = vec3<f32>(nebula.dims - vec3<u32>(1u));
     let brick = floor(clamp(g, vec3<f32>(0.0), hi) * per_brick);
-    let leap = textureLoad(occupancy, vec3<i32>(brick), 0).r;
-    // The cube's half-width beyond the brick, toward the face ahead on each axis.
+    let leaps = textureLoad(occupancy, vec3<i32>(brick), 0).xy;
+    let leap = (select(leaps.x, leaps.y, walk.high) >> walk.shift) & 0xffu;
+    // The cube's width beyond the brick, toward the face ahead on each axis.
     let reach = f32(max(leap, 1u) - 1u);
-    let out = select(vec3<f32>(-reach), vec3<f32>(reach), ahead > vec3<f32>(0.0));
-    let t = ((brick + out) * brick_size + ahead - g) * inv_b;
+    let out = select(vec3<f32>(-reach), vec3<f32>(reach), walk.ahead > vec3<f32>(0.0));
+    let t = ((brick + out) * brick_size + walk.ahead - g) * walk.inv_b;
     let exit = min(min(t.x, t.y), t.z);
     return vec2<f32>(max(exit, 0.0), select(0.0, 1.0, leap == 0u));
 }
 
-// The per-ray constants of `brick_exit`: (inv_b, ahead).
-fn brick_walk(dg: vec3<f32>) -> array<vec3<f32>, 2> {
+// The per-ray constants of `brick_exit`: `inv_b` and `ahead` (above), and where the ray's
+// octant's leap lies in a brick's two words (`high`: the second; `shift`: its byte's bits).
+struct BrickWalk {
+    inv_b: vec3<f32>,
+    ahead: vec3<f32>,
+    high: bool,
+    shift: u32,
+}
+
+fn brick_walk(dg: vec3<f32>) -> BrickWalk {
     let inv_b = select(vec3<f32>(1.0) / dg, vec3<f32>(BIG), abs(dg) < vec3<f32>(PARALLEL_EPS));
-    let ahead = select(vec3<f32>(0.0), vec3<f32>(f32(nebula.brick)), inv_b > vec3<f32>(0.0));
-    return array<vec3<f32>, 2>(inv_b, ahead);
+    let plus = inv_b > vec3<f32>(0.0);
+    let ahead = select(vec3<f32>(0.0), vec3<f32>(f32(nebula.brick)), plus);
+    // Bit a set toward +a; an axis the ray runs parallel to counts as +.
+    let octant = select(0u, 1u, plus.x) | select(0u, 2u, plus.y) | select(0u, 4u, plus.z);
+    return BrickWalk(inv_b, ahead, octant >= 4u, 8u * (octant & 3u));
 }
 
 fn saturated(sum: vec3<f32>) -> bool {
@@ -389,7 +405,7 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: 
         if SKIP_EMPTY {
             loop {
                 let p = lattice(k, ray.length);
-                let brick = brick_exit(g0 + (s0 + p.y) * dg, walk[0], walk[1]);
+                let brick = brick_exit(g0 + (s0 + p.y) * dg, walk);
                 if brick.y != 0.0 || p.x >= ray.length || p.y > ray.last || st.samples >= nebula.max_samples {
                     break;
                 }
@@ -633,7 +649,7 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1:
         if SKIP_EMPTY {
             let s_end = min(min(min(w.t_max.x, w.t_max.y), w.t_max.z), s1);
             let mid = 0.5 * (w.s + s_end);
-            let brick = brick_exit(g0 + mid * dg, walk[0], walk[1]);
+            let brick = brick_exit(g0 + mid * dg, walk);
             let s_exit = mid + brick.x;
             let restart = s_end > w.s && brick.y == 0.0 && s_exit > s_end;
             let s = select(w.s, min(s_exit, s1), restart);

@@ -223,9 +223,10 @@ fn issue_13_bricks_in_a_checkerboard() {
 
 #[test]
 fn issue_13_leaps_across_wide_empty_space() {
-    // 64³ (16³ bricks of 4³) with three small features far apart: most empty bricks are
-    // 3 to 13 bricks from the nearest occupied one, so one lookup leaps a cube up to 25
-    // bricks wide. A leap one brick too far on any axis would jump over a feature's edge.
+    // 64³ (16³ bricks of 4³) with three small features far apart: toward most octants an
+    // empty brick is 3 to 14 bricks from the nearest occupied one ahead, or has none ahead,
+    // so one lookup leaps a cube up to 14 bricks wide, or out of the volume. A leap one
+    // brick too far on any axis would jump over a feature's edge.
     const M: u32 = 64;
     let blob = |c: u32| (4..=9).contains(&c);
     let voxels = volume_from([M; 3], |i, j, k| {
@@ -240,11 +241,16 @@ fn issue_13_leaps_across_wide_empty_space() {
         }
     });
     let occ = Occupancy::from_rgb([M; 3], &voxels);
-    // Expected from a brute-force Chebyshev distance over the lit voxels' aprons written
-    // apart from this crate (for 8³ bricks it gives 6 and 268).
+    // Expected from a brute-force Chebyshev distance over the lit voxels' aprons, octant by
+    // octant, written apart from this crate.
     assert_eq!(B, 4, "the leaps expected below are for 4³ bricks");
-    assert_eq!(occ.leap.iter().copied().max(), Some(13));
-    assert_eq!(occ.leap.iter().filter(|&&l| l >= 3).count(), 3679);
+    let leaps: Vec<u8> = occ.leap.iter().flatten().copied().collect();
+    assert_eq!(leaps.iter().filter(|&&l| l < 255).max(), Some(&14));
+    assert_eq!(
+        leaps.iter().filter(|&&l| (3..255).contains(&l)).count(),
+        13761
+    );
+    assert_eq!(leaps.iter().filter(|&&l| l == 255).count(), 17797);
     let w = |g: f64| world_in(M, g);
     let poses = [
         // Along the diagonal from past the blob's corner: rays cross the whole empty

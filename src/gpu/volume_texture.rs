@@ -20,7 +20,7 @@ use crate::raymarch::gpu_data::OccupiedUniforms;
 use crate::volume::VolumeFile;
 use crate::volume::format::BYTES_PER_VOXEL;
 use crate::volume::mip::{MipBuilder, level_count, level_dims};
-use crate::volume::occupancy::{BRICK, Occupancy, OccupancyBuilder};
+use crate::volume::occupancy::{BRICK, OCTANTS, Occupancy, OccupancyBuilder};
 use crate::volume::reduce::BoxReducer;
 
 /// Upper bound on the RGBA bytes of one slab (plus as much again inside wgpu's staging).
@@ -39,14 +39,14 @@ pub enum Voxels<'a> {
     File(&'a VolumeFile),
 }
 
-/// GPU bytes of one level of `dims` (RGBA8 texture + occupancy bricks).
+/// GPU bytes of one level of `dims` (RGBA8 texture + 8 leaps per occupancy brick).
 pub fn gpu_bytes(dims: [u32; 3]) -> u64 {
     let voxels = dims.iter().map(|&d| d as u64).product::<u64>();
     let bricks = dims
         .iter()
         .map(|&d| d.div_ceil(BRICK) as u64)
         .product::<u64>();
-    voxels * 4 + bricks
+    voxels * 4 + bricks * OCTANTS as u64
 }
 
 /// GPU bytes of a volume whose level 0 has `dims`: every level of its mip pyramid (about
@@ -444,16 +444,17 @@ impl GpuLevel {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::R8Uint,
+            // A brick's 8 leaps, octant o in byte o % 4 of word o / 4 (little-endian).
+            format: wgpu::TextureFormat::Rg32Uint,
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
         ctx.queue.write_texture(
             occ.as_image_copy(),
-            &occupancy.leap,
+            bytemuck::cast_slice(&occupancy.leap),
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some(bx),
+                bytes_per_row: Some(bx * OCTANTS as u32),
                 rows_per_image: Some(by),
             },
             extent(occupancy.bricks),

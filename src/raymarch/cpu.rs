@@ -16,7 +16,7 @@ use super::gpu_data::{
     NebulaUniforms, NebulaView, OccupiedUniforms, PARALLEL_EPS,
 };
 use crate::view::Pass;
-use crate::volume::occupancy::Occupancy;
+use crate::volume::occupancy::{Occupancy, octant};
 
 /// A volume as the shader sees it: RGB bytes (x fastest) and its occupancy bricks.
 #[derive(Clone, Debug)]
@@ -192,6 +192,7 @@ struct Exact {
 struct BrickWalk {
     inv_b: Vec3,
     ahead: Vec3,
+    octant: usize,
 }
 
 /// Corner k of a cell (bit 0, 1, 2 of k: far side along x, y, z) from its near and far
@@ -253,7 +254,8 @@ impl<'a> Uniforms<'a> {
             (0..3).all(|a| (0..bricks[a] as i32).contains(&index[a])),
             "occupancy load {index:?} outside the grid {bricks:?}"
         );
-        let leap = u32::from(self.vol.occupancy.leap_at(index.as_uvec3().to_array()));
+        let brick_index = index.as_uvec3().to_array();
+        let leap = u32::from(self.vol.occupancy.leap_at(brick_index, walk.octant));
         let reach = (leap.max(1) - 1) as f32;
         let out = Vec3::select(
             walk.ahead.cmpgt(Vec3::ZERO),
@@ -272,12 +274,13 @@ impl<'a> Uniforms<'a> {
             Vec3::splat(BIG),
             Vec3::ONE / dg,
         );
-        let ahead = Vec3::select(
-            inv_b.cmpgt(Vec3::ZERO),
-            Vec3::splat(self.u.brick as f32),
-            Vec3::ZERO,
-        );
-        BrickWalk { inv_b, ahead }
+        let plus = inv_b.cmpgt(Vec3::ZERO);
+        let ahead = Vec3::select(plus, Vec3::splat(self.u.brick as f32), Vec3::ZERO);
+        BrickWalk {
+            inv_b,
+            ahead,
+            octant: octant([plus.x, plus.y, plus.z]),
+        }
     }
 
     fn saturated(&self, sum: Vec3) -> bool {

@@ -5,10 +5,13 @@
 //! it cannot change the image. Built in one streaming pass, slice by slice, while a volume
 //! is uploaded.
 //!
-//! What the GPU reads is the *leap* grid derived from it ([`Occupancy::leap`]): 0 for a
-//! brick that holds emission, and for an empty one its Chebyshev distance (in bricks, at
-//! most 255) to the nearest brick that does. Every brick within that distance − 1 is empty
-//! too, so one lookup lets a ray leave a whole cube of empty bricks, not only its own.
+//! What the GPU reads is the *leap* grid derived from it ([`Occupancy::leap`]): per brick
+//! and per octant of a ray's direction, 0 for a brick that holds emission, and for an empty
+//! one its Chebyshev distance (in bricks, at most 255) to the nearest brick ahead in that
+//! octant that does. The cube of bricks from the brick toward the octant, that distance − 1
+//! wide beyond it, is empty too, so one lookup lets a ray leave a whole cube of empty
+//! bricks, not only its own; and bricks behind the ray, which it never reaches, do not
+//! shorten the leap.
 
 /// Edge of an occupancy brick in voxels (the shader reads it from its uniforms). 4, not 8:
 /// with leaps crossing wide empty regions from one lookup, the smaller brick keeps the walk
@@ -21,10 +24,22 @@ pub struct Occupancy {
     pub bricks: [u32; 3],
     /// Max channel value per brick, x fastest.
     pub data: Vec<u8>,
-    /// Per brick, x fastest: 0 when it holds emission, else its Chebyshev distance in bricks
-    /// to the nearest brick that does (255 when that is farther or there is none). The
-    /// cube of bricks within `leap − 1` of an empty brick is all empty.
-    pub leap: Vec<u8>,
+    /// Per brick, x fastest, and per octant (see [`octant`]): 0 when the brick holds
+    /// emission, else its Chebyshev distance in bricks to the nearest brick that does among
+    /// those ahead in the octant — b' with b'ₐ ≥ bₐ on each axis a the octant runs toward
+    /// +a, b'ₐ ≤ bₐ on the others — 255 when that is farther or there is none. So the cube
+    /// from b to b + (leap − 1) toward the octant on every axis is all empty: all that a ray
+    /// of that octant passes from b until it leaves the cube.
+    pub leap: Vec<[u8; OCTANTS]>,
+}
+
+/// Octants of a ray direction, one leap each.
+pub const OCTANTS: usize = 8;
+
+/// The octant of a direction: bit a set when it runs toward +a on axis a (or along the
+/// axis's planes, where either side holds; the shader's `brick_walk` takes +).
+pub fn octant(toward_plus: [bool; 3]) -> usize {
+    (0..3).filter(|&a| toward_plus[a]).map(|a| 1 << a).sum()
 }
 
 impl Occupancy {
@@ -47,9 +62,9 @@ impl Occupancy {
         self.data[self.index(brick)]
     }
 
-    /// The brick's [`Occupancy::leap`].
-    pub fn leap_at(&self, brick: [u32; 3]) -> u8 {
-        self.leap[self.index(brick)]
+    /// The brick's [`Occupancy::leap`] toward `octant`.
+    pub fn leap_at(&self, brick: [u32; 3], octant: usize) -> u8 {
+        self.leap[self.index(brick)][octant]
     }
 
     /// The first and last brick index per axis over all bricks that hold emission, or
@@ -153,43 +168,65 @@ impl OccupancyBuilder {
     }
 }
 
-/// The leap grid of [`Occupancy::leap`]: a breadth-first search from every occupied brick
-/// over the 26 neighbours, whose distance is the Chebyshev distance.
-fn leaps(bricks: [u32; 3], data: &[u8]) -> Vec<u8> {
-    let [bx, by, bz] = bricks.map(|b| b as i64);
-    let mut leap = vec![u8::MAX; data.len()];
-    let mut frontier: Vec<usize> = Vec::new();
-    for (i, &v) in data.iter().enumerate() {
-        if v != 0 {
-            leap[i] = 0;
-            frontier.push(i);
-        }
-    }
-    let mut distance = 0u8;
-    while !frontier.is_empty() && distance < u8::MAX - 1 {
-        distance += 1;
-        let mut next = Vec::new();
-        for &i in &frontier {
-            let i = i as i64;
-            let (x, y, z) = (i % bx, (i / bx) % by, i / (bx * by));
-            for dz in -1..=1 {
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        let (nx, ny, nz) = (x + dx, y + dy, z + dz);
-                        if (0..bx).contains(&nx) && (0..by).contains(&ny) && (0..bz).contains(&nz) {
-                            let n = (nx + bx * (ny + by * nz)) as usize;
-                            if leap[n] > distance {
-                                leap[n] = distance;
-                                next.push(n);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        frontier = next;
+/// The leap grid of [`Occupancy::leap`], octant by octant. An empty brick's leap is one
+/// more than the least among its 7 neighbours toward the octant (b plus one step toward it
+/// on any non-empty set of axes): the cube anchored at b, r + 1 bricks wide, is b and the 7
+/// cubes r wide anchored at those neighbours. So one sweep that visits each brick after its
+/// neighbours toward the octant fills it. A neighbour past the grid's edge counts as 255:
+/// where a position beyond the grid clamps to, the field is that of the grid's own bricks
+/// in the cube.
+fn leaps(bricks: [u32; 3], data: &[u8]) -> Vec<[u8; OCTANTS]> {
+    let mut leap = vec![[u8::MAX; OCTANTS]; data.len()];
+    for o in 0..OCTANTS {
+        sweep(bricks, data, o, &mut leap);
     }
     leap
+}
+
+/// Fills in the leaps toward octant `o` (see [`leaps`]).
+fn sweep(bricks: [u32; 3], data: &[u8], o: usize, leap: &mut [[u8; OCTANTS]]) {
+    let [bx, by, bz] = bricks.map(|b| b as usize);
+    let plus = |a: usize| o & (1 << a) != 0;
+    // The k-th coordinate visited on axis a (of n): the far end toward the octant first.
+    let visit = |a: usize, k: usize, n: usize| if plus(a) { n - 1 - k } else { k };
+    // The neighbour of coordinate c toward the octant on axis a, if inside the grid.
+    let step = |a: usize, c: usize, n: usize| {
+        if plus(a) {
+            (c + 1 < n).then_some(c + 1)
+        } else {
+            c.checked_sub(1)
+        }
+    };
+    for kz in 0..bz {
+        let z = visit(2, kz, bz);
+        for ky in 0..by {
+            let y = visit(1, ky, by);
+            for kx in 0..bx {
+                let x = visit(0, kx, bx);
+                let i = x + bx * (y + by * z);
+                if data[i] != 0 {
+                    leap[i][o] = 0;
+                    continue;
+                }
+                let ahead = [step(0, x, bx), step(1, y, by), step(2, z, bz)];
+                let here = [x, y, z];
+                let mut least = u8::MAX;
+                for e in 1..8usize {
+                    let n = [0, 1, 2].map(|a| {
+                        if e & (1 << a) != 0 {
+                            ahead[a]
+                        } else {
+                            Some(here[a])
+                        }
+                    });
+                    if let [Some(nx), Some(ny), Some(nz)] = n {
+                        least = least.min(leap[nx + bx * (ny + by * nz)][o]);
+                    }
+                }
+                leap[i][o] = least.saturating_add(1);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -220,14 +257,23 @@ mod tests {
         assert_eq!(occ.get([0, 0, 0]), 0);
     }
 
-    /// Chebyshev distance in bricks from `b` to the nearest occupied brick, by brute force.
-    fn chebyshev(occ: &Occupancy, b: [u32; 3]) -> Option<u32> {
+    /// Chebyshev distance in bricks from `b` to the nearest occupied brick ahead in octant
+    /// `o`, by brute force.
+    fn chebyshev(occ: &Occupancy, b: [u32; 3], o: usize) -> Option<u32> {
         let [bx, by, bz] = occ.bricks;
+        let ahead = |a: usize, c: u32| {
+            if o & (1 << a) != 0 {
+                c >= b[a]
+            } else {
+                c <= b[a]
+            }
+        };
         let mut best = None;
         for z in 0..bz {
             for y in 0..by {
                 for x in 0..bx {
-                    if occ.get([x, y, z]) != 0 {
+                    let inside = ahead(0, x) && ahead(1, y) && ahead(2, z);
+                    if inside && occ.get([x, y, z]) != 0 {
                         let d = [x.abs_diff(b[0]), y.abs_diff(b[1]), z.abs_diff(b[2])]
                             .into_iter()
                             .max()
@@ -241,7 +287,7 @@ mod tests {
     }
 
     #[test]
-    fn leap_is_the_chebyshev_distance_to_the_nearest_occupied_brick() {
+    fn leap_is_the_chebyshev_distance_to_the_nearest_occupied_brick_ahead() {
         // 10 × 6 × 5 bricks, lit at two places far apart.
         let b = BRICK as usize;
         let dims = [10 * BRICK, 6 * BRICK, 5 * BRICK];
@@ -252,25 +298,30 @@ mod tests {
         v[idx(9 * b + b / 2, 4 * b - 2, 2 * b + b / 2) + 2] = 200;
         let occ = Occupancy::from_rgb(dims, &v);
         assert_eq!(occ.bricks, [10, 6, 5]);
-        let mut seen = [0usize; 10];
-        for z in 0..5 {
-            for y in 0..6 {
-                for x in 0..10 {
-                    let b = [x, y, z];
-                    let want = chebyshev(&occ, b).unwrap();
-                    assert_eq!(u32::from(occ.leap_at(b)), want, "brick {b:?}");
-                    assert_eq!(occ.leap_at(b) == 0, occ.get(b) != 0, "brick {b:?}");
-                    seen[want as usize] += 1;
+        let mut seen = [0usize; 11];
+        for o in 0..OCTANTS {
+            for z in 0..5 {
+                for y in 0..6 {
+                    for x in 0..10 {
+                        let b = [x, y, z];
+                        let got = occ.leap_at(b, o);
+                        // No occupied brick ahead: the cap.
+                        let want = chebyshev(&occ, b, o).unwrap_or(255);
+                        assert_eq!(u32::from(got), want, "brick {b:?}, octant {o}");
+                        assert_eq!(got == 0, occ.get(b) != 0, "brick {b:?}");
+                        seen[(want as usize).min(10)] += 1;
+                    }
                 }
             }
         }
-        // Leaps of 1 to 4 bricks all occur.
-        assert!(seen[1..=4].iter().all(|&n| n > 0), "{seen:?}");
+        // Leaps of 1 to 9 bricks all occur, and bricks with nothing ahead.
+        assert!(seen[1..=9].iter().all(|&n| n > 0), "{seen:?}");
+        assert!(seen[10] > 0, "{seen:?}");
     }
 
     #[test]
     fn leap_without_emission_is_the_cap() {
         let occ = Occupancy::from_rgb([20, 9, 33], &vec![0u8; 20 * 9 * 33 * 3]);
-        assert!(occ.leap.iter().all(|&l| l == u8::MAX));
+        assert!(occ.leap.iter().flatten().all(|&l| l == u8::MAX));
     }
 }
