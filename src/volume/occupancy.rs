@@ -15,7 +15,7 @@
 
 /// Edge of an occupancy brick in voxels (the shader reads it from its uniforms). 4, not 8:
 /// with leaps crossing wide empty regions from one lookup, the smaller brick keeps the walk
-/// closer to where the field is non-zero (docs/numerics.md, "Leaps").
+/// closer to where the field is non-zero (docs/numerics.md, "Brick size").
 pub const BRICK: u32 = 4;
 
 #[derive(Clone, Debug, PartialEq, Eq)]
