@@ -243,7 +243,7 @@ fn issue_3_budget_evicts_the_least_recently_visible() {
     let dir = temp_dir("budget");
     let a = write_vol(&dir, "a.vol", 16);
     let b = write_vol(&dir, "b.vol", 16);
-    // Each 16³ volume takes 16 KiB + 64 bricks: a budget for one and a half.
+    // Each 16³ volume takes 16 KiB + 64 bricks × 8 leaps: a budget for one and a half.
     let budget = 16 * 16 * 16 * 4 * 3 / 2;
     let settings = ResidencySettings {
         budget_bytes: budget,
