@@ -1,8 +1,9 @@
-//! Issue 11: a `.vol` file that shrinks while it streams in (another program rewrites or
-//! truncates it) fails that load with a message naming the file and both sizes; it never
-//! kills the process (a memory map of a shrunk file faults with SIGBUS, so the upload reads
-//! slabs with positioned reads instead). Streaming from the file in several slabs, halved
-//! or not, still gives what the CPU reference gives.
+//! Issues 11 and 23: a `.vol` file that shrinks while it streams in (another program
+//! rewrites or truncates it) fails that load with a message naming the file and both
+//! sizes; it never kills the process. Volumes stream from a memory map, whose SIGBUS on a
+//! shrunk file the guard in `nebulon::volume::mapped` turns into that error; the positioned
+//! reads that remain for files that cannot be mapped give the same error. Streaming from the
+//! file in several slabs, halved or not, still gives what the CPU reference gives.
 
 mod common;
 
@@ -19,7 +20,7 @@ use nebulon::raymarch::NebulaView;
 use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
 use nebulon::residency::{GpuResidency, ResidencySettings, SlotState, VolumeSource, gpu_residency};
 use nebulon::view::{Camera, RenderSettings};
-use nebulon::volume::format::{encode_header, write};
+use nebulon::volume::format::{Access, encode_header, write};
 use nebulon::volume::reduce::reduce_rgb;
 use nebulon::volume::{VolumeError, VolumeFile, VolumeLocation};
 
@@ -60,9 +61,11 @@ fn truncate(path: &Path, len: u64) {
         .expect("truncate the volume");
 }
 
-#[test]
-fn issue_11_a_volume_shrinking_between_slabs_fails_its_upload_with_file_and_sizes() {
-    let dir = temp_dir("upload");
+/// Uploads a three-slab volume read as `access` says, truncating the file to `shrunk`
+/// bytes as soon as the first slab is in, and checks that the upload fails with the file's
+/// name and both sizes (and a second try too) instead of ending the process by a signal.
+fn shrinks_during_upload(name: &str, access: Access, shrunk: u64) {
+    let dir = temp_dir(name);
     let path = dir.join("shrinks.vol");
     let (dims, voxels) = pattern(24);
     write(&path, dims, &voxels).expect("write");
@@ -71,12 +74,17 @@ fn issue_11_a_volume_shrinking_between_slabs_fails_its_upload_with_file_and_size
         voxels.len() / 3 * 4 > 2 * SLAB_BYTES,
         "the volume must take at least three slabs"
     );
-    let file = VolumeFile::open(&path).expect("open");
-    // After the first slab, another program truncates the file to 1 MB.
+    let file = VolumeFile::open_with(&path, access).expect("open");
+    assert_eq!(
+        file.access(),
+        access,
+        "the file is read the way the test says"
+    );
+    // After the first slab, another program truncates the file.
     let truncated = AtomicBool::new(false);
     let progress = |p: f32| {
         if p < 1.0 && !truncated.swap(true, Ordering::Relaxed) {
-            truncate(&path, 1_000_000);
+            truncate(&path, shrunk);
         }
     };
     let label = path.display().to_string();
@@ -89,7 +97,7 @@ fn issue_11_a_volume_shrinking_between_slabs_fails_its_upload_with_file_and_size
     match result {
         Err(RenderError::Volume(VolumeError::Changed {
             expected, found, ..
-        })) => assert_eq!((expected, found), (full, 1_000_000)),
+        })) => assert_eq!((expected, found), (full, shrunk)),
         Err(e) => panic!("expected a changed-file error, got {e}"),
         Ok(_) => panic!("the upload of a truncated file succeeded"),
     }
@@ -99,11 +107,49 @@ fn issue_11_a_volume_shrinking_between_slabs_fails_its_upload_with_file_and_size
         .expect("a second try fails too");
     for word in [
         full.to_string(),
-        "1000000".into(),
+        shrunk.to_string(),
         path.display().to_string(),
     ] {
         assert!(msg.contains(&word), "{msg:?} lacks {word:?}");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn issue_11_a_volume_shrinking_between_slabs_fails_its_upload_with_file_and_sizes() {
+    // 1 MB: inside the first slab, so the whole second slab lies past the end.
+    shrinks_during_upload("upload", Access::Map, 1_000_000);
+}
+
+#[test]
+fn issue_11_the_same_on_the_positioned_read_path() {
+    shrinks_during_upload("upload-read", Access::Read, 1_000_000);
+}
+
+#[test]
+fn issue_23_a_truncation_whose_fault_lands_mid_slab_is_an_error_not_a_signal() {
+    // A slab is 8 source slices of 512·512·3 bytes; cut the second slab after 3½ of its
+    // slices, 1000 bytes into a page: the copy of that slab reads whole pages first, then
+    // the tail of a page that still reads as zeros, then faults on every page after it.
+    let slice = (SIDE * SIDE * 3) as u64;
+    let shrunk = 12 + 8 * slice + 3 * slice + slice / 2 + 1000;
+    assert_ne!(shrunk % 4096, 0, "the cut lies inside a page");
+    shrinks_during_upload("mid-slab", Access::Map, shrunk);
+}
+
+#[test]
+fn issue_23_volumes_stream_from_a_memory_map_by_default() {
+    let dir = temp_dir("default");
+    let path = dir.join("v.vol");
+    write(&path, [4, 4, 4], &[9u8; 4 * 4 * 4 * 3]).expect("write");
+    let file = VolumeFile::open(&path).expect("open");
+    let expected = if std::env::var("NEBULON_NO_MMAP").is_ok_and(|v| !v.is_empty() && v != "0") {
+        Access::Read
+    } else {
+        Access::Map
+    };
+    assert_eq!(file.access(), expected);
+    assert_eq!(file.read_voxels().expect("read"), vec![9u8; 4 * 4 * 4 * 3]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -15,6 +15,7 @@ use nebulon::raymarch::cpu::CpuVolume;
 use nebulon::tour::{Timeline, Tour};
 use nebulon::universe::{DEMO_START, Universe};
 use nebulon::view::{Intensity, Method, RenderSettings, Step};
+use nebulon::volume::format::Access;
 
 use super::render::{PoseArgs, load_tour};
 use super::{gpu, parse_size};
@@ -24,11 +25,15 @@ pub enum BenchCommand {
     /// Frame times of the demo scenes (or of --vol, or of every frame of --tour) with and
     /// without each saving.
     Render(RenderArgs),
-    /// Streaming a large volume into a texture, against memcpy.
+    /// Streaming a large volume into a texture, against memcpy: from its memory map and
+    /// with positioned reads, interleaved.
     Load {
         /// Voxels on the longest axis of the Cat's Eye preset that is loaded.
         #[arg(long, default_value_t = 512)]
         size: u32,
+        /// Only positioned reads, no memory map.
+        #[arg(long)]
+        no_mmap: bool,
         #[arg(long)]
         json: bool,
     },
@@ -125,8 +130,17 @@ pub fn run(command: BenchCommand) -> anyhow::Result<ExitCode> {
             report.print_table();
             print_json(json, &report)?;
         }
-        BenchCommand::Load { size, json } => {
-            let report = bench::load::run(&gpu()?, size)?;
+        BenchCommand::Load {
+            size,
+            no_mmap,
+            json,
+        } => {
+            let accesses: &[Access] = if no_mmap {
+                &[Access::Read]
+            } else {
+                &[Access::Map, Access::Read]
+            };
+            let report = bench::load::run(&gpu()?, size, accesses)?;
             report.print_table();
             print_json(json, &report)?;
         }

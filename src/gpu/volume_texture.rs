@@ -1,8 +1,9 @@
 //! Uploading a volume: RGB voxels (read from the file a slab at a time, or already in
 //! memory) → an `Rgba8Unorm` 3D texture, streamed in bounded z-slabs so extra host memory
 //! stays far under 64 MiB whatever the volume's size, and never two full copies (SPEC §5,
-//! thesis 5.2). A file that shrinks while it streams in fails the upload with its
-//! [`VolumeError`]; nothing is mapped, so nothing can fault. A volume larger than
+//! thesis 5.2). A mapped file's slabs are expanded straight from the map; a file that
+//! shrinks while it streams in fails the upload with its [`VolumeError`] (the map's fault
+//! is contained, `crate::volume::mapped`). A volume larger than
 //! the device's `max_texture_dimension_3d` or the byte budget is halved per axis with a box
 //! filter until it fits. Every level of the mip pyramid ([`crate::volume::mip`]) and each
 //! level's occupancy grid for empty-space skipping are built in the same pass.
@@ -35,7 +36,7 @@ pub const SOURCE_SLAB_BYTES: usize = 16 << 20;
 pub enum Voxels<'a> {
     /// Already in memory (tests and benchmarks that build a volume in memory).
     Memory(&'a [u8]),
-    /// Read slab by slab with positioned reads.
+    /// Read slab by slab from the file's map (or with positioned reads).
     File(&'a VolumeFile),
 }
 
@@ -224,7 +225,8 @@ struct Slabs<'a> {
     dims: [u32; 3],
     factor: u32,
     reducer: Option<BoxReducer>,
-    /// The file's bytes for one slab, reused (empty for voxels in memory).
+    /// The file's bytes for one slab where it is read rather than mapped, reused (empty
+    /// for voxels in memory and for a mapped file).
     source: Vec<u8>,
 }
 
@@ -257,38 +259,39 @@ impl Slabs<'_> {
         // Source slices z0·factor .. z1·factor (the last block may be short).
         let first = z0 * self.factor;
         let last = (z1 * self.factor).min(self.source_dims[2]);
-        let voxels: &[u8] = match self.voxels {
-            Voxels::Memory(all) => {
-                &all[first as usize * source_slice..last as usize * source_slice]
-            }
-            Voxels::File(file) => {
-                file.read_slices(first, last, &mut self.source)?;
-                &self.source
-            }
-        };
-        Ok(match self.reducer.as_ref() {
-            None => {
-                let n = w as usize * h as usize * 3;
-                slab.par_chunks_mut(slice_rgba)
+        let reducer = self.reducer.as_ref();
+        let mut expand = |voxels: &[u8]| -> Vec<Vec<u8>> {
+            match reducer {
+                None => {
+                    let n = w as usize * h as usize * 3;
+                    slab.par_chunks_mut(slice_rgba)
+                        .zip(z0..z1)
+                        .map(|(dst, z)| {
+                            let k = (z - z0) as usize;
+                            let src = &voxels[k * n..(k + 1) * n];
+                            for (d, s) in dst.chunks_exact_mut(4).zip(src.chunks_exact(3)) {
+                                d.copy_from_slice(&[s[0], s[1], s[2], 255]);
+                            }
+                            occupancy.plane(dst, 4)
+                        })
+                        .collect()
+                }
+                Some(r) => slab
+                    .par_chunks_mut(slice_rgba)
                     .zip(z0..z1)
                     .map(|(dst, z)| {
-                        let k = (z - z0) as usize;
-                        let src = &voxels[k * n..(k + 1) * n];
-                        for (d, s) in dst.chunks_exact_mut(4).zip(src.chunks_exact(3)) {
-                            d.copy_from_slice(&[s[0], s[1], s[2], 255]);
-                        }
+                        r.reduce_slice(voxels, first, z, dst);
                         occupancy.plane(dst, 4)
                     })
-                    .collect()
+                    .collect(),
             }
-            Some(r) => slab
-                .par_chunks_mut(slice_rgba)
-                .zip(z0..z1)
-                .map(|(dst, z)| {
-                    r.reduce_slice(voxels, first, z, dst);
-                    occupancy.plane(dst, 4)
-                })
-                .collect(),
+        };
+        Ok(match self.voxels {
+            Voxels::Memory(all) => {
+                expand(&all[first as usize * source_slice..last as usize * source_slice])
+            }
+            // Straight from the map (or the read buffer where the file is not mapped).
+            Voxels::File(file) => file.with_slices(first, last, &mut self.source, expand)?,
         })
     }
 }

@@ -218,18 +218,19 @@ fn compute_coarse(
             return Ok(None);
         }
         let z1 = (z0 + per_read).min(dims[2]);
-        file.read_slices(z0, z1, &mut source)?;
-        for (z, data) in (z0..z1).zip(source.chunks_exact(slice)) {
-            mip.add_slice(z, data, 3, |k, _, rgba| {
-                if let Some(l) = k
-                    .checked_sub(first)
-                    .and_then(|i| levels.get_mut(i as usize))
-                {
-                    l.voxels
-                        .extend(rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]));
-                }
-            });
-        }
+        file.with_slices(z0, z1, &mut source, |bytes| {
+            for (z, data) in (z0..z1).zip(bytes.chunks_exact(slice)) {
+                mip.add_slice(z, data, 3, |k, _, rgba| {
+                    if let Some(l) = k
+                        .checked_sub(first)
+                        .and_then(|i| levels.get_mut(i as usize))
+                    {
+                        l.voxels
+                            .extend(rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]));
+                    }
+                });
+            }
+        })?;
         z0 = z1;
     }
     Ok(Some(levels))

@@ -2,17 +2,25 @@
 //! `u32` dimensions, then `W·H·D` RGB voxels, x fastest. There is no opacity: a byte `v`
 //! is emission `v/255`.
 //!
-//! Voxels are read with positioned reads (`pread`) into the caller's bounded buffer, never
-//! through a memory map: another program may rewrite or truncate a volume while the viewer
-//! streams it in, and a map of a shrunk file kills the process with SIGBUS. A read past the
-//! end of a file that shrank is a [`VolumeError::Changed`] naming the file and both sizes.
-//! The upload path in [`crate::gpu::volume_texture`] reads one slab at a time, so a 400
-//! MB volume still costs only a slab of heap.
+//! Voxels stream from a read-only memory map of the file (SPEC §5): a slab is handed to
+//! the caller as a slice of the map, with no copy on the host ([`VolumeFile::with_slices`]).
+//! Another program may rewrite or truncate a volume while the viewer streams it in; a map
+//! of a shrunk file faults with SIGBUS, which [`super::mapped`] contains (a zero page over
+//! the lost page, a flag), and after every slab the flag and the file's length are checked:
+//! a file that shrank is a [`VolumeError::Changed`] naming the file and both sizes, never a
+//! signal. Where a file cannot be mapped (another platform, a file the kernel will not map)
+//! or `NEBULON_NO_MMAP=1` says so, the same slabs are read with positioned reads (`pread`)
+//! into the caller's bounded buffer, and a short read is the same error. The upload path in
+//! [`crate::gpu::volume_texture`] takes one slab at a time, so a 400 MB volume still costs
+//! only a slab of heap.
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU8, Ordering};
 
 use serde::Serialize;
+
+use super::mapped::GuardedMap;
 
 /// Bytes before the first voxel.
 pub const HEADER_BYTES: usize = 12;
@@ -134,7 +142,53 @@ pub fn validate(path: &Path, header: &[u8], file_len: u64) -> Result<[u32; 3], V
     Ok([w, h, d])
 }
 
-/// A validated `.vol` file, open for positioned reads.
+/// How a [`VolumeFile`] reads its voxels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Access {
+    /// Slices of a guarded read-only memory map (the default).
+    Map,
+    /// Positioned reads into the caller's buffer.
+    Read,
+}
+
+impl Access {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Access::Map => "mmap",
+            Access::Read => "read",
+        }
+    }
+
+    /// What [`VolumeFile::open`] uses: [`set_default_access`]'s choice, else
+    /// [`Access::Read`] when `NEBULON_NO_MMAP` is set to anything but `0` or nothing, else
+    /// [`Access::Map`].
+    pub fn default_for_process() -> Self {
+        match DEFAULT_ACCESS.load(Ordering::Relaxed) {
+            1 => Access::Map,
+            2 => Access::Read,
+            _ => match std::env::var("NEBULON_NO_MMAP") {
+                Ok(v) if !v.is_empty() && v != "0" => Access::Read,
+                _ => Access::Map,
+            },
+        }
+    }
+}
+
+/// 0: not set (the environment decides), 1: map, 2: read.
+static DEFAULT_ACCESS: AtomicU8 = AtomicU8::new(0);
+
+/// Sets the access every later [`VolumeFile::open`] in this process uses (`bench load`
+/// alternates the two to compare them).
+pub fn set_default_access(access: Access) {
+    let v = match access {
+        Access::Map => 1,
+        Access::Read => 2,
+    };
+    DEFAULT_ACCESS.store(v, Ordering::Relaxed);
+}
+
+/// A validated `.vol` file, open for reading its voxels slab by slab.
 #[derive(Debug)]
 pub struct VolumeFile {
     path: PathBuf,
@@ -142,14 +196,24 @@ pub struct VolumeFile {
     file: File,
     /// The length when opened (validated against the dimensions).
     len: u64,
+    /// The file's map, when it is read through one.
+    map: Option<GuardedMap>,
 }
 
 /// Bytes per read of [`VolumeFile::stats`] and [`VolumeFile::read_voxels`].
 const READ_CHUNK: usize = 4 << 20;
 
 impl VolumeFile {
-    /// Opens and validates `path`. Nothing is read beyond the header until voxels are read.
+    /// Opens and validates `path`, mapped unless the process says otherwise
+    /// ([`Access::default_for_process`]). Nothing is read beyond the header until voxels
+    /// are read.
     pub fn open(path: &Path) -> Result<Self, VolumeError> {
+        Self::open_with(path, Access::default_for_process())
+    }
+
+    /// Opens and validates `path`, reading it as `access` says where it can: a file that
+    /// cannot be mapped is read with positioned reads ([`Self::access`] tells which).
+    pub fn open_with(path: &Path, access: Access) -> Result<Self, VolumeError> {
         let io = |source| VolumeError::Io {
             path: path.to_owned(),
             source,
@@ -168,10 +232,28 @@ impl VolumeFile {
             dims: [1, 1, 1],
             file,
             len,
+            map: None,
         };
         this.read_at(0, &mut header)?;
         let dims = validate(path, &header, len)?;
-        Ok(Self { dims, ..this })
+        let map = match access {
+            Access::Read => None,
+            Access::Map => GuardedMap::new(&this.file)
+                .inspect_err(|e| {
+                    log::debug!("{}: not mapped ({e}); read instead", path.display());
+                })
+                .ok(),
+        };
+        Ok(Self { dims, map, ..this })
+    }
+
+    /// How this file's voxels are read.
+    pub fn access(&self) -> Access {
+        if self.map.is_some() {
+            Access::Map
+        } else {
+            Access::Read
+        }
     }
 
     pub fn path(&self) -> &Path {
@@ -187,13 +269,63 @@ impl VolumeFile {
         self.dims[0] as usize * self.dims[1] as usize * BYTES_PER_VOXEL
     }
 
-    /// Reads the voxels of z-slices `z0..z1` into `out` (resized to fit). A file that shrank
-    /// since it was opened is a [`VolumeError::Changed`].
+    /// Hands the voxels of z-slices `z0..z1` to `f`: a slice of the map, or read into
+    /// `scratch` (resized to fit) where the file is not mapped. A file that shrank since it
+    /// was opened is a [`VolumeError::Changed`], and `f`'s result is dropped.
+    pub fn with_slices<R>(
+        &self,
+        z0: u32,
+        z1: u32,
+        scratch: &mut Vec<u8>,
+        f: impl FnOnce(&[u8]) -> R,
+    ) -> Result<R, VolumeError> {
+        let (start, end) = self.slice_range(z0, z1);
+        let Some(map) = &self.map else {
+            scratch.resize((end - start) as usize, 0);
+            self.read_at(start, scratch)?;
+            return Ok(f(scratch));
+        };
+        let bytes = map
+            .bytes()
+            .get(start as usize..end as usize)
+            .expect("the map covers the validated length");
+        let r = f(bytes);
+        // A truncation either faulted (the guard's flag) or ended inside a page that still
+        // reads as zeros; the length tells the second.
+        let found = self.file.metadata().map_or(0, |m| m.len());
+        if map.faulted() || found < self.len {
+            return Err(VolumeError::Changed {
+                path: self.path.clone(),
+                expected: self.len,
+                found,
+                start,
+                end,
+            });
+        }
+        Ok(r)
+    }
+
+    /// Copies the voxels of z-slices `z0..z1` into `out` (resized to fit). A file that
+    /// shrank since it was opened is a [`VolumeError::Changed`].
     pub fn read_slices(&self, z0: u32, z1: u32, out: &mut Vec<u8>) -> Result<(), VolumeError> {
-        let n = self.slice_bytes();
+        if self.map.is_none() {
+            return self.with_slices(z0, z1, out, |_| ());
+        }
+        let mut bytes = std::mem::take(out);
+        let r = self.with_slices(z0, z1, &mut Vec::new(), |src| {
+            bytes.clear();
+            bytes.extend_from_slice(src);
+        });
+        *out = bytes;
+        r
+    }
+
+    /// The byte range of z-slices `z0..z1` (clamped to the volume) in the file.
+    fn slice_range(&self, z0: u32, z1: u32) -> (u64, u64) {
+        let n = self.slice_bytes() as u64;
         let (z0, z1) = (z0.min(self.dims[2]), z1.min(self.dims[2]).max(z0));
-        out.resize((z1 - z0) as usize * n, 0);
-        self.read_at(HEADER_BYTES as u64 + z0 as u64 * n as u64, out)
+        let start = HEADER_BYTES as u64 + z0 as u64 * n;
+        (start, start + (z1 - z0) as u64 * n)
     }
 
     /// All voxels in memory (for the CPU reference and `vol info`-sized uses; uploads read

@@ -1,4 +1,5 @@
-//! Emission volumes as data, with no device: the `.vol` format ([`format`]), the
+//! Emission volumes as data, with no device: the `.vol` format ([`format`]), read through a
+//! memory map whose faults on a shrunk file are contained ([`mapped`]), the
 //! procedural generator for the thesis's eight nebulae and the analytic test volumes
 //! ([`generate`]), the reconstruction of a volume from a photograph ([`reconstruct`]),
 //! Celestia's own sprite nebulae (`.cmod` models) turned into volumes ([`cmod`]), the
@@ -13,6 +14,7 @@ pub mod cmod;
 pub mod coarse_cache;
 pub mod format;
 pub mod generate;
+pub mod mapped;
 pub mod mip;
 pub mod occupancy;
 pub mod reconstruct;
