@@ -3,6 +3,8 @@
 //!
 //! The folders are the architecture, and dependencies run one way, from data and maths
 //! that need no device, through the GPU, to the window and the command line:
+//! - [`bundled`]: the universe embedded in the binary (catalogs, photographs), written out
+//!   once into the cache;
 //! - [`view`]: the camera and its one projection, nebula placement, the tunable settings
 //!   (method, intensity and step with their ranges), named poses;
 //! - [`volume`]: the `.vol` format, the nebula generator, occupancy, the box filter, where a
@@ -23,6 +25,7 @@
 
 pub mod app;
 pub mod bench;
+pub mod bundled;
 pub mod catalog;
 pub mod flight;
 pub mod gpu;

@@ -6,7 +6,7 @@ mod common;
 
 use glam::DVec3;
 use nebulon::catalog::astro::universe_from_equatorial;
-use nebulon::universe::Universe;
+use nebulon::universe::{Universe, demo_catalog_path};
 use nebulon::view::RenderSettings;
 use nebulon::view::scene::{View, nebula_camera};
 use nebulon::volume::VolumeLocation;
@@ -73,7 +73,7 @@ fn footprint(c1: [f64; 2], c2: [f64; 2], diagonal: bool) -> (f64, f64) {
 
 #[test]
 fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
-    let universe = Universe::load(&[], Some(48)).expect("demo catalog");
+    let universe = Universe::load(&[demo_catalog_path()], Some(48)).expect("demo catalog");
     for (name, stem, distance, c1, c2, diagonal) in FOOTPRINTS {
         let id = universe.catalog.find(name).expect(name);
         match &universe.volumes[&id] {
@@ -124,7 +124,7 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
 
 #[test]
 fn issue_12_the_view_from_earth_looks_like_the_photograph() {
-    let universe = Universe::load(&[], Some(64)).expect("demo catalog");
+    let universe = Universe::load(&[demo_catalog_path()], Some(64)).expect("demo catalog");
     for (name, stem, ..) in FOOTPRINTS {
         let path = format!("{}/assets/images/{stem}.png", env!("CARGO_MANIFEST_DIR"));
         let photo = image::open(&path).expect("photo").to_rgba8();
@@ -165,7 +165,7 @@ fn issue_12_a_reconstructed_demo_volume_is_made_once_with_its_intensity() {
     let _ = std::fs::remove_dir_all(&dir);
     let path = dir.join("photo-v1-32").join("ngc6826.vol");
     let loc = VolumeLocation::Reconstructed {
-        image: nebulon::volume::bundled_image_dir().join("ngc6826.png"),
+        image: nebulon::bundled::image_dir().join("ngc6826.png"),
         size: 32,
         path: path.clone(),
     };

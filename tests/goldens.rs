@@ -5,7 +5,7 @@
 
 mod common;
 
-use nebulon::universe::Universe;
+use nebulon::universe::{Universe, demo_catalog_path};
 use nebulon::view::RenderSettings;
 use nebulon::view::scene::{View, nebula_camera};
 
@@ -16,7 +16,8 @@ const DEMO_SIZE: u32 = 48;
 
 #[test]
 fn issue_4_golden_views_of_the_eight_nebulae() {
-    let universe = Universe::load(&[], Some(DEMO_SIZE)).expect("the bundled demo catalog loads");
+    let universe = Universe::load(&[demo_catalog_path()], Some(DEMO_SIZE))
+        .expect("the bundled demo catalog loads");
     let mut ids: Vec<usize> = universe.volumes.keys().copied().collect();
     ids.sort_unstable();
     assert_eq!(ids.len(), 8, "eight nebulae with volumes in the demo");

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use glam::DVec3;
 use nebulon::tour::TourSettings;
-use nebulon::universe::{DEMO_START, Headless, Universe};
+use nebulon::universe::{DEMO_START, Headless, Universe, demo_catalog_path};
 use nebulon::view::Camera;
 
 use common::{gpu, mean_brightness};
@@ -18,7 +18,7 @@ const SIZE: [u32; 2] = [64, 36];
 /// The demo universe with volumes of `demo_size`, and a bundled tour compiled against it
 /// from the demo's start pose.
 fn demo_tour(name: &str, demo_size: u32) -> (Universe, nebulon::tour::Timeline) {
-    let universe = Universe::load(&[], Some(demo_size)).expect("demo");
+    let universe = Universe::load(&[demo_catalog_path()], Some(demo_size)).expect("demo");
     let start = universe.start_camera(DEMO_START, 45f64.to_radians());
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tours")

@@ -77,8 +77,13 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
     let (_xvfb, display) = common::x11::start_xvfb();
     let bin = env!("CARGO_BIN_EXE_nebulon");
     let mut fly = Command::new(bin);
+    // The demo nebulae alone: the brightness checks below measure the nebula, not the
+    // deep sky around it.
+    let demo = nebulon::universe::demo_catalog_path();
     fly.args(["fly", "--size", "240x160", "--demo-size", "48", "--script"])
         .arg(&script)
+        .arg("--catalog")
+        .arg(&demo)
         .arg("--settings")
         .arg(out("settings.toml"))
         .env("DISPLAY", &display)
@@ -106,6 +111,8 @@ fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
             "48",
         ])
         .args(pose_args(camera))
+        .arg("--catalog")
+        .arg(&demo)
         .args(extra)
         .arg("--out")
         .arg(out(name))

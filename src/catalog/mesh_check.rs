@@ -99,7 +99,7 @@ mod tests {
             }
         );
         // The bundled demo's missing volumes are generated from presets: no warning.
-        let demo = crate::volume::bundled_catalog_dir().join("m2-9.vol");
+        let demo = crate::bundled::catalog_dir().join("m2-9.vol");
         assert_eq!(classify(&demo), MeshKind::Volume);
         assert!(warning("m2-9.vol", &demo).is_none());
         let w = warning("gone.vol", &dir.join("gone.vol")).expect("warned");

@@ -126,7 +126,7 @@ pub struct ReconstructBench {
 }
 
 pub fn bench(runs: usize) -> anyhow::Result<ReconstructBench> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/images/calabash.png");
+    let src = nebulon::bundled::image_dir().join("calabash.png");
     let img = image::open(&src).with_context(|| src.display().to_string())?;
     let big = image::DynamicImage::ImageRgba8(image::imageops::resize(
         &img.to_rgba8(),

@@ -38,17 +38,18 @@ pub struct Universe {
     stored_intensity: std::sync::Mutex<HashMap<usize, f32>>,
 }
 
-/// The bundled demo catalog.
+/// The bundled demo nebulae alone (`catalogs/nebulae.dsc`), for scenes that want only them.
 pub fn demo_catalog_path() -> PathBuf {
-    crate::volume::bundled_catalog_dir().join("nebulae.dsc")
+    crate::bundled::catalog_dir().join("nebulae.dsc")
 }
 
 impl Universe {
-    /// Loads `paths` (the bundled demo when empty). Located catalog problems are logged as
-    /// warnings and the rest still loads; an unreadable path is an error.
+    /// Loads `paths` (the whole bundled universe when empty: the demo nebulae, Celestia's
+    /// deep sky and the stars). Located catalog problems are logged as warnings and the rest
+    /// still loads; an unreadable path is an error.
     pub fn load(paths: &[PathBuf], demo_size: Option<u32>) -> anyhow::Result<Self> {
-        let demo = [demo_catalog_path()];
-        let paths: &[PathBuf] = if paths.is_empty() { &demo } else { paths };
+        let bundled = [crate::bundled::catalog_dir()];
+        let paths: &[PathBuf] = if paths.is_empty() { &bundled } else { paths };
         let mut catalog = Catalog::new();
         let mut reports = Vec::new();
         for path in paths {

@@ -25,11 +25,6 @@ use std::path::{Path, PathBuf};
 pub use format::{VolumeError, VolumeFile, VolumeStats};
 pub use generate::Preset;
 
-/// The folder of the bundled demo catalog (`catalogs/`).
-pub fn bundled_catalog_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/catalogs"))
-}
-
 /// Where generated demo volumes are cached: the user's cache folder, never the source tree.
 pub fn cache_dir() -> PathBuf {
     if let Ok(dir) = std::env::var("NEBULON_CACHE_DIR") {
@@ -85,11 +80,6 @@ pub fn reconstructed_intensity(vol: &Path) -> Option<f32> {
         .parse::<f32>()
         .ok()
         .filter(|k| k.is_finite() && *k > 0.0)
-}
-
-/// The folder of the bundled photographs (`assets/images/`).
-pub fn bundled_image_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/images"))
 }
 
 impl VolumeLocation {
@@ -205,11 +195,7 @@ impl VolumeLocation {
         if mesh.exists() {
             return VolumeLocation::File(mesh.to_owned());
         }
-        let in_demo = mesh
-            .parent()
-            .and_then(|p| p.canonicalize().ok())
-            .zip(bundled_catalog_dir().canonicalize().ok())
-            .is_some_and(|(dir, demo)| dir.starts_with(demo));
+        let in_demo = mesh.parent().is_some_and(crate::bundled::contains);
         let preset = mesh
             .file_stem()
             .and_then(|s| s.to_str())
@@ -217,7 +203,7 @@ impl VolumeLocation {
         // A demo nebula with a photograph is reconstructed from it.
         let image = mesh
             .file_stem()
-            .map(|stem| bundled_image_dir().join(stem).with_extension("png"))
+            .map(|stem| crate::bundled::image_dir().join(stem).with_extension("png"))
             .filter(|p| p.exists());
         if let (Some(image), true) = (image, in_demo) {
             let stem = image

@@ -1,0 +1,71 @@
+//! Embeds the bundled universe (`catalogs/`, `assets/`) in the binary, so that an installed
+//! `nebulon` finds its catalogs and photographs without the source tree (`src/bundled.rs`
+//! writes them out on first use). Generates `$OUT_DIR/bundled_files.rs`: every file below
+//! those folders, in sorted order, with a content hash that names the copy.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const FOLDERS: [&str; 2] = ["catalogs", "assets"];
+
+fn main() {
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("set by cargo"));
+    let mut files = Vec::new();
+    for folder in FOLDERS {
+        println!("cargo:rerun-if-changed={folder}");
+        walk(&root, &root.join(folder), &mut files);
+    }
+    files.sort();
+    // FNV-1a over names and contents: which copy of the universe this binary carries.
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut fnv = |bytes: &[u8]| {
+        for &b in bytes {
+            hash ^= u64::from(b);
+            hash = hash.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    let mut code = String::from("pub(crate) static FILES: &[(&str, &[u8])] = &[\n");
+    for rel in &files {
+        let abs = root.join(rel);
+        let bytes = std::fs::read(&abs).expect("a bundled file is readable");
+        fnv(rel.as_bytes());
+        fnv(&(bytes.len() as u64).to_le_bytes());
+        fnv(&bytes);
+        writeln!(
+            code,
+            "    ({rel:?}, include_bytes!({:?})),",
+            abs.display().to_string()
+        )
+        .expect("writing to a String");
+    }
+    code.push_str("];\n");
+    writeln!(code, "pub(crate) const HASH: &str = \"{hash:016x}\";").expect("writing to a String");
+    let out =
+        PathBuf::from(std::env::var("OUT_DIR").expect("set by cargo")).join("bundled_files.rs");
+    std::fs::write(out, code).expect("OUT_DIR is writable");
+}
+
+/// Every regular file below `dir`, as a `/`-separated path relative to `root`; dot files,
+/// editor leftovers and volumes (generated into the cache, never shipped) are skipped.
+fn walk(root: &Path, dir: &Path, files: &mut Vec<String>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') || name.ends_with('~') || name.ends_with(".vol") {
+            continue;
+        }
+        if path.is_dir() {
+            walk(root, &path, files);
+        } else if path.is_file() {
+            let rel = path.strip_prefix(root).expect("below the root");
+            let parts: Vec<_> = rel
+                .components()
+                .map(|c| c.as_os_str().to_string_lossy())
+                .collect();
+            files.push(parts.join("/"));
+        }
+    }
+}
