@@ -8,7 +8,9 @@
 //! - [`volume`]: the `.vol` format, the nebula generator, occupancy, the box filter, where a
 //!   volume comes from (a file, a generated preset, a converted `.cmod` sprite model);
 //! - [`catalog`]: the Celestia `.dsc` lexer and parser, deep-sky objects, universe positions;
+//!   the star catalogs (`.stc`, `stars.dat`, `starnames.dat`, the bundled Hipparcos catalog);
 //! - [`octree`]: the spatial index over deep-sky objects (distance, frustum, pick);
+//! - [`star_octree`]: stars by position and brightness (what is brighter than a limit, in view);
 //! - [`raymarch`]: the raymarch shader's uniforms and constants, and its CPU reference;
 //! - [`flight`], [`tour`]: camera flights and scripted tours;
 //! - [`gpu`]: the device: context, pipelines, volume upload, sprites, offscreen targets;
@@ -29,6 +31,7 @@ pub mod gpu;
 pub mod octree;
 pub mod raymarch;
 pub mod residency;
+pub mod star_octree;
 pub mod tour;
 pub mod universe;
 pub mod view;

@@ -1,12 +1,15 @@
-//! Celestia `.dsc` deep-sky catalogs: loading files and folders, the objects, and name lookup.
+//! Celestia catalogs: `.dsc` deep-sky catalogs and the star catalogs (`.stc`, `stars.dat`,
+//! `starnames.dat`); loading files and folders, the objects, and name lookup.
 //!
 //! - [`lexer`] and [`parser`] read the grammar of `shared/reference/celestia-dsc.md` §a and
 //!   recover from errors (SPEC §1.1);
 //! - [`object`] turns entries into [`DeepSkyObject`]s (keys, units, defaults);
+//! - [`stars`] reads the star catalogs into a [`StarDatabase`] (its own name index);
 //! - [`names`] splits names and applies Celestia's Greek rewrite;
 //! - [`astro`] has the RA/Dec → universe-frame conversion and the units.
 //!
-//! The octree over these objects is [`crate::octree`]; drawing them is `crate::gpu`, which this module does not know.
+//! The octree over deep-sky objects is [`crate::octree`], the one over stars
+//! [`crate::star_octree`]; drawing them is `crate::gpu`, which this module does not know.
 //!
 //! Loading never fails on content: a syntax error is a [`Diagnostic`] in the file's
 //! [`LoadReport`], every valid object before and after it is kept, and only I/O failures are
@@ -18,6 +21,7 @@ pub mod mesh_check;
 pub mod names;
 pub mod object;
 pub(crate) mod parser;
+pub mod stars;
 pub mod summary;
 
 use std::cell::Cell;
@@ -35,6 +39,7 @@ pub use object::{
 };
 
 use lexer::Pos;
+pub use stars::{Star, StarDatabase, StarKind};
 
 #[derive(Debug, thiserror::Error)]
 pub enum CatalogError {
@@ -91,8 +96,11 @@ impl fmt::Display for Diagnostic {
 #[derive(Clone, Debug, Serialize)]
 pub struct LoadReport {
     pub path: PathBuf,
-    /// Objects loaded per type (every type is present, possibly with 0).
+    /// Deep-sky objects loaded per type (every type is present, possibly with 0).
     pub counts: BTreeMap<ObjectType, usize>,
+    /// Stars and barycenters added or replaced (both present, possibly with 0); a `.stc`
+    /// `Modify` entry adds nothing and is not counted.
+    pub star_counts: BTreeMap<StarKind, usize>,
     pub diagnostics: Vec<Diagnostic>,
 }
 
@@ -109,10 +117,68 @@ impl LoadReport {
             .filter(|d| d.severity == Severity::Warning)
     }
 
-    /// Objects loaded from this file.
+    /// Objects loaded from this file, deep-sky and stars.
     pub fn total(&self) -> usize {
-        self.counts.values().sum()
+        self.counts.values().sum::<usize>() + self.star_counts.values().sum::<usize>()
     }
+
+    fn new(path: &Path, diagnostics: Vec<Diagnostic>) -> Self {
+        LoadReport {
+            path: path.to_path_buf(),
+            counts: ObjectType::ALL.iter().map(|&t| (t, 0)).collect(),
+            star_counts: StarKind::ALL.iter().map(|&k| (k, 0)).collect(),
+            diagnostics,
+        }
+    }
+}
+
+/// What a file holds, by its name (Celestia's catalog files have fixed names or extensions).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum CatalogFile {
+    /// A binary `stars.dat` or `*.stars` (CELSTARS); loaded first.
+    StarDatabase,
+    /// `starnames.dat`; loaded after the binary catalogs.
+    StarNames,
+    /// `*.stc`; loaded after the names.
+    Stars,
+    /// `*.dsc`.
+    DeepSky,
+}
+
+impl CatalogFile {
+    /// The kind a folder walk loads this file as (case-insensitive), or None to skip it.
+    pub fn of(path: &Path) -> Option<Self> {
+        let name = path.file_name()?.to_str()?.to_ascii_lowercase();
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match (name.as_str(), ext.as_deref()) {
+            ("starnames.dat", _) => Some(Self::StarNames),
+            ("stars.dat", _) | (_, Some("stars")) => Some(Self::StarDatabase),
+            (_, Some("stc")) => Some(Self::Stars),
+            (_, Some("dsc")) => Some(Self::DeepSky),
+            _ => None,
+        }
+    }
+
+    /// The kind of a file named explicitly: by name, else by content (a CELSTARS header),
+    /// else `.dsc` whatever its extension.
+    pub fn of_named(path: &Path, bytes: &[u8]) -> Self {
+        Self::of(path).unwrap_or(if stars::celstars::looks_like(bytes) {
+            Self::StarDatabase
+        } else {
+            Self::DeepSky
+        })
+    }
+}
+
+/// Which catalog a name found: an index into [`Catalog::objects`] or into
+/// [`StarDatabase::stars`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum CatalogRef {
+    DeepSky(usize),
+    Star(usize),
 }
 
 /// Collects diagnostics for one file; columns are computed only here, when one is made.
@@ -201,6 +267,8 @@ pub struct Catalog {
     names: HashMap<String, NameRef>,
     /// `names` sorted by key, built by the first [`Catalog::completions`] after a load.
     sorted_names: OnceLock<Vec<(String, NameRef)>>,
+    /// Stars, with their own index and names.
+    stars: StarDatabase,
 }
 
 impl Catalog {
@@ -208,10 +276,14 @@ impl Catalog {
         Self::default()
     }
 
-    /// A file, or a directory walked recursively for `*.dsc` (case-insensitive), in sorted
-    /// path order as Celestia loads its extras. A file named explicitly is read whatever its
-    /// extension. Only I/O failure is an `Err` (files loaded before it stay loaded); syntax
-    /// problems are diagnostics in the reports. Symlinked folders are followed once.
+    /// A file, or a directory walked recursively for catalog files ([`CatalogFile::of`]:
+    /// `*.dsc`, `*.stc`, `stars.dat` / `*.stars`, `starnames.dat`, case-insensitive). A
+    /// folder's files load in Celestia's order — binary star catalogs, star names, `.stc`
+    /// files, then `.dsc` files — each group in sorted path order, as Celestia loads its
+    /// extras. A file named explicitly is read by its name, else as a CELSTARS file if it
+    /// starts like one, else as `.dsc` whatever its extension. Only I/O failure is an `Err`
+    /// (files loaded before it stay loaded); content problems are diagnostics in the
+    /// reports. Symlinked folders are followed once.
     pub fn load_path(&mut self, path: &Path) -> Result<Vec<LoadReport>, CatalogError> {
         fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CatalogError + '_ {
             move |source| CatalogError::Io {
@@ -220,21 +292,103 @@ impl Catalog {
             }
         }
         let meta = std::fs::metadata(path).map_err(io(path))?;
-        let files = if meta.is_dir() {
-            let mut files = Vec::new();
-            let mut seen = HashSet::new();
-            collect_dsc_files(path, &mut files, &mut seen)?;
-            files.sort();
-            files
-        } else {
-            vec![path.to_path_buf()]
-        };
+        if !meta.is_dir() {
+            let bytes = std::fs::read(path).map_err(io(path))?;
+            let kind = CatalogFile::of_named(path, &bytes);
+            return Ok(vec![self.load_file_bytes(kind, &bytes, path)]);
+        }
+        let mut files = Vec::new();
+        let mut seen = HashSet::new();
+        collect_catalog_files(path, &mut files, &mut seen)?;
+        files.sort();
         let mut reports = Vec::with_capacity(files.len());
-        for file in files {
+        for (kind, file) in files {
             let bytes = std::fs::read(&file).map_err(io(&file))?;
-            reports.push(self.load_bytes(&bytes, &file));
+            reports.push(self.load_file_bytes(kind, &bytes, &file));
         }
         Ok(reports)
+    }
+
+    /// Loads one file's bytes as `kind`.
+    pub fn load_file_bytes(&mut self, kind: CatalogFile, bytes: &[u8], path: &Path) -> LoadReport {
+        match kind {
+            CatalogFile::DeepSky => self.load_bytes(bytes, path),
+            CatalogFile::Stars => self.load_stc_bytes(bytes, path),
+            CatalogFile::StarNames => self.load_star_names_bytes(bytes, path),
+            CatalogFile::StarDatabase => self.load_star_database_bytes(bytes, path),
+        }
+    }
+
+    /// A `.stc` star catalog ([`stars::stc`]).
+    pub fn load_stc_bytes(&mut self, bytes: &[u8], path: &Path) -> LoadReport {
+        let mut diags = Diags::new(bytes, path);
+        let c = stars::stc::load(bytes, path, &mut self.stars, &mut diags);
+        let mut report = LoadReport::new(path, diags.list);
+        report.star_counts.insert(StarKind::Star, c.stars);
+        report.star_counts.insert(StarKind::Barycenter, c.barycenters);
+        report
+    }
+
+    /// `starnames.dat` ([`stars::names`]): names added to catalog numbers, as Celestia's
+    /// `StarNameDatabase` adds them.
+    pub fn load_star_names_bytes(&mut self, bytes: &[u8], path: &Path) -> LoadReport {
+        let mut diags = Diags::new(bytes, path);
+        for (number, names) in stars::names::read(bytes, &mut diags) {
+            self.stars.add_names(number, names);
+        }
+        LoadReport::new(path, diags.list)
+    }
+
+    /// A binary CELSTARS star database ([`stars::celstars`]). Its diagnostics are at line
+    /// 1, column = byte offset + 1 (a binary file is one long line).
+    pub fn load_star_database_bytes(&mut self, bytes: &[u8], path: &Path) -> LoadReport {
+        let read = stars::celstars::read(bytes);
+        let shared: Arc<Path> = Arc::from(path);
+        let mut n = 0usize;
+        for (record, spectral) in &read.records {
+            self.stars.insert(Star::new(
+                record.catalog_number,
+                StarKind::Star,
+                record.pos_ly(),
+                record.abs_mag(),
+                *spectral,
+                stars::StarSource {
+                    path: Arc::clone(&shared),
+                    line: 0,
+                },
+            ));
+            n += 1;
+        }
+        self.stars.resolve_positions();
+        let diagnostics = read
+            .problems
+            .iter()
+            .map(|p| Diagnostic {
+                path: path.to_path_buf(),
+                line: 1,
+                col: u32::try_from(p.offset).unwrap_or(u32::MAX).saturating_add(1),
+                severity: Severity::Error,
+                message: format!("byte {}: {}", p.offset, p.message),
+            })
+            .collect();
+        let mut report = LoadReport::new(path, diagnostics);
+        report.star_counts.insert(StarKind::Star, n);
+        report
+    }
+
+    /// The stars loaded so far.
+    pub fn stars(&self) -> &StarDatabase {
+        &self.stars
+    }
+
+    /// A star or a deep-sky object by name, alias or designation (`HIP 32349`). Stars are
+    /// looked up first, as Celestia's `Universe::find` does; [`Catalog::find`] looks only
+    /// at deep-sky objects.
+    pub fn lookup(&self, name: &str) -> Option<CatalogRef> {
+        self.stars
+            .find(name)
+            .map(CatalogRef::Star)
+            .or_else(|| self.find(name).map(CatalogRef::DeepSky))
     }
 
     /// Loads catalog text. `path` is used in messages and to resolve relative Mesh / InfoURL.
@@ -245,8 +399,8 @@ impl Catalog {
     /// Like [`Catalog::load_str`] for raw bytes: invalid UTF-8 inside strings becomes U+FFFD,
     /// elsewhere it is an error.
     pub fn load_bytes(&mut self, bytes: &[u8], path: &Path) -> LoadReport {
-        let mut counts: BTreeMap<ObjectType, usize> =
-            ObjectType::ALL.iter().map(|&t| (t, 0)).collect();
+        let mut report = LoadReport::new(path, Vec::new());
+        let counts = &mut report.counts;
         let shared_path: Arc<Path> = Arc::from(path);
         let dir = path.parent().unwrap_or(Path::new(""));
         let ctx = object::FileContext {
@@ -268,11 +422,8 @@ impl Catalog {
         for index in first_new..self.objects.len() {
             self.index_names(index);
         }
-        LoadReport {
-            path: path.to_path_buf(),
-            counts,
-            diagnostics: diags.list,
-        }
+        report.diagnostics = diags.list;
+        report
     }
 
     fn index_names(&mut self, index: usize) {
@@ -317,8 +468,9 @@ impl Catalog {
             .map(|r| r.object as usize)
     }
 
-    /// Case-insensitive prefix completion over every name and alias (each name once, in the
-    /// spelling of the object it points to), sorted case-insensitively, at most `limit`.
+    /// Case-insensitive prefix completion over every name and alias of deep-sky objects and
+    /// stars (each name once, in the spelling of the object it points to; a deep-sky object
+    /// and a star of the same name give one entry), sorted case-insensitively, at most `limit`.
     /// A Greek abbreviation in the prefix also completes the rewritten names (`OME` → `ω Cen`).
     pub fn completions(&self, prefix: &str, limit: usize) -> Vec<String> {
         let sorted = self.sorted_names.get_or_init(|| {
@@ -341,6 +493,7 @@ impl Catalog {
                     self.objects[r.object as usize].names[r.name as usize].as_str(),
                 );
             }
+            self.stars.completion_candidates(&key, limit, &mut found);
         }
         found.into_values().take(limit).map(str::to_owned).collect()
     }
@@ -360,9 +513,9 @@ fn lookup_variants<'n>(name: &'n str) -> Vec<std::borrow::Cow<'n, str>> {
     v
 }
 
-fn collect_dsc_files(
+fn collect_catalog_files(
     dir: &Path,
-    out: &mut Vec<PathBuf>,
+    out: &mut Vec<(CatalogFile, PathBuf)>,
     seen: &mut HashSet<PathBuf>,
 ) -> Result<(), CatalogError> {
     let io = |source| CatalogError::Io {
@@ -380,12 +533,9 @@ fn collect_dsc_files(
             source,
         })?;
         if meta.is_dir() {
-            collect_dsc_files(&path, out, seen)?;
-        } else if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("dsc"))
-        {
-            out.push(path);
+            collect_catalog_files(&path, out, seen)?;
+        } else if let Some(kind) = CatalogFile::of(&path) {
+            out.push((kind, path));
         }
     }
     Ok(())

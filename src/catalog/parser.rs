@@ -92,14 +92,16 @@ impl RawObject<'_> {
 }
 
 /// A syntax error that ends the current object.
-struct Fail {
-    at: Pos,
-    message: String,
+pub(crate) struct Fail {
+    pub at: Pos,
+    pub message: String,
 }
 
-struct Parser<'a, 'd> {
-    lex: Lexer<'a>,
-    diags: &'d mut Diags<'a>,
+/// The parser state; `.stc` files ([`super::stars::stc`]) drive it with their own headers
+/// and share the value grammar, messages and limits through [`Parser::hash_body`].
+pub(crate) struct Parser<'a, 'd> {
+    pub lex: Lexer<'a>,
+    pub diags: &'d mut Diags<'a>,
 }
 
 /// Parses a whole file, calling `on_object` for every syntactically valid entry in order and
@@ -115,6 +117,15 @@ pub fn parse<'a>(
     };
     while let Some(obj) = p.next_object() {
         on_object(obj, p.diags);
+    }
+}
+
+impl<'a, 'd> Parser<'a, 'd> {
+    pub fn new(bytes: &'a [u8], diags: &'d mut Diags<'a>) -> Self {
+        Parser {
+            lex: Lexer::new(bytes),
+            diags,
+        }
     }
 }
 
@@ -355,7 +366,7 @@ impl<'a> Parser<'a, '_> {
         }
     }
 
-    fn hash_body(&mut self, open: Pos, depth: u32) -> Result<Vec<Entry<'a>>, Fail> {
+    pub fn hash_body(&mut self, open: Pos, depth: u32) -> Result<Vec<Entry<'a>>, Fail> {
         let mut entries: Vec<Entry<'a>> = Vec::with_capacity(12);
         loop {
             let t = self.lex.next_token();
@@ -506,7 +517,7 @@ impl<'a> Parser<'a, '_> {
         }
     }
 
-    fn lex_message(&self, e: &LexError) -> String {
+    pub fn lex_message(&self, e: &LexError) -> String {
         match &e.kind {
             LexErrorKind::UnexpectedChar(',') => {
                 "unexpected character `,`: array values are separated by spaces, not commas".into()
@@ -543,7 +554,7 @@ impl<'a> Parser<'a, '_> {
     }
 
     /// How a token is named in "found …" messages.
-    fn describe(&self, t: &Token<'_>) -> String {
+    pub fn describe(&self, t: &Token<'_>) -> String {
         let source = || {
             let bytes = self.lex.bytes();
             String::from_utf8_lossy(&bytes[t.start.offset..t.end.offset.min(bytes.len())])
@@ -586,7 +597,7 @@ fn describe_char(c: Option<char>) -> String {
 
 /// Just after the first byte of a token that starts with an ASCII byte (such as a `"`): resync
 /// from there tries the rest of that line and then every line after it.
-fn inside(start: Pos) -> Pos {
+pub(crate) fn inside(start: Pos) -> Pos {
     Pos {
         offset: start.offset + 1,
         ..start
