@@ -13,6 +13,7 @@ pub mod accuracy;
 pub mod load;
 pub mod octree;
 pub mod render;
+pub mod stars;
 pub mod tour;
 
 /// Uploads a volume file whole (benchmarks: no residency, no budget).

@@ -37,6 +37,12 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The star octree against a linear scan: the bundled catalog's stars and 1,000,000
+    /// synthetic ones.
+    Stars {
+        #[arg(long)]
+        json: bool,
+    },
     /// Error against run time of every method and step.
     Accuracy(AccuracyArgs),
     /// A 512×512 photograph into a 256³ volume (`vol reconstruct`), timed.
@@ -122,6 +128,15 @@ pub fn run(command: BenchCommand) -> anyhow::Result<ExitCode> {
     match command {
         BenchCommand::Octree { json } => {
             let report = bench::octree::run();
+            report.print_table();
+            print_json(json, &report)?;
+        }
+        BenchCommand::Stars { json } => {
+            let report = bench::stars::run(
+                &nebulon::volume::bundled_catalog_dir(),
+                bench::stars::SYNTHETIC_STARS,
+                9,
+            )?;
             report.print_table();
             print_json(json, &report)?;
         }

@@ -1,4 +1,4 @@
-//! The commands that inspect or make data: `catalog check | find` and
+//! The commands that inspect or make data: `catalog check | find | build-stars` and
 //! `vol info | gen | from-cmod`.
 
 use std::path::PathBuf;
@@ -8,7 +8,7 @@ use anyhow::{Context as _, anyhow, bail};
 use clap::Subcommand;
 use serde_json::json;
 
-use nebulon::catalog::{Catalog, ObjectKind, Severity};
+use nebulon::catalog::{Catalog, CatalogFile, CatalogRef, ObjectKind, Severity};
 use nebulon::universe::Universe;
 use nebulon::volume::{Preset, VolumeFile, generate};
 
@@ -21,11 +21,19 @@ pub(super) enum CatalogCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Look an object up by name or alias (case-insensitive).
+    /// Look an object or a star up by name, alias or `HIP n` (case-insensitive).
     Find {
         name: String,
         #[arg(long = "catalog")]
         catalogs: Vec<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Make the compact star catalog (CELSTARS 0x0100) from Hipparcos 2's `hip2.dat`.
+    BuildStars {
+        hip2: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
         #[arg(long)]
         json: bool,
     },
@@ -80,12 +88,13 @@ fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
             }
         };
         for r in reports {
-            let n: usize = r.counts.values().sum();
+            let n = r.total();
             total += n;
             let objects: serde_json::Map<String, serde_json::Value> = r
                 .counts
                 .iter()
                 .map(|(t, n)| (t.to_string(), json!(n)))
+                .chain(r.star_counts.iter().map(|(k, n)| (k.to_string(), json!(n))))
                 .collect();
             let located = |severity: Severity| -> Vec<serde_json::Value> {
                 r.diagnostics
@@ -100,7 +109,14 @@ fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
             for line in nebulon::catalog::summary::shown_lines(&r) {
                 eprintln!("{line}");
             }
-            let counts: Vec<String> = r.counts.iter().map(|(t, n)| format!("{n} {t}")).collect();
+            // A star file lists its stars and barycenters, a deep-sky file its four types.
+            let star_file = r.star_counts.values().any(|&n| n > 0)
+                || CatalogFile::of(&r.path).is_some_and(|k| k != CatalogFile::DeepSky);
+            let counts: Vec<String> = if star_file {
+                r.star_counts.iter().map(|(k, n)| format!("{n} {k}")).collect()
+            } else {
+                r.counts.iter().map(|(t, n)| format!("{n} {t}")).collect()
+            };
             eprintln!(
                 "{}: {} objects ({}), {} errors, {} warnings",
                 r.path.display(),
@@ -127,12 +143,16 @@ fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
 
 fn catalog_find(name: &str, catalogs: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
     let universe = Universe::load(catalogs, None)?;
-    let Some(id) = universe.catalog.find(name) else {
-        eprintln!("no object named {name:?}");
-        if json {
-            println!("null");
+    let id = match universe.catalog.lookup(name) {
+        Some(CatalogRef::Star(i)) => return star_find(&universe.catalog, i, json),
+        Some(CatalogRef::DeepSky(i)) => i,
+        None => {
+            eprintln!("no object named {name:?}");
+            if json {
+                println!("null");
+            }
+            return Ok(ExitCode::from(1));
         }
-        return Ok(ExitCode::from(1));
     };
     let o = universe.catalog.get(id).expect("found index is valid");
     let mesh = match &o.kind {
@@ -174,6 +194,91 @@ fn catalog_find(name: &str, catalogs: &[PathBuf], json: bool) -> anyhow::Result<
         eprintln!("  defined:  {}:{}", o.source.path.display(), o.source.line);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A star as `catalog find` prints it: seen from the Sun (the origin), `app_mag` by SPEC
+/// §1.3. For a barycenter, the magnitudes are those of the light of its member stars.
+fn star_find(catalog: &Catalog, index: usize, json: bool) -> anyhow::Result<ExitCode> {
+    let db = catalog.stars();
+    let s = db.get(index).expect("found index is valid");
+    let names = db.names(index);
+    let abs = db.system_abs_mag(index);
+    let distance_ly = s.pos_ly.length();
+    let app = nebulon::catalog::stars::app_mag(f64::from(abs), distance_ly);
+    let spectral = (!s.is_barycenter()).then(|| s.spectral_type.to_string());
+    let members: Vec<String> = if s.is_barycenter() {
+        db.members(index).iter().map(|&i| db.display_name(i)).collect()
+    } else {
+        Vec::new()
+    };
+    if json {
+        let doc = json!({
+            "name": db.display_name(index),
+            "aliases": names.iter().skip(1).collect::<Vec<_>>(),
+            "type": s.kind.to_string(),
+            "hip": s.hip(),
+            "catalog_number": s.catalog_number,
+            "position_ly": s.pos_ly.to_array(),
+            "distance_ly": distance_ly,
+            "app_mag": app,
+            "abs_mag": abs,
+            "spectral_type": spectral,
+            "temperature_k": (!s.is_barycenter()).then(|| s.temperature_k()),
+            "barycenter": s.barycenter,
+            "members": members,
+            "source": format!("{}:{}", s.source.path.display(), s.source.line),
+        });
+        println!("{doc}");
+    } else {
+        eprintln!("{} ({})", db.display_name(index), s.kind);
+        if names.len() > 1 {
+            eprintln!("  aliases:  {}", names[1..].join(" : "));
+        }
+        if let Some(d) = nebulon::catalog::stars::catalog_designation(s.catalog_number) {
+            eprintln!("  catalog:  {d}");
+        }
+        let p = s.pos_ly;
+        eprintln!(
+            "  position: ({:.3}, {:.3}, {:.3}) ly, {distance_ly:.3} ly away",
+            p.x, p.y, p.z
+        );
+        eprintln!("  mag:      {app:.2} apparent (from the Sun), {abs:.2} absolute");
+        if let Some(sp) = spectral {
+            eprintln!("  spectral: {sp}, {:.0} K", s.temperature_k());
+        }
+        if !members.is_empty() {
+            eprintln!("  members:  {}", members.join(", "));
+        }
+        eprintln!("  defined:  {}:{}", s.source.path.display(), s.source.line);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn build_stars(hip2: &std::path::Path, out: &std::path::Path, json: bool) -> anyhow::Result<ExitCode> {
+    let (bytes, report) = nebulon::catalog::stars::hipparcos::build_file(hip2)?;
+    std::fs::write(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
+    for (line, why) in &report.first_bad {
+        eprintln!("{}:{line}: error: {why}; line skipped", hip2.display());
+    }
+    eprintln!(
+        "wrote {} ({} bytes): {} stars of {} lines; dropped {} for their parallax, {} for their \
+         position error, {} bad lines",
+        out.display(),
+        bytes.len(),
+        report.written,
+        report.lines,
+        report.dropped_parallax,
+        report.dropped_position,
+        report.bad_lines
+    );
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+    }
+    Ok(if report.bad_lines > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 fn vol_info(file: &std::path::Path, json: bool) -> anyhow::Result<ExitCode> {
@@ -259,6 +364,7 @@ pub(super) fn catalog(command: CatalogCommand) -> anyhow::Result<ExitCode> {
             catalogs,
             json,
         } => catalog_find(&name, &catalogs, json),
+        CatalogCommand::BuildStars { hip2, out, json } => build_stars(&hip2, &out, json),
     }
 }
 
