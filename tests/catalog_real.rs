@@ -580,9 +580,17 @@ fn loading_the_folder_walks_it_in_sorted_order() {
                 .to_string()
         })
         .collect();
+    // Issue 22: the star catalogs in `stars/` load too, first, in Celestia's order (names,
+    // then `.stc` files); `tests/stars.rs` checks them.
     assert_eq!(
         names,
         [
+            "stars/starnames.dat",
+            "stars/stars-named.stc",
+            "stars/stars-near.stc",
+            "stars/stars-revised.stc",
+            "stars/stars-spectbins.stc",
+            "stars/stars-visualbins.stc",
             "community/LukeCEL-spritestest/nebulae.dsc",
             "galaxies.dsc",
             "globulars.dsc",
@@ -597,6 +605,10 @@ fn loading_the_folder_walks_it_in_sorted_order() {
             .expect("inside")
             .display()
             .to_string();
+        if file.starts_with("stars/") {
+            assert_eq!(r.errors().count(), 0, "{file}");
+            continue;
+        }
         assert_eq!(
             r.diagnostics.len(),
             expected_diagnostics(&file).len(),
