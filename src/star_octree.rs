@@ -74,7 +74,9 @@ impl StarQuery<'_> {
     #[inline]
     pub fn passes(&self, pos_ly: DVec3, abs_mag: f64) -> bool {
         app_mag(abs_mag, pos_ly.distance(self.observer_ly)) <= self.limit_app_mag
-            && self.frustum.is_none_or(|f| f.intersects_sphere(pos_ly, 0.0))
+            && self
+                .frustum
+                .is_none_or(|f| f.intersects_sphere(pos_ly, 0.0))
     }
 }
 
@@ -144,7 +146,9 @@ impl StarOctree {
         if splittable {
             let octant = |i: &u32| {
                 let p = items[*i as usize].0;
-                u8::from(p.x >= center.x) | (u8::from(p.y >= center.y) << 1) | (u8::from(p.z >= center.z) << 2)
+                u8::from(p.x >= center.x)
+                    | (u8::from(p.y >= center.y) << 1)
+                    | (u8::from(p.z >= center.z) << 2)
             };
             ids.sort_unstable_by_key(octant);
             let mut start = 0;
@@ -368,7 +372,12 @@ mod tests {
     #[test]
     fn far_coincident_and_non_finite_stars() {
         let mut items: Vec<(DVec3, f64)> = (0..300)
-            .map(|i| (DVec3::new(2e9, -1e9, 5e8) + DVec3::splat(f64::from(i) * 1e-3), -10.0))
+            .map(|i| {
+                (
+                    DVec3::new(2e9, -1e9, 5e8) + DVec3::splat(f64::from(i) * 1e-3),
+                    -10.0,
+                )
+            })
             .collect();
         items.extend((0..100).map(|_| (DVec3::new(1.0, 2.0, 3.0), 5.0)));
         items.push((DVec3::new(f64::NAN, 0.0, 0.0), 1.0));
@@ -387,6 +396,10 @@ mod tests {
             limit_app_mag: 0.0,
             frustum: None,
         };
-        assert_eq!(check(&items, &q), 301, "the far group seen from inside it, and the −∞ star");
+        assert_eq!(
+            check(&items, &q),
+            301,
+            "the far group seen from inside it, and the −∞ star"
+        );
     }
 }

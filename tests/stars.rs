@@ -101,7 +101,10 @@ fn the_bundled_catalog_is_rebuilt_byte_for_byte() {
         report.lines
     );
     assert_eq!(bytes.len(), 14 + 20 * report.written);
-    assert!(bytes == shipped, "rebuild differs: run `nebulon catalog build-stars`");
+    assert!(
+        bytes == shipped,
+        "rebuild differs: run `nebulon catalog build-stars`"
+    );
 }
 
 #[test]
@@ -114,7 +117,13 @@ fn the_bundled_catalogs_have_the_stars_and_no_errors() {
     // Celestia's order: the binary first, the names, then the .stc files, then .dsc.
     let order: Vec<String> = reports
         .iter()
-        .map(|r| r.path.file_name().expect("file").to_string_lossy().into_owned())
+        .map(|r| {
+            r.path
+                .file_name()
+                .expect("file")
+                .to_string_lossy()
+                .into_owned()
+        })
         .collect();
     assert_eq!(
         order,
@@ -130,7 +139,12 @@ fn the_bundled_catalogs_have_the_stars_and_no_errors() {
         ]
     );
     // Through the command line too.
-    let (code, out, err) = nebulon(&["catalog", "check", catalogs().to_str().expect("utf-8"), "--json"]);
+    let (code, out, err) = nebulon(&[
+        "catalog",
+        "check",
+        catalogs().to_str().expect("utf-8"),
+        "--json",
+    ]);
     assert_eq!(code, 0, "{err}");
     let doc: serde_json::Value = serde_json::from_str(&out).expect("json");
     let n: u64 = doc["files"]
@@ -144,7 +158,11 @@ fn the_bundled_catalogs_have_the_stars_and_no_errors() {
         .as_array()
         .expect("files")
         .iter()
-        .map(|f| f["objects"]["Barycenter"].as_u64().expect("Barycenter count"))
+        .map(|f| {
+            f["objects"]["Barycenter"]
+                .as_u64()
+                .expect("Barycenter count")
+        })
         .sum();
     assert!(bary > 100, "{bary}");
 }
@@ -218,8 +236,14 @@ fn bright_stars_agree_with_hipparcos_and_the_literature() {
         let d_hip = 1000.0 / plx * 3.261_563_777;
         let d = doc["distance_ly"].as_f64().expect("distance");
         assert!((d - p.length()).abs() < 1e-6 * d);
-        assert!((d / d_hip - 1.0).abs() < 0.03, "{name}: {d} ly vs 1/parallax {d_hip}");
-        let angle = p.normalize().angle_between(spec_direction(ra, dec)).to_degrees();
+        assert!(
+            (d / d_hip - 1.0).abs() < 0.03,
+            "{name}: {d} ly vs 1/parallax {d_hip}"
+        );
+        let angle = p
+            .normalize()
+            .angle_between(spec_direction(ra, dec))
+            .to_degrees();
         assert!(angle < 0.01, "{name}: {angle}° off Hipparcos");
         let m = doc["app_mag"].as_f64().expect("app_mag");
         if name == "Capella" {
@@ -231,19 +255,36 @@ fn bright_stars_agree_with_hipparcos_and_the_literature() {
             assert!((m - v).abs() <= 0.25, "{name}: V {m} vs literature {v}");
         }
         let abs = doc["abs_mag"].as_f64().expect("abs_mag");
-        assert!((m - (abs + 5.0 * (d / 32.6156).log10())).abs() < 1e-3, "{name}");
+        assert!(
+            (m - (abs + 5.0 * (d / 32.6156).log10())).abs() < 1e-3,
+            "{name}"
+        );
         if doc["type"] == "Star" {
             assert!(doc["spectral_type"].is_string(), "{name}: {doc}");
         }
     }
     // By designation, and a star with no name.
-    let (code, out, _) = nebulon(&["catalog", "find", "HIP 32349", "--catalog", dir.to_str().expect("utf-8"), "--json"]);
+    let (code, out, _) = nebulon(&[
+        "catalog",
+        "find",
+        "HIP 32349",
+        "--catalog",
+        dir.to_str().expect("utf-8"),
+        "--json",
+    ]);
     assert_eq!(code, 0);
     let doc: serde_json::Value = serde_json::from_str(&out).expect("json");
     assert_eq!(doc["name"], "Sirius");
     assert_eq!(doc["type"], "Barycenter");
     assert_eq!(doc["members"].as_array().map(Vec::len), Some(2), "{doc}");
-    let (code, out, _) = nebulon(&["catalog", "find", "hip 1", "--catalog", dir.to_str().expect("utf-8"), "--json"]);
+    let (code, out, _) = nebulon(&[
+        "catalog",
+        "find",
+        "hip 1",
+        "--catalog",
+        dir.to_str().expect("utf-8"),
+        "--json",
+    ]);
     assert_eq!(code, 0);
     let doc: serde_json::Value = serde_json::from_str(&out).expect("json");
     assert_eq!(doc["name"], "HIP 1");
@@ -262,23 +303,43 @@ fn sirius_is_a_barycenter_of_two_stars_on_their_orbits() {
         db.find("Sirius B").expect("B"),
     );
     assert_eq!(db.stars()[bary].kind, StarKind::Barycenter);
-    assert_eq!(db.find("ALF CMa"), Some(bary), "Greek abbreviation, rewritten");
+    assert_eq!(
+        db.find("ALF CMa"),
+        Some(bary),
+        "Greek abbreviation, rewritten"
+    );
     assert_eq!(db.find("α cma"), Some(bary));
     assert_eq!(db.find("HIP 32349"), Some(bary));
-    let (pb, pa, pbb) = (db.stars()[bary].pos_ly, db.stars()[a].pos_ly, db.stars()[b].pos_ly);
+    let (pb, pa, pbb) = (
+        db.stars()[bary].pos_ly,
+        db.stars()[a].pos_ly,
+        db.stars()[b].pos_ly,
+    );
     // The stars' orbits share every element but ω (180° apart) and a (6.53 and 13.25 AU):
     // the barycenter lies between them, dividing A–B as 6.53 : 13.25.
     let (oa, ob) = (pa - pb, pbb - pb);
     assert!(oa.length() > 0.0);
-    assert!((oa * 13.25 + ob * 6.53).length() < 1e-9 * oa.length().max(1e-12) * 1e3, "{oa} {ob}");
+    assert!(
+        (oa * 13.25 + ob * 6.53).length() < 1e-9 * oa.length().max(1e-12) * 1e3,
+        "{oa} {ob}"
+    );
     let sep_au = (pa - pbb).length() * 63_241.077;
-    assert!((6.53 + 13.25) * (1.0 - 0.59142) <= sep_au + 1e-6 && sep_au <= (6.53 + 13.25) * 1.59142 + 1e-6, "{sep_au} AU");
+    assert!(
+        (6.53 + 13.25) * (1.0 - 0.59142) <= sep_au + 1e-6
+            && sep_au <= (6.53 + 13.25) * 1.59142 + 1e-6,
+        "{sep_au} AU"
+    );
     // Its light: A at −1.46 with B at 8.44 is −1.46 together, as seen from here.
     let m = app_mag(f64::from(db.system_abs_mag(bary)), pb.length());
     assert!((m + 1.46).abs() < 0.01, "{m}");
     // Completion covers star names with the deep-sky ones.
     let done = c.completions("sirius", 10);
-    assert!(["Sirius", "Sirius A", "Sirius B"].iter().all(|n| done.iter().any(|d| d == n)), "{done:?}");
+    assert!(
+        ["Sirius", "Sirius A", "Sirius B"]
+            .iter()
+            .all(|n| done.iter().any(|d| d == n)),
+        "{done:?}"
+    );
 }
 
 #[test]
@@ -286,22 +347,41 @@ fn celestias_star_files_load_with_no_errors() {
     let dir = shared("celestia/stars");
     let mut c = Catalog::new();
     let reports = c.load_path(&dir).expect("readable");
-    assert!(errors(&reports).is_empty(), "{:?}", &errors(&reports)[..errors(&reports).len().min(5)]);
+    assert!(
+        errors(&reports).is_empty(),
+        "{:?}",
+        &errors(&reports)[..errors(&reports).len().min(5)]
+    );
     assert_eq!(reports.len(), 6);
     // Every Barycenter entry loads (none is a Modify): count them from the lines.
     for r in &reports {
         let text = std::fs::read_to_string(&r.path).expect("read");
         let bary = text
             .lines()
-            .filter(|l| l.trim_start().split_whitespace().next() == Some("Barycenter"))
+            .filter(|l| l.split_whitespace().next() == Some("Barycenter"))
             .count();
-        assert_eq!(r.star_counts[&StarKind::Barycenter], bary, "{}", r.path.display());
+        assert_eq!(
+            r.star_counts[&StarKind::Barycenter],
+            bary,
+            "{}",
+            r.path.display()
+        );
     }
     // starnames.dat: every name line, HIP 0 first.
     let names = std::fs::read_to_string(dir.join("starnames.dat")).expect("names");
     assert!(names.starts_with("0:Sol"));
-    assert_eq!(c.stars().find("Sol").map(|i| c.stars().stars()[i].catalog_number), Some(0));
-    assert!(c.stars().stars()[c.stars().find("Sun").expect("Sun")].pos_ly.length() < 1e-12);
+    assert_eq!(
+        c.stars()
+            .find("Sol")
+            .map(|i| c.stars().stars()[i].catalog_number),
+        Some(0)
+    );
+    assert!(
+        c.stars().stars()[c.stars().find("Sun").expect("Sun")]
+            .pos_ly
+            .length()
+            < 1e-12
+    );
     // Distance<pc> in stars-named.stc: the Pistol Star is at 8000 pc.
     let pistol = c.stars().find("Pistol Star").expect("named");
     let d = c.stars().stars()[pistol].pos_ly.length();
@@ -319,12 +399,18 @@ fn a_generated_stc_with_1200_stars_loads_every_one() {
         let mag = f64::from(i % 23) * 0.7 - 4.0;
         let eol = if i % 3 == 0 { "\r\n" } else { "\n" };
         let (dist, d_ly) = if i % 2 == 0 {
-            (format!("Distance<pc> {d_pc}"), d_pc * 3.261_563_777_167_433_6)
+            (
+                format!("Distance<pc> {d_pc}"),
+                d_pc * 3.261_563_777_167_433_6,
+            )
         } else {
             (format!("Distance {}", d_pc * 3.26), d_pc * 3.26)
         };
         let (magline, abs) = if i % 5 == 0 {
-            (format!("AppMag {mag}"), mag - 5.0 * (d_ly / TEN_PARSECS_LY).log10())
+            (
+                format!("AppMag {mag}"),
+                mag - 5.0 * (d_ly / TEN_PARSECS_LY).log10(),
+            )
         } else {
             (format!("AbsMag {mag}"), mag)
         };
@@ -341,7 +427,11 @@ fn a_generated_stc_with_1200_stars_loads_every_one() {
         want.push((format!("Gen {i}"), ra, dec, d_ly, abs));
     }
     let (c, r) = load_stc(&text);
-    assert!(r.diagnostics.is_empty(), "{:?}", &r.diagnostics[..r.diagnostics.len().min(3)]);
+    assert!(
+        r.diagnostics.is_empty(),
+        "{:?}",
+        &r.diagnostics[..r.diagnostics.len().min(3)]
+    );
     assert_eq!(r.star_counts[&StarKind::Star], 1200);
     let db = c.stars();
     assert_eq!(db.len(), 1200);
@@ -349,7 +439,11 @@ fn a_generated_stc_with_1200_stars_loads_every_one() {
         let s = &db.stars()[db.find(&name).unwrap_or_else(|| panic!("{name}"))];
         let expect = spec_direction(ra.to_radians(), dec.to_radians()) * d_ly;
         assert!((s.pos_ly - expect).length() < 1e-9 * d_ly, "{name}");
-        assert!((f64::from(s.abs_mag) - abs).abs() < 1e-5, "{name}: {} vs {abs}", s.abs_mag);
+        assert!(
+            (f64::from(s.abs_mag) - abs).abs() < 1e-5,
+            "{name}: {} vs {abs}",
+            s.abs_mag
+        );
         assert_eq!(s.spectral_type.to_string().chars().next(), Some('K'));
         assert!(s.catalog_number > 0xF000_0000, "made-up number");
     }
@@ -416,7 +510,11 @@ Add 1000 { RA 90 Dec 0 Distance 40 AbsMag 1 SpectralType \"B5\" }
     // Counted: 70890, Pair, A, B, the Replace and the Add (Modify entries are not).
     assert_eq!(r.star_counts[&StarKind::Star], 5);
     assert_eq!(r.star_counts[&StarKind::Barycenter], 1);
-    assert_eq!(db.find("PR 1"), db.index_of(1000), "an entry without names keeps the old ones");
+    assert_eq!(
+        db.find("PR 1"),
+        db.index_of(1000),
+        "an entry without names keeps the old ones"
+    );
 }
 
 #[test]
@@ -438,7 +536,9 @@ Star \"Good 3\" { RA 30 Dec 30 Distance 30 AppMag 3 SpectralType \"K0III\" }
 ";
     let (c, r) = load_stc(text);
     let errs: Vec<String> = r.errors().map(ToString::to_string).collect();
-    let names: Vec<String> = (0..c.stars().len()).map(|i| c.stars().display_name(i)).collect();
+    let names: Vec<String> = (0..c.stars().len())
+        .map(|i| c.stars().display_name(i))
+        .collect();
     assert_eq!(names, ["Good 1", "Good 2", "Good 3"], "{errs:#?}");
     let expect = [
         "t.stc:2:25: error: unexpected character `,`",
@@ -465,18 +565,34 @@ Star \"Good 3\" { RA 30 Dec 30 Distance 30 AppMag 3 SpectralType \"K0III\" }
     assert_eq!(code, 1, "{err}");
     let doc: serde_json::Value = serde_json::from_str(&out).expect("json");
     let files = doc["files"].as_array().expect("files");
-    assert!(files[0]["path"].as_str().expect("path").ends_with("stars.dat"));
+    assert!(
+        files[0]["path"]
+            .as_str()
+            .expect("path")
+            .ends_with("stars.dat")
+    );
     assert_eq!(files[0]["objects"]["Star"], 1000);
     let msg = files[0]["errors"][0]["message"].as_str().expect("message");
     assert!(
-        msg.contains(&format!("the header counts {} stars", (good.len() - 14) / 20))
-            && msg.contains(&format!("the file has {} bytes: 1000 whole stars read", cut.len())),
+        msg.contains(&format!(
+            "the header counts {} stars",
+            (good.len() - 14) / 20
+        )) && msg.contains(&format!(
+            "the file has {} bytes: 1000 whole stars read",
+            cut.len()
+        )),
         "{msg}"
     );
     assert_eq!(files[1]["objects"]["Star"], 3);
     assert_eq!(files[1]["errors"].as_array().map(Vec::len), Some(7));
-    assert!(err.contains("stars.dat:1:20015: error: byte 20014: truncated"), "{err}");
-    assert!(err.contains("extra.stc:2:25: error: unexpected character `,`"), "{err}");
+    assert!(
+        err.contains("stars.dat:1:20015: error: byte 20014: truncated"),
+        "{err}"
+    );
+    assert!(
+        err.contains("extra.stc:2:25: error: unexpected character `,`"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -485,14 +601,21 @@ fn the_star_octree_matches_a_scan_of_the_real_stars() {
     let stars = c.stars().stars();
     let tree = StarOctree::build(stars);
     assert_eq!(tree.len(), stars.len());
-    let items: Vec<(DVec3, f64)> = stars.iter().map(|s| (s.pos_ly, f64::from(s.abs_mag))).collect();
+    let items: Vec<(DVec3, f64)> = stars
+        .iter()
+        .map(|s| (s.pos_ly, f64::from(s.abs_mag)))
+        .collect();
     let sirius = stars[c.stars().find("Sirius A").expect("A")].pos_ly;
     let views = [
         (DVec3::ZERO, 6.5, None),
         (DVec3::ZERO, 9.0, Some(DVec3::new(0.3, -0.2, 1.0))),
         (sirius, 3.0, None),
         (sirius, 8.0, Some(-sirius)),
-        (DVec3::new(3000.0, -200.0, 1500.0), 7.0, Some(DVec3::new(-1.0, 0.0, -0.5))),
+        (
+            DVec3::new(3000.0, -200.0, 1500.0),
+            7.0,
+            Some(DVec3::new(-1.0, 0.0, -0.5)),
+        ),
         (DVec3::new(2e9, 0.0, 0.0), 50.0, Some(DVec3::NEG_X)),
     ];
     let mut selected = 0;
@@ -519,6 +642,9 @@ fn the_star_octree_matches_a_scan_of_the_real_stars() {
     };
     let mut out = Vec::new();
     tree.query(&q, &mut out);
-    let visible = out.iter().filter(|&&i| stars[i as usize].kind == StarKind::Star).count();
+    let visible = out
+        .iter()
+        .filter(|&&i| stars[i as usize].kind == StarKind::Star)
+        .count();
     assert!((5_000..12_000).contains(&visible), "{visible}");
 }

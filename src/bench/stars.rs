@@ -68,10 +68,16 @@ impl StarBenchReport {
 
 /// The queries: (label, observer, limit, frustum?).
 fn queries() -> Vec<(String, DVec3, f64, Option<Frustum>)> {
-    let view = |eye: DVec3, dir: DVec3| Frustum::new(eye, dir, DVec3::Y, 40f64.to_radians(), 1.5, 1e-6);
+    let view =
+        |eye: DVec3, dir: DVec3| Frustum::new(eye, dir, DVec3::Y, 40f64.to_radians(), 1.5, 1e-6);
     let far = DVec3::new(800.0, 30.0, -600.0);
     vec![
-        ("from the Sun, all sky, m ≤ 6.5".to_owned(), DVec3::ZERO, 6.5, None),
+        (
+            "from the Sun, all sky, m ≤ 6.5".to_owned(),
+            DVec3::ZERO,
+            6.5,
+            None,
+        ),
         (
             "from the Sun, 60°×40° view, m ≤ 8".to_owned(),
             DVec3::ZERO,
@@ -90,7 +96,11 @@ fn queries() -> Vec<(String, DVec3, f64, Option<Frustum>)> {
 
 /// The benchmark: the real stars of `catalog_dir` (the bundled `catalogs/` in
 /// `nebulon bench stars`) and `synthetic` synthetic ones, with the median of `repeats` runs.
-pub fn run(catalog_dir: &Path, synthetic: usize, repeats: usize) -> anyhow::Result<StarBenchReport> {
+pub fn run(
+    catalog_dir: &Path,
+    synthetic: usize,
+    repeats: usize,
+) -> anyhow::Result<StarBenchReport> {
     let mut catalog = Catalog::new();
     catalog.load_path(catalog_dir)?;
     let real: Vec<(DVec3, f64)> = catalog
@@ -108,7 +118,9 @@ pub fn run(catalog_dir: &Path, synthetic: usize, repeats: usize) -> anyhow::Resu
         let label = format!("{sky} ({} stars)", items.len());
         let t = Instant::now();
         let tree = StarOctree::from_points(items);
-        report.build_ms.push((label, t.elapsed().as_secs_f64() * 1e3));
+        report
+            .build_ms
+            .push((label, t.elapsed().as_secs_f64() * 1e3));
         for (query, observer, limit, frustum) in queries() {
             let q = StarQuery {
                 observer_ly: observer,

@@ -325,7 +325,9 @@ impl Catalog {
         let c = stars::stc::load(bytes, path, &mut self.stars, &mut diags);
         let mut report = LoadReport::new(path, diags.list);
         report.star_counts.insert(StarKind::Star, c.stars);
-        report.star_counts.insert(StarKind::Barycenter, c.barycenters);
+        report
+            .star_counts
+            .insert(StarKind::Barycenter, c.barycenters);
         report
     }
 
@@ -366,7 +368,9 @@ impl Catalog {
             .map(|p| Diagnostic {
                 path: path.to_path_buf(),
                 line: 1,
-                col: u32::try_from(p.offset).unwrap_or(u32::MAX).saturating_add(1),
+                col: u32::try_from(p.offset)
+                    .unwrap_or(u32::MAX)
+                    .saturating_add(1),
                 severity: Severity::Error,
                 message: format!("byte {}: {}", p.offset, p.message),
             })

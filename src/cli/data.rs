@@ -113,7 +113,10 @@ fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
             let star_file = r.star_counts.values().any(|&n| n > 0)
                 || CatalogFile::of(&r.path).is_some_and(|k| k != CatalogFile::DeepSky);
             let counts: Vec<String> = if star_file {
-                r.star_counts.iter().map(|(k, n)| format!("{n} {k}")).collect()
+                r.star_counts
+                    .iter()
+                    .map(|(k, n)| format!("{n} {k}"))
+                    .collect()
             } else {
                 r.counts.iter().map(|(t, n)| format!("{n} {t}")).collect()
             };
@@ -207,7 +210,10 @@ fn star_find(catalog: &Catalog, index: usize, json: bool) -> anyhow::Result<Exit
     let app = nebulon::catalog::stars::app_mag(f64::from(abs), distance_ly);
     let spectral = (!s.is_barycenter()).then(|| s.spectral_type.to_string());
     let members: Vec<String> = if s.is_barycenter() {
-        db.members(index).iter().map(|&i| db.display_name(i)).collect()
+        db.members(index)
+            .iter()
+            .map(|&i| db.display_name(i))
+            .collect()
     } else {
         Vec::new()
     };
@@ -254,7 +260,11 @@ fn star_find(catalog: &Catalog, index: usize, json: bool) -> anyhow::Result<Exit
     Ok(ExitCode::SUCCESS)
 }
 
-fn build_stars(hip2: &std::path::Path, out: &std::path::Path, json: bool) -> anyhow::Result<ExitCode> {
+fn build_stars(
+    hip2: &std::path::Path,
+    out: &std::path::Path,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
     let (bytes, report) = nebulon::catalog::stars::hipparcos::build_file(hip2)?;
     std::fs::write(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
     for (line, why) in &report.first_bad {

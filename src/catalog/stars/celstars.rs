@@ -253,11 +253,19 @@ mod tests {
         bad[14 + 20 + 19] = 0x40; // second star: star type 4
         let r = read(&bad);
         assert_eq!(r.records.len(), 2);
-        assert!(r.problems[0].message.contains("star #2 (record 1): bad spectral type 0x4016"));
+        assert!(
+            r.problems[0]
+                .message
+                .contains("star #2 (record 1): bad spectral type 0x4016")
+        );
         assert!(read(b"CELSTA").problems[0].message.contains("found 6"));
         let mut magic = bytes.clone();
         magic[0] = b'X';
-        assert!(read(&magic).problems[0].message.contains("found `XELSTARS`"));
+        assert!(
+            read(&magic).problems[0]
+                .message
+                .contains("found `XELSTARS`")
+        );
         let mut version = bytes;
         version[9] = 2;
         assert!(read(&version).problems[0].message.contains("0x0200"));

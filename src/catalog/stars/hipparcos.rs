@@ -28,9 +28,9 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 use serde::Serialize;
 
+use super::abs_mag;
 use super::celstars::{self, StarRecord};
 use super::spectral::SpectralType;
-use super::abs_mag;
 use crate::catalog::astro::{LY_PER_PARSEC, universe_from_equatorial};
 
 /// Years from the Hipparcos epoch J1991.25 to J2000.0.
@@ -154,12 +154,7 @@ const BESSELL_TABLE_2: [(i16, i16, i16); 46] = [
 
 /// V − Hp for a colour B − V (see the module docs).
 pub fn v_minus_hp(b_v: f64) -> f64 {
-    let point = |r: &(i16, i16, i16)| {
-        (
-            f64::from(r.0 + r.1) / 1000.0,
-            f64::from(r.2) / 1000.0,
-        )
-    };
+    let point = |r: &(i16, i16, i16)| (f64::from(r.0 + r.1) / 1000.0, f64::from(r.2) / 1000.0);
     let first = point(&BESSELL_TABLE_2[0]);
     if b_v.is_nan() || b_v <= first.0 {
         return first.1;
@@ -246,9 +241,8 @@ pub fn j2000_direction(e: &HipEntry) -> (f64, f64) {
     let east = DVec3::new(-sa, ca, 0.0);
     let north = DVec3::new(-sd * ca, -sd * sa, cd);
     let mas = std::f64::consts::PI / (180.0 * 3_600_000.0);
-    let moved = (p
-        + (east * e.pm_ra_mas_yr + north * e.pm_dec_mas_yr) * mas * EPOCH_YEARS)
-        .normalize();
+    let moved =
+        (p + (east * e.pm_ra_mas_yr + north * e.pm_dec_mas_yr) * mas * EPOCH_YEARS).normalize();
     let ra = moved.y.atan2(moved.x).rem_euclid(std::f64::consts::TAU);
     let dec = moved.z.clamp(-1.0, 1.0).asin();
     (ra.to_degrees() / 15.0, dec.to_degrees())
@@ -392,6 +386,9 @@ mod tests {
             .hypot(dec.to_radians() - e.dec_rad);
         let total_mas = e.pm_ra_mas_yr.hypot(e.pm_dec_mas_yr) * EPOCH_YEARS;
         let moved_mas = moved.to_degrees() * 3_600_000.0;
-        assert!((moved_mas - total_mas).abs() < 0.01 * total_mas, "{moved_mas} vs {total_mas}");
+        assert!(
+            (moved_mas - total_mas).abs() < 0.01 * total_mas,
+            "{moved_mas} vs {total_mas}"
+        );
     }
 }

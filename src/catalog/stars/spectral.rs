@@ -296,7 +296,10 @@ impl SpectralType {
                 (0u16, v as u16, self.luminosity as u16)
             }
             StarType::WhiteDwarf => {
-                let v = WD_CLASSES.iter().position(|&c| c == self.class).unwrap_or(6);
+                let v = WD_CLASSES
+                    .iter()
+                    .position(|&c| c == self.class)
+                    .unwrap_or(6);
                 (1, v as u16, LuminosityClass::Unknown as u16)
             }
             StarType::NeutronStar => (2, 0, 0),
@@ -563,7 +566,9 @@ mod tests {
         // L in version 0x0100 is 13; unknown class is 12.
         assert_eq!(SpectralType::parse("L5").pack_v1() >> 8, 13);
         assert_eq!(SpectralType::UNKNOWN.pack_v1(), 0x0ca8);
-        for s in ["O9Ia", "B2III", "K5V", "M0II", "C5", "DZ7", "D", "Q", "X", "WC8", "T2"] {
+        for s in [
+            "O9Ia", "B2III", "K5V", "M0II", "C5", "DZ7", "D", "Q", "X", "WC8", "T2",
+        ] {
             let t = SpectralType::parse(s);
             assert_eq!(SpectralType::unpack_v1(t.pack_v1()), Some(t), "{s}");
         }

@@ -64,7 +64,10 @@ impl Header {
 
     /// How messages name the entry: `HIP 32349 "Sirius"`.
     fn describe(&self) -> String {
-        match (self.number.and_then(catalog_designation), self.names.first()) {
+        match (
+            self.number.and_then(catalog_designation),
+            self.names.first(),
+        ) {
             (Some(d), Some(n)) => format!("{d} \"{n}\""),
             (Some(d), None) => d,
             (None, Some(n)) => format!("\"{n}\""),
@@ -466,7 +469,10 @@ fn position(
     {
         diags.error(
             h.pos,
-            format!("{}: position {p} is not finite; entry dropped", h.describe()),
+            format!(
+                "{}: position {p} is not finite; entry dropped",
+                h.describe()
+            ),
         );
         return Err(());
     }
@@ -519,7 +525,9 @@ fn barycenter(
     if bc == number || db.chain_reaches(bc, number) {
         diags.error(
             e.value_pos,
-            format!("{what}: `OrbitBarycenter` {shown} makes a cycle of barycenters; entry dropped"),
+            format!(
+                "{what}: `OrbitBarycenter` {shown} makes a cycle of barycenters; entry dropped"
+            ),
         );
         return Err(());
     }
@@ -554,7 +562,9 @@ fn elliptical_orbit(e: &Entry<'_>, diags: &mut Diags<'_>) -> Option<KeplerOrbit>
     if !(0.0..1.0).contains(&ecc) {
         diags.warning(
             f.pos("Eccentricity", e.key_pos),
-            format!("`Eccentricity` {ecc}: only bound orbits (0 ≤ e < 1) are computed; orbit ignored"),
+            format!(
+                "`Eccentricity` {ecc}: only bound orbits (0 ≤ e < 1) are computed; orbit ignored"
+            ),
         );
         return None;
     }
@@ -570,7 +580,10 @@ fn elliptical_orbit(e: &Entry<'_>, diags: &mut Diags<'_>) -> Option<KeplerOrbit>
         }
     };
     let node = ang("AscendingNode", diags).unwrap_or(0.0);
-    let peri = match (ang("ArgOfPericenter", diags), ang("LongOfPericenter", diags)) {
+    let peri = match (
+        ang("ArgOfPericenter", diags),
+        ang("LongOfPericenter", diags),
+    ) {
         (Some(w), _) => w,
         (None, Some(lp)) => lp - node,
         (None, None) => 0.0,
@@ -601,7 +614,10 @@ fn elliptical_orbit(e: &Entry<'_>, diags: &mut Diags<'_>) -> Option<KeplerOrbit>
     .iter()
     .all(|v| v.is_finite());
     if !finite {
-        diags.warning(e.key_pos, "`EllipticalOrbit` has a value that is not finite: orbit ignored");
+        diags.warning(
+            e.key_pos,
+            "`EllipticalOrbit` has a value that is not finite: orbit ignored",
+        );
         return None;
     }
     Some(orbit)
@@ -778,7 +794,14 @@ fn apply(
             s.kind = kind;
             s
         }
-        _ => Star::new(number, kind, own_pos, 0.0, SpectralType::UNKNOWN, source.clone()),
+        _ => Star::new(
+            number,
+            kind,
+            own_pos,
+            0.0,
+            SpectralType::UNKNOWN,
+            source.clone(),
+        ),
     };
     star.source = source;
     star.set_own_pos_ly(own_pos);
@@ -828,7 +851,10 @@ fn spectral_type(
         None => {
             diags.error(
                 h.pos,
-                format!("{}: a star needs a `SpectralType`; entry dropped", h.describe()),
+                format!(
+                    "{}: a star needs a `SpectralType`; entry dropped",
+                    h.describe()
+                ),
             );
             Err(())
         }
@@ -841,7 +867,11 @@ mod tests {
 
     #[test]
     fn equatorial_round_trip() {
-        for (ra, dec, d) in [(101.287, -16.716, 8.6), (0.0, 89.9, 3.0), (279.2, 38.78, 25.0)] {
+        for (ra, dec, d) in [
+            (101.287, -16.716, 8.6),
+            (0.0, 89.9, 3.0),
+            (279.2, 38.78, 25.0),
+        ] {
             let p = universe_from_equatorial(ra / 15.0, dec, d);
             let (ra2, dec2, d2) = equatorial_from_universe(p);
             // RA 0 may come back as 360 − ε.
