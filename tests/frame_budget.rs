@@ -75,6 +75,7 @@ fn issue_14_a_refined_layer_equals_the_direct_frame() {
         camera: &scene.camera,
         size: SIZE,
         instances: std::slice::from_ref(&star),
+        stars: &[],
     });
     let draws = scene.draws(SIZE);
     let direct = target

@@ -142,3 +142,21 @@ fn issue_14_composite_uniforms_match_the_wgsl_struct() {
     );
     assert_eq!(size as usize, size_of::<CompositeUniforms>());
 }
+
+#[test]
+fn issue_22_star_uniforms_match_the_wgsl_structs() {
+    use nebulon::view::starlight::{StarInstance, StarsUniforms};
+    let module = parse(nebulon::gpu::stars::SHADER_SOURCE);
+    let (members, size) = wgsl_struct(&module, "Stars");
+    assert_eq!(
+        members,
+        rust_offsets!(StarsUniforms; clip_from_view, viewport)
+    );
+    assert_eq!(size as usize, size_of::<StarsUniforms>());
+    let (members, size) = wgsl_struct(&module, "Instance");
+    assert_eq!(
+        members,
+        rust_offsets!(StarInstance; direction_core, colour, glare)
+    );
+    assert_eq!(size as usize, size_of::<StarInstance>());
+}

@@ -572,6 +572,7 @@ impl Running {
             camera: &camera,
             size,
             instances: &sprites,
+            stars: &[],
         });
         let mut encoder = self
             .ctx

@@ -1,7 +1,7 @@
 //! Everything that touches the device: one GPU context ([`context`]), the raycaster's
 //! pipelines and resident volumes ([`volume_renderer`], drawing what
-//! [`crate::raymarch`] builds), volume upload ([`volume_texture`]), deep-sky sprites
-//! ([`points`]), headless frames ([`target`]) and the frame budget's volume layer
+//! [`crate::raymarch`] builds), volume upload ([`volume_texture`]), point stars
+//! ([`stars`]), deep-sky sprites ([`points`]), headless frames ([`target`]) and the frame budget's volume layer
 //! ([`layer`]). The window and `nebulon shot` both draw
 //! through [`FrameRenderer`], so a screenshot is the same bytes as the window.
 
@@ -9,6 +9,7 @@ pub(crate) mod binding;
 pub mod context;
 pub mod layer;
 pub mod points;
+pub mod stars;
 pub mod target;
 pub mod volume_renderer;
 pub mod volume_texture;
@@ -154,21 +155,25 @@ impl<K: std::hash::Hash + Eq> Pipelines<K> {
 /// The pixel format of every frame: linear 8-bit, no sRGB transfer (SPEC §3).
 pub const FRAME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
-/// The sprites of a frame: deep-sky objects drawn as points.
+/// The points of a frame: deep-sky objects drawn as sprites, and the stars (built for
+/// this `camera` and `size` by [`crate::view::starlight::StarView`]; an empty slice draws
+/// nothing and leaves the frame byte for byte as it was without stars).
 #[derive(Clone, Copy, Debug)]
 pub struct Sprites<'a> {
     pub camera: &'a Camera,
     pub size: [u32; 2],
     pub instances: &'a [points::PointInstance],
+    pub stars: &'a [crate::view::starlight::StarInstance],
 }
 
-/// Draws a frame: clear to black, then deep-sky sprites and every nebula, additively,
+/// Draws a frame: clear to black, then stars, deep-sky sprites and every nebula, additively,
 /// either straight into the frame ([`Self::render`], `nebulon shot`) or through the frame
 /// budget's layer ([`Self::render_layered`], the window and the adaptive bench).
 /// Shared by the window and the headless path.
 #[derive(Debug)]
 pub struct FrameRenderer {
     pub volumes: VolumeRenderer,
+    pub stars: stars::StarRenderer,
     pub points: points::PointRenderer,
     pub compositor: layer::Compositor,
 }
@@ -177,6 +182,7 @@ impl FrameRenderer {
     pub fn new(ctx: &GpuContext) -> Self {
         Self {
             volumes: VolumeRenderer::new(&ctx.device),
+            stars: stars::StarRenderer::new(&ctx.device),
             points: points::PointRenderer::new(&ctx.device),
             compositor: layer::Compositor::new(&ctx.device),
         }
@@ -215,7 +221,8 @@ impl FrameRenderer {
         });
     }
 
-    /// The frame's pass: clear, sprites, then `volumes`.
+    /// The frame's pass: clear, stars, sprites, then `volumes`. Stars come first so that
+    /// everything else adds on top (a star behind a nebula shows through it).
     fn frame_pass(
         &self,
         ctx: &GpuContext,
@@ -224,6 +231,14 @@ impl FrameRenderer {
         sprites: Option<Sprites<'_>>,
         volumes: impl FnOnce(&mut wgpu::RenderPass<'_>),
     ) {
+        let star_count = sprites.map_or(0, |s| {
+            self.stars.prepare(
+                &ctx.device,
+                &ctx.queue,
+                &s.camera.projection(s.size),
+                s.stars,
+            )
+        });
         let sprite_count = sprites.map_or(0, |s| {
             self.points
                 .prepare(&ctx.device, &ctx.queue, s.camera, s.size, s.instances)
@@ -244,6 +259,7 @@ impl FrameRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        self.stars.draw(&ctx.device, &mut pass, format, star_count);
         self.points
             .draw(&ctx.device, &mut pass, format, sprite_count);
         volumes(&mut pass);

@@ -112,6 +112,7 @@ impl<'u> Headless<'u> {
             camera,
             size,
             instances: &sprites,
+            stars: &[],
         });
         Ok(self
             .target
@@ -154,6 +155,7 @@ impl<'u> Headless<'u> {
                 camera,
                 size,
                 instances: &sprites,
+                stars: &[],
             }),
         )?;
         Ok(t.elapsed().as_secs_f64() * 1e3)
@@ -187,6 +189,7 @@ impl<'u> Headless<'u> {
                 camera,
                 size,
                 instances: &sprites,
+                stars: &[],
             }),
         )?;
         let ms = t.elapsed().as_secs_f64() * 1e3;

@@ -1,13 +1,15 @@
 //! The view, with no device: the camera and its one projection ([`camera`]), where a
 //! nebula's box sits ([`NebulaPlacement`]), the tunable settings with their ranges
-//! ([`settings`]), the frame budget's controller ([`budget`]) and the named poses shared by the window, `nebulon shot`, tests and
-//! benches ([`scene`]). Everything above (raymarch, GPU, residency, tours, the window)
-//! builds on these; nothing here knows what draws it.
+//! ([`settings`]), the frame budget's controller ([`budget`]), point stars' magnitudes,
+//! colours and instances ([`starlight`]) and the named poses shared by the window,
+//! `nebulon shot`, tests and benches ([`scene`]). Everything above (raymarch, GPU,
+//! residency, tours, the window) builds on these; nothing here knows what draws it.
 
 pub mod budget;
 pub mod camera;
 pub mod scene;
 pub mod settings;
+pub mod starlight;
 
 pub use camera::{Camera, DEFAULT_FOV_Y_DEG, Projection};
 pub use scene::View;
