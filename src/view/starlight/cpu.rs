@@ -97,7 +97,7 @@ mod tests {
 
     /// A white star exactly on the centre of pixel (i, j).
     fn on_pixel(
-        view: &StarView<'_>,
+        view: &StarView,
         cam: &Camera,
         size: [u32; 2],
         ij: (f64, f64),

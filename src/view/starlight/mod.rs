@@ -23,7 +23,7 @@
 pub mod colour;
 pub mod cpu;
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
 use super::{Camera, Projection};
 
@@ -262,19 +262,27 @@ impl StarsUniforms {
 /// Builds this frame's star instances for one camera, viewport and [`StarLight`]: the
 /// one place where universe positions (`f64`) become what the GPU draws.
 #[derive(Clone, Copy, Debug)]
-pub struct StarView<'a> {
-    camera: &'a Camera,
+pub struct StarView {
+    camera_ly: DVec3,
+    /// The camera's view_from_world rotation, as a matrix once per frame.
+    view_from_world: DMat3,
     projection: Projection,
     light: StarLight,
 }
 
-impl<'a> StarView<'a> {
-    pub fn new(camera: &'a Camera, size: [u32; 2], light: StarLight) -> Self {
+impl StarView {
+    pub fn new(camera: &Camera, size: [u32; 2], light: StarLight) -> Self {
         Self {
-            camera,
+            camera_ly: camera.position_ly,
+            view_from_world: DMat3::from_quat(camera.orientation.inverse()),
             projection: camera.projection(size),
             light,
         }
+    }
+
+    /// `pos_ly` relative to the camera, in view axes (the `f64` subtraction).
+    fn view_from_world(&self, pos_ly: DVec3) -> DVec3 {
+        self.view_from_world * (pos_ly - self.camera_ly)
     }
 
     pub fn light(&self) -> &StarLight {
@@ -286,7 +294,7 @@ impl<'a> StarView<'a> {
     /// faintest visible magnitude, behind the camera, at the camera, or with nothing of
     /// it inside the viewport.
     pub fn star(&self, pos_ly: DVec3, abs_mag: f64, temperature_k: f32) -> Option<StarInstance> {
-        let rel = self.camera.view_from_world(pos_ly);
+        let rel = self.view_from_world(pos_ly);
         let app_mag = apparent_magnitude(abs_mag, rel.length());
         self.star_in_view(rel, app_mag, || star_color(temperature_k))
     }
@@ -294,7 +302,7 @@ impl<'a> StarView<'a> {
     /// A star of apparent magnitude `app_mag` and `colour` at `pos_ly` (for a caller that
     /// keeps its own magnitudes or colours); `None` as for [`Self::star`].
     pub fn star_with(&self, pos_ly: DVec3, app_mag: f64, colour: [f32; 3]) -> Option<StarInstance> {
-        self.star_in_view(self.camera.view_from_world(pos_ly), app_mag, || colour)
+        self.star_in_view(self.view_from_world(pos_ly), app_mag, || colour)
     }
 
     fn star_in_view(
