@@ -31,8 +31,10 @@ pub use colour::{LuminosityGroup, SpectralClass, spectral_temperature_k, star_co
 
 /// Ten parsecs in light-years: the distance at which apparent equals absolute magnitude.
 pub const TEN_PARSECS_LY: f64 = 32.6156;
-/// Distances below this count as this in the magnitude law (about 1 km ≈ 1e-13 ly would
-/// still be finite; this keeps even an absolute magnitude of −30 far from `f32` limits).
+/// Distances below this count as this in the magnitude law: 1e-7 ly is about 950 000 km,
+/// 1.4 solar radii, so a camera any closer would be inside a Sun-like star. It keeps the
+/// magnitude finite (M = −30 gives m ≈ −72.6, which [`star_look`]'s caps draw as the
+/// brightest possible star).
 pub const MIN_STAR_DISTANCE_LY: f64 = 1e-7;
 
 /// Celestia's saturation magnitude: stars brighter than this draw at full brightness and
