@@ -12,6 +12,7 @@ use crate::gpu::{Draw, FrameRenderer, GpuContext, Sprites};
 use crate::raymarch::NebulaView;
 use crate::raymarch::cpu::{CpuVolume, render_rgba8};
 use crate::residency::{GpuResidency, ResidencySettings, gpu_residency};
+use crate::view::starlight::{StarInstance, StarLight};
 use crate::view::{Camera, Lod, RenderSettings};
 use crate::volume::VolumeFile;
 use crate::volume::reduce::reduce_rgb;
@@ -27,6 +28,26 @@ pub struct Headless<'u> {
     residency: GpuResidency,
     target: OffscreenTarget,
     size: [u32; 2],
+    /// How stars are drawn; `None` leaves them out (`--no-stars`).
+    stars: Option<StarLight>,
+}
+
+/// What the GPU draws from one pose: the raymarch draws, the deep-sky sprites, the stars.
+struct Scene<'a> {
+    draws: Vec<Draw<'a>>,
+    sprites: Vec<PointInstance>,
+    stars: Vec<StarInstance>,
+}
+
+impl Scene<'_> {
+    fn sprites<'s>(&'s self, camera: &'s Camera, size: [u32; 2]) -> Option<Sprites<'s>> {
+        Some(Sprites {
+            camera,
+            size,
+            instances: &self.sprites,
+            stars: &self.stars,
+        })
+    }
 }
 
 impl std::fmt::Debug for Headless<'_> {
@@ -48,7 +69,13 @@ impl<'u> Headless<'u> {
             residency,
             target: OffscreenTarget::new(ctx, size),
             size,
+            stars: Some(StarLight::default()),
         }
+    }
+
+    /// Draws stars as `light` says, or leaves them out (`None`).
+    pub fn set_stars(&mut self, light: Option<StarLight>) {
+        self.stars = light;
     }
 
     pub fn residency(&self) -> &GpuResidency {
@@ -107,24 +134,17 @@ impl<'u> Headless<'u> {
             let refs: Vec<_> = cpu_draws.iter().map(|(v, c)| (*v, c)).collect();
             return Ok(render_rgba8(size, &refs));
         }
-        let (draws, sprites) = self.scene(camera, settings);
-        let sprites = Some(Sprites {
-            camera,
-            size,
-            instances: &sprites,
-            stars: &[],
-        });
-        Ok(self
-            .target
-            .render_with_sprites(&self.ctx, &self.renderer, &draws, sprites)?)
+        let scene = self.scene(camera, settings);
+        Ok(self.target.render_with_sprites(
+            &self.ctx,
+            &self.renderer,
+            &scene.draws,
+            scene.sprites(camera, size),
+        )?)
     }
 
-    /// What the GPU draws from `camera` now: the raymarch draws and the sprites.
-    fn scene(
-        &self,
-        camera: &Camera,
-        settings: impl Fn(usize) -> RenderSettings,
-    ) -> (Vec<Draw<'_>>, Vec<PointInstance>) {
+    /// What the GPU draws from `camera` now.
+    fn scene(&self, camera: &Camera, settings: impl Fn(usize) -> RenderSettings) -> Scene<'_> {
         let size = self.size;
         let draws = self
             .universe
@@ -133,7 +153,15 @@ impl<'u> Headless<'u> {
         let sprites = self
             .universe
             .frame_sprites(&self.residency, camera, size, &in_view);
-        (draws, sprites)
+        let stars = self
+            .stars
+            .map(|light| self.universe.frame_stars(camera, size, light))
+            .unwrap_or_default();
+        Scene {
+            draws,
+            sprites,
+            stars,
+        }
     }
 
     /// The GPU time of the frame from `camera`, in ms, without reading it back (benchmarks;
@@ -145,18 +173,13 @@ impl<'u> Headless<'u> {
     ) -> anyhow::Result<f64> {
         self.move_to(camera)?;
         let size = self.size;
-        let (draws, sprites) = self.scene(camera, settings);
+        let scene = self.scene(camera, settings);
         let t = std::time::Instant::now();
         self.target.render_no_readback_with_sprites(
             &self.ctx,
             &self.renderer,
-            &draws,
-            Some(Sprites {
-                camera,
-                size,
-                instances: &sprites,
-                stars: &[],
-            }),
+            &scene.draws,
+            scene.sprites(camera, size),
         )?;
         Ok(t.elapsed().as_secs_f64() * 1e3)
     }
@@ -173,7 +196,7 @@ impl<'u> Headless<'u> {
     ) -> anyhow::Result<(f64, LayerFrame, Option<image::RgbaImage>)> {
         self.move_to(camera)?;
         let size = self.size;
-        let (draws, sprites) = self.scene(camera, &settings);
+        let scene = self.scene(camera, &settings);
         let t = std::time::Instant::now();
         let scaled = |s: [u32; 2]| {
             // While moving, each nebula reads the level its pixels need.
@@ -184,13 +207,8 @@ impl<'u> Headless<'u> {
             &self.ctx,
             &self.renderer,
             budgeted,
-            (&draws, scaled),
-            Some(Sprites {
-                camera,
-                size,
-                instances: &sprites,
-                stars: &[],
-            }),
+            (&scene.draws, scaled),
+            scene.sprites(camera, size),
         )?;
         let ms = t.elapsed().as_secs_f64() * 1e3;
         budgeted.budget.observe(ms);

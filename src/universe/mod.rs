@@ -1,7 +1,9 @@
-//! The universe a session flies through: the loaded catalogs, their octree, and where each
-//! nebula's volume comes from. [`Universe::frame_draws`] turns a camera pose into this
-//! frame's raymarch draws; the window and `nebulon shot` both use it, and [`headless`]
-//! renders frames without a window (`nebulon shot`, `tour`, the benches).
+//! The universe a session flies through: the loaded catalogs (deep sky and stars), their
+//! octrees, and where each nebula's volume comes from. [`Universe::frame_draws`] turns a
+//! camera pose into this frame's raymarch draws, [`Universe::frame_sprites`] and
+//! [`Universe::frame_stars`] into its deep-sky sprites and point stars; the window and
+//! `nebulon shot` both use them, and [`headless`] renders frames without a window
+//! (`nebulon shot`, `tour`, the benches).
 
 pub mod headless;
 
@@ -20,8 +22,10 @@ use crate::gpu::{Draw, GpuContext};
 use crate::octree::{Frustum, Octree};
 use crate::raymarch::NebulaView;
 use crate::raymarch::lod::pixel_matched_level;
+use crate::star_octree::{StarOctree, StarQuery};
 use crate::residency::{GpuResidency, VolumeSource};
 use crate::tour::{Timeline, Tour, TourError, TourSettings, TourWorld};
+use crate::view::starlight::{StarInstance, StarLight, StarView};
 use crate::view::{Camera, Intensity, Lod, NebulaPlacement, RenderSettings};
 use crate::volume::mip::level_count;
 use crate::volume::{DEFAULT_DEMO_SIZE, VolumeFile, VolumeLocation};
@@ -30,6 +34,8 @@ use crate::volume::{DEFAULT_DEMO_SIZE, VolumeFile, VolumeLocation};
 pub struct Universe {
     pub catalog: Catalog,
     pub octree: Octree,
+    /// The stars of `catalog.stars()`, by position and absolute magnitude.
+    pub star_octree: StarOctree,
     /// Catalog index → where its volume comes from, for every nebula with a Mesh.
     pub volumes: HashMap<usize, VolumeLocation>,
     pub reports: Vec<LoadReport>,
@@ -72,6 +78,7 @@ impl Universe {
 
     pub fn from_catalog(catalog: Catalog, reports: Vec<LoadReport>, demo_size: u32) -> Self {
         let octree = Octree::from_catalog(&catalog);
+        let star_octree = StarOctree::build(catalog.stars().stars());
         let volumes = catalog
             .objects()
             .iter()
@@ -90,6 +97,7 @@ impl Universe {
         Self {
             catalog,
             octree,
+            star_octree,
             volumes,
             reports,
             stored_intensity: Default::default(),
@@ -293,6 +301,34 @@ impl Universe {
 }
 
 impl Universe {
+    /// This frame's point stars: the star octree's query for stars in the view frustum
+    /// brighter than the faintest visible magnitude seen from the camera, each turned into
+    /// what the star pass draws (camera-relative, so the floating origin holds). Barycenters
+    /// are points in space, not lights: their member stars are drawn instead.
+    pub fn frame_stars(&self, camera: &Camera, size: [u32; 2], light: StarLight) -> Vec<StarInstance> {
+        let frustum = Self::frustum(camera, size);
+        let mut hits = Vec::new();
+        self.star_octree.query(
+            &StarQuery {
+                observer_ly: camera.position_ly,
+                limit_app_mag: f64::from(light.faintest_mag.get()),
+                frustum: Some(&frustum),
+            },
+            &mut hits,
+        );
+        let view = StarView::new(camera, size, light);
+        let stars = self.catalog.stars().stars();
+        hits.iter()
+            .filter_map(|&i| {
+                let star = stars.get(i as usize)?;
+                if star.is_barycenter() {
+                    return None;
+                }
+                view.star(star.pos_ly, f64::from(star.abs_mag), star.temperature_k())
+            })
+            .collect()
+    }
+
     /// One headless frame from `camera` (see [`Headless::render`]).
     pub fn render_shot(
         &self,
