@@ -5,6 +5,8 @@
 //! that need no device, through the GPU, to the window and the command line:
 //! - [`view`]: the camera and its one projection, nebula placement, the tunable settings
 //!   (method, intensity and step with their ranges), named poses;
+//! - [`imagery`]: every image read (PNG, JPEG, TIFF, FITS) into one RGB plane, FITS world
+//!   coordinates, where an image lies on the sky;
 //! - [`volume`]: the `.vol` format, the nebula generator, occupancy, the box filter, where a
 //!   volume comes from (a file, a generated preset, a converted `.cmod` sprite model);
 //! - [`catalog`]: the Celestia `.dsc` lexer and parser, deep-sky objects, universe positions;
@@ -26,6 +28,7 @@ pub mod bench;
 pub mod catalog;
 pub mod flight;
 pub mod gpu;
+pub mod imagery;
 pub mod octree;
 pub mod raymarch;
 pub mod residency;

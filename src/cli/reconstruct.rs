@@ -1,7 +1,8 @@
 //! `nebulon vol reconstruct IMAGE --out FILE.vol [--size N] [--axis DEG|auto]
-//! [--inclination DEG] [--json]`: a photograph becomes a volume (see
-//! `nebulon::volume::reconstruct`), written atomically, then rendered back with the CPU
-//! reference from the reported view and compared with the photograph.
+//! [--inclination DEG] [--stretch linear|sqrt|asinh] [--json]`: a photograph (any image
+//! `nebulon::imagery` reads) becomes a volume (see `nebulon::volume::reconstruct`), written
+//! atomically, then rendered back with the CPU reference from the reported view and
+//! compared with the photograph. [`Progress`] is the bar `addon photo` shares.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -11,13 +12,15 @@ use anyhow::{Context as _, bail};
 use clap::Args;
 use serde_json::json;
 
+use nebulon::imagery::{Image, Stretch};
 use nebulon::raymarch::reproject;
 use nebulon::volume::VolumeFile;
 use nebulon::volume::reconstruct::{self, Options};
 
 #[derive(Args, Debug)]
 pub struct ReconstructArgs {
-    /// The photograph (PNG: 8- or 16-bit, grey, palette or RGB, with or without alpha).
+    /// The photograph: PNG, JPEG, TIFF (8 or 16 bit) or FITS (the format is read from the
+    /// file's first bytes).
     image: PathBuf,
     #[arg(long)]
     out: PathBuf,
@@ -31,8 +34,73 @@ pub struct ReconstructArgs {
     /// The axis's tilt out of the sky plane, in degrees.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     inclination: f64,
+    /// A tone curve before the reconstruction; `linear` keeps the values (linear data stay
+    /// linear emission, display images as they are).
+    #[arg(long, value_enum, default_value_t = Stretch::Linear)]
+    stretch: Stretch,
     #[arg(long)]
     json: bool,
+}
+
+/// The reconstruction's stages on stderr: an indicatif bar on a terminal, timed lines
+/// otherwise.
+pub struct Progress {
+    bar: indicatif::ProgressBar,
+    started: Instant,
+}
+
+impl Progress {
+    pub fn new(what: &str) -> Self {
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(STAGES),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} [{elapsed}] {prefix}: {msg}")
+                .expect("a valid template"),
+        );
+        bar.set_prefix(what.to_owned());
+        Self {
+            bar,
+            started: Instant::now(),
+        }
+    }
+
+    pub fn stage(&self, what: &str) {
+        if self.bar.is_hidden() {
+            eprintln!("[{:6.2} s] {what}", self.started.elapsed().as_secs_f64());
+        } else {
+            self.bar.set_message(what.to_owned());
+            if self.bar.position() + 1 < STAGES {
+                self.bar.inc(1);
+            }
+        }
+    }
+
+    pub fn elapsed_secs(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// The stages a reconstruction reports (stars, axis, profile, fill, write, render back).
+const STAGES: u64 = 6;
+
+/// How the image was read, for `--json`.
+pub fn image_json(img: &Image, stretch: Stretch) -> serde_json::Value {
+    json!({
+        "format": img.format,
+        "bits": img.bits,
+        "kind": img.kind,
+        "stretch": stretch,
+        "emission": if stretch == Stretch::Linear { img.kind.name() } else { "stretched" },
+        "size": [img.plane.width, img.plane.height],
+        "wcs": img.wcs.is_some(),
+        "mirrored": img.sky().is_some_and(|s| s.mirrored),
+    })
 }
 
 pub fn run(args: ReconstructArgs) -> anyhow::Result<ExitCode> {
@@ -43,26 +111,26 @@ pub fn run(args: ReconstructArgs) -> anyhow::Result<ExitCode> {
             _ => bail!("--axis {a:?}: expected degrees or auto"),
         },
     };
-    let started = Instant::now();
-    let photo = reconstruct::photo::load(&args.image)?;
-    let progress = |what: &str| {
-        eprintln!("[{:6.2} s] {what}", started.elapsed().as_secs_f64());
-    };
+    let image = nebulon::imagery::load(&args.image)?;
+    let photo = image.prepared(args.stretch);
+    let progress = Progress::new(&format!("reconstructing {}", args.image.display()));
     let opts = Options {
         size: args.size,
         axis_deg,
         inclination_deg: args.inclination,
     };
-    let r = reconstruct::reconstruct(&photo, &opts, &progress)
-        .with_context(|| args.image.display().to_string())?;
-    progress("writing the volume");
+    let r = reconstruct::reconstruct(&photo, &opts, &|what| progress.stage(what))
+        .with_context(|| args.image.display().to_string());
+    let r = r.inspect_err(|_| progress.finish())?;
+    progress.stage("writing the volume");
     write(&args.out, r.dims, &r.voxels)?;
-    let made = started.elapsed().as_secs_f64();
+    let made = progress.elapsed_secs();
 
-    progress("rendering it back (CPU reference, exact)");
+    progress.stage("rendering it back (CPU reference, exact)");
     let file = VolumeFile::open(&args.out)?;
     let rendered = reproject::render(&r.view, file.dims(), file.read_voxels()?);
     let rep = reproject::compare(&rendered, &photo.to_rgba8());
+    progress.finish();
     let [w, h, d] = r.dims;
     eprintln!(
         "wrote {} ({w}x{h}x{d}) in {made:.2} s: axis {:.1}°, inclination {}°, {} field stars \
@@ -92,6 +160,7 @@ pub fn run(args: ReconstructArgs) -> anyhow::Result<ExitCode> {
             "axis_deg": r.axis_deg,
             "inclination_deg": r.inclination_deg,
             "stars_removed": r.stars.removed.len(),
+            "image": image_json(&image, args.stretch),
             "view": {
                 "camera": [0.0, 0.0, r.view.camera_distance],
                 "target": [0.0, 0.0, 0.0],
@@ -126,10 +195,10 @@ pub struct ReconstructBench {
 }
 
 pub fn bench(runs: usize) -> anyhow::Result<ReconstructBench> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/images/calabash.png");
-    let img = image::open(&src).with_context(|| src.display().to_string())?;
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalogs/calabash.png");
+    let img = nebulon::imagery::load_rgba8(&src)?;
     let big = image::DynamicImage::ImageRgba8(image::imageops::resize(
-        &img.to_rgba8(),
+        &img,
         512,
         512,
         image::imageops::FilterType::Triangle,

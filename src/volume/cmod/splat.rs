@@ -296,8 +296,8 @@ pub fn prepare(loaded: &Loaded, model_path: &Path) -> Result<Prepared, CmodError
                     )));
                     None
                 }
-                Some(p) => match image::open(&p) {
-                    Ok(img) => Some(Arc::new(img.to_rgba8())),
+                Some(p) => match crate::imagery::load_rgba8(&p) {
+                    Ok(img) => Some(Arc::new(img)),
                     Err(e) => {
                         warnings.push(warn(format!(
                             "material {i}: cannot read texture {} ({e}); its sprites are \

@@ -39,8 +39,6 @@ pub mod photo;
 pub mod solve;
 pub mod stars;
 
-use std::path::PathBuf;
-
 use rayon::prelude::*;
 
 pub use photo::Plane;
@@ -48,7 +46,7 @@ pub use stars::Stars;
 
 /// Bumped whenever a reconstruction's bytes change, so the demo's cache never serves an
 /// older one.
-pub const RECONSTRUCTION_VERSION: u32 = 1;
+pub const RECONSTRUCTION_VERSION: u32 = 2;
 /// The smallest photograph side the method can work with.
 pub const MIN_SIDE: usize = 8;
 /// `--size` limits: below 8 there is no shape; above 1024 a volume needs gigabytes.
@@ -61,15 +59,9 @@ pub const VIEW_DISTANCE: f64 = 400.0;
 /// What can go wrong; messages state the numbers, path last.
 #[derive(Debug, thiserror::Error)]
 pub enum ReconstructError {
-    #[error("cannot read the photograph: {source}: {path}")]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("the photograph is an empty file (0 bytes): {path}")]
-    EmptyFile { path: PathBuf },
-    #[error("not an image (PNG expected): {reason}: {path}")]
-    NotAnImage { path: PathBuf, reason: String },
+    /// The photograph cannot be read or decoded (`crate::imagery`).
+    #[error(transparent)]
+    Image(#[from] crate::imagery::ImageError),
     #[error("the photograph is {width}x{height} pixels; at least {MIN_SIDE}x{MIN_SIDE} are needed")]
     TooSmall { width: usize, height: usize },
     #[error(
@@ -317,8 +309,8 @@ pub fn reconstruct(
     // 3. The voxel plane.
     let n = opts.size as usize;
     let longest = pw.max(ph);
-    let w = ((n * pw) as f64 / longest as f64).round().max(1.0) as usize;
-    let h = ((n * ph) as f64 / longest as f64).round().max(1.0) as usize;
+    let w = ((n * pw) as f64 / longest as f64).ceil().max(1.0) as usize;
+    let h = ((n * ph) as f64 / longest as f64).ceil().max(1.0) as usize;
     // Photograph pixels per voxel: the photograph fits inside the box's x–y face.
     let ppv = (pw as f64 / w as f64).max(ph as f64 / h as f64);
     let origin = [

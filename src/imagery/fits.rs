@@ -1,0 +1,332 @@
+//! A small FITS reader (Pence et al. 2010, "Definition of the Flexible Image Transport
+//! System", FITS 4.0): the image of the primary HDU, or of the first `IMAGE` extension when
+//! the primary has none; `BITPIX` 8, 16, 32, 64, −32, −64 (big-endian), `BSCALE`/`BZERO`
+//! and `BLANK`; one plane (grey) or three (`NAXIS3 = 3`, read as R, G, B). The header's
+//! cards are kept for the world coordinates ([`super::wcs`]).
+//!
+//! FITS's first row is the bottom of the picture (pixel (1, 1) at the lower left, as the
+//! WCS counts); the plane's row 0 is the top, so rows are turned over here, once.
+
+use std::path::Path;
+
+use super::{Format, Image, ImageError, Kind, Plane, Wcs};
+
+const BLOCK: usize = 2880;
+const CARD: usize = 80;
+
+/// A header value as written in its card.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Str(String),
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    /// A card with no value (`COMMENT`, `HISTORY`, blank) or one that does not parse.
+    None,
+}
+
+/// One HDU's header: its cards in order.
+#[derive(Clone, Debug, Default)]
+pub struct Header {
+    pub cards: Vec<(String, Value)>,
+}
+
+impl Header {
+    pub fn get(&self, key: &str) -> Option<&Value> {
+        self.cards.iter().find(|(k, _)| k == key).map(|(_, v)| v)
+    }
+
+    pub fn f64(&self, key: &str) -> Option<f64> {
+        match self.get(key)? {
+            Value::Int(i) => Some(*i as f64),
+            Value::Float(f) => Some(*f),
+            _ => None,
+        }
+    }
+
+    pub fn int(&self, key: &str) -> Option<i64> {
+        match self.get(key)? {
+            Value::Int(i) => Some(*i),
+            _ => None,
+        }
+    }
+
+    pub fn str(&self, key: &str) -> Option<&str> {
+        match self.get(key)? {
+            Value::Str(s) => Some(s),
+            _ => None,
+        }
+    }
+}
+
+/// Parses one card's value field (columns 11–80 of a `KEY     = value / comment` card).
+fn parse_value(field: &str) -> Value {
+    let t = field.trim_start();
+    if let Some(rest) = t.strip_prefix('\'') {
+        // A string: '' inside is a quote; trailing spaces are not significant.
+        let mut s = String::new();
+        let mut chars = rest.chars().peekable();
+        while let Some(c) = chars.next() {
+            if c == '\'' {
+                if chars.peek() == Some(&'\'') {
+                    chars.next();
+                    s.push('\'');
+                } else {
+                    return Value::Str(s.trim_end().to_owned());
+                }
+            } else {
+                s.push(c);
+            }
+        }
+        return Value::None;
+    }
+    let v = t.split('/').next().unwrap_or("").trim();
+    match v {
+        "T" => Value::Bool(true),
+        "F" => Value::Bool(false),
+        "" => Value::None,
+        _ => {
+            if let Ok(i) = v.parse::<i64>() {
+                Value::Int(i)
+            } else if let Ok(f) = v.replace(['D', 'd'], "E").parse::<f64>() {
+                Value::Float(f)
+            } else {
+                Value::None
+            }
+        }
+    }
+}
+
+/// Reads the header starting at byte `at`: its cards and the byte its data start at.
+fn read_header(bytes: &[u8], at: usize, path: &Path) -> Result<(Header, usize), ImageError> {
+    let err = |reason: String| ImageError::Fits {
+        reason,
+        path: path.to_owned(),
+    };
+    let mut header = Header::default();
+    let mut pos = at;
+    loop {
+        if pos + BLOCK > bytes.len() {
+            return Err(err(format!(
+                "truncated header: the block at byte {pos} needs {BLOCK} bytes, the file has \
+                 {} (no END card)",
+                bytes.len()
+            )));
+        }
+        for card in bytes[pos..pos + BLOCK].chunks(CARD) {
+            let Ok(text) = std::str::from_utf8(card) else {
+                return Err(err(format!(
+                    "a header card at byte {pos} is not ASCII text"
+                )));
+            };
+            let key = text[..8].trim_end().to_owned();
+            if key == "END" {
+                return Ok((header, pos + BLOCK));
+            }
+            let value = if &text[8..10] == "= " {
+                parse_value(&text[10..])
+            } else {
+                Value::None
+            };
+            header.cards.push((key, value));
+        }
+        pos += BLOCK;
+    }
+}
+
+/// An HDU's data size in bytes (before padding), from BITPIX, NAXISn, PCOUNT and GCOUNT.
+fn data_bytes(h: &Header, path: &Path) -> Result<(i64, Vec<usize>, usize), ImageError> {
+    let err = |reason: String| ImageError::Fits {
+        reason,
+        path: path.to_owned(),
+    };
+    let bitpix = h
+        .int("BITPIX")
+        .ok_or_else(|| err("no BITPIX card".into()))?;
+    if ![8, 16, 32, 64, -32, -64].contains(&bitpix) {
+        return Err(err(format!(
+            "BITPIX {bitpix} is not one of 8, 16, 32, 64, -32, -64"
+        )));
+    }
+    let naxis = h.int("NAXIS").ok_or_else(|| err("no NAXIS card".into()))?;
+    if !(0..=999).contains(&naxis) {
+        return Err(err(format!("NAXIS {naxis} is outside 0..=999")));
+    }
+    let mut axes = Vec::new();
+    for i in 1..=naxis {
+        let key = format!("NAXIS{i}");
+        let n = h
+            .int(&key)
+            .ok_or_else(|| err(format!("NAXIS is {naxis} but there is no {key} card")))?;
+        let n = usize::try_from(n).map_err(|_| err(format!("{key} {n} is negative")))?;
+        axes.push(n);
+    }
+    let pcount = h.int("PCOUNT").unwrap_or(0).max(0) as usize;
+    let gcount = h.int("GCOUNT").unwrap_or(1).max(0) as usize;
+    let elements = if axes.is_empty() {
+        Some(0)
+    } else {
+        axes.iter().try_fold(1usize, |a, &n| a.checked_mul(n))
+    };
+    let size = elements
+        .and_then(|e| e.checked_add(pcount))
+        .and_then(|e| e.checked_mul(gcount))
+        .and_then(|e| e.checked_mul(bitpix.unsigned_abs() as usize / 8))
+        .ok_or_else(|| err(format!("the data size {axes:?} overflows")))?;
+    Ok((bitpix, axes, size))
+}
+
+/// Decodes a FITS file's image.
+pub fn decode(bytes: &[u8], path: &Path) -> Result<Image, ImageError> {
+    let err = |reason: String| ImageError::Fits {
+        reason,
+        path: path.to_owned(),
+    };
+    let (primary, mut data_at) = read_header(bytes, 0, path)?;
+    if primary.get("SIMPLE") != Some(&Value::Bool(true)) {
+        return Err(err("SIMPLE is not T: not a standard FITS file".into()));
+    }
+    let (mut bitpix, mut axes, mut size) = data_bytes(&primary, path)?;
+    let primary_naxis = axes.len() as i64;
+    let mut header = primary;
+    // The primary has no image: the first IMAGE extension (tables are skipped).
+    if axes.len() < 2 {
+        loop {
+            let next = data_at + size.div_ceil(BLOCK) * BLOCK;
+            if next >= bytes.len() {
+                return Err(ImageError::FitsNoImage {
+                    naxis: primary_naxis,
+                    path: path.to_owned(),
+                });
+            }
+            let (h, at) = read_header(bytes, next, path)?;
+            let (b, a, s) = data_bytes(&h, path)?;
+            let is_image = h.str("XTENSION").is_some_and(|x| x.trim() == "IMAGE");
+            (header, data_at, bitpix, axes, size) = (h, at, b, a, s);
+            if is_image && axes.len() >= 2 {
+                break;
+            }
+        }
+    }
+    let (width, height) = (axes[0], axes[1]);
+    let planes = axes.get(2).copied().unwrap_or(1);
+    if planes != 1 && planes != 3 {
+        return Err(err(format!(
+            "NAXIS3 {planes}: one plane (grey) or three (RGB) expected"
+        )));
+    }
+    if let Some((i, n)) = axes.iter().enumerate().skip(3).find(|(_, n)| **n != 1) {
+        return Err(err(format!(
+            "NAXIS{} {n}: an image has at most three axes",
+            i + 1
+        )));
+    }
+    if data_at + size > bytes.len() {
+        return Err(err(format!(
+            "truncated data: the {width}x{height}x{planes} image (BITPIX {bitpix}) needs {size} \
+             bytes from byte {data_at}, the file has {}",
+            bytes.len().saturating_sub(data_at)
+        )));
+    }
+    if width == 0 || height == 0 {
+        return Err(ImageError::ZeroSize {
+            width,
+            height,
+            path: path.to_owned(),
+        });
+    }
+    let data = &bytes[data_at..data_at + size];
+    let values = physical(data, bitpix, &header, width * height * planes);
+    let bscaled = header.f64("BSCALE").unwrap_or(1.0) != 1.0 || header.f64("BZERO").unwrap_or(0.0) != 0.0;
+    let display = bitpix == 8 && !bscaled;
+    // Row 0 of the plane is the top: FITS's last row.
+    let n = width * height;
+    let rgb: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let (row, col) = (i / width, i % width);
+            let src = (height - 1 - row) * width + col;
+            if planes == 3 {
+                [values[src], values[n + src], values[2 * n + src]]
+            } else {
+                [values[src]; 3]
+            }
+        })
+        .collect();
+    let plane = if display {
+        Plane {
+            width,
+            height,
+            data: rgb
+                .iter()
+                .map(|p| p.map(|v| if v.is_finite() { (v / 255.0) as f32 } else { 0.0 }))
+                .collect(),
+        }
+    } else {
+        super::normalised(width, height, &rgb)
+    };
+    let wcs = Wcs::from_header(&header, path)?;
+    Ok(Image {
+        plane,
+        format: Format::Fits,
+        bits: bitpix as i32,
+        kind: if display { Kind::Display } else { Kind::Linear },
+        wcs,
+    })
+}
+
+/// The stored values as physical ones (`BZERO + BSCALE·v`); `BLANK` and NaN are NaN.
+fn physical(data: &[u8], bitpix: i64, h: &Header, count: usize) -> Vec<f64> {
+    let scale = h.f64("BSCALE").unwrap_or(1.0);
+    let zero = h.f64("BZERO").unwrap_or(0.0);
+    let blank = h.int("BLANK");
+    let width = bitpix.unsigned_abs() as usize / 8;
+    data.chunks_exact(width)
+        .take(count)
+        .map(|b| {
+            let (raw, int) = match bitpix {
+                8 => (f64::from(b[0]), Some(i64::from(b[0]))),
+                16 => {
+                    let v = i16::from_be_bytes([b[0], b[1]]);
+                    (f64::from(v), Some(i64::from(v)))
+                }
+                32 => {
+                    let v = i32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+                    (f64::from(v), Some(i64::from(v)))
+                }
+                64 => {
+                    let v = i64::from_be_bytes(b.try_into().expect("8 bytes"));
+                    (v as f64, Some(v))
+                }
+                -32 => (
+                    f64::from(f32::from_be_bytes([b[0], b[1], b[2], b[3]])),
+                    None,
+                ),
+                _ => (f64::from_be_bytes(b.try_into().expect("8 bytes")), None),
+            };
+            if int.is_some() && int == blank {
+                f64::NAN
+            } else {
+                zero + scale * raw
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn card_values_parse_as_the_standard_writes_them() {
+        assert_eq!(
+            parse_value("'RA---TAN'           / projection"),
+            Value::Str("RA---TAN".into())
+        );
+        assert_eq!(parse_value("'it''s'"), Value::Str("it's".into()));
+        assert_eq!(parse_value("                   T"), Value::Bool(true));
+        assert_eq!(parse_value("  -32 / float"), Value::Int(-32));
+        assert_eq!(parse_value(" 1.5D-3"), Value::Float(1.5e-3));
+        assert_eq!(parse_value(" -2.75E+01 / x"), Value::Float(-27.5));
+        assert_eq!(parse_value("'unterminated"), Value::None);
+    }
+}
