@@ -3,44 +3,48 @@
 # Positions are J2000; distances and radii in light-years. The Mesh volumes are not
 # shipped: Nebulon generates each from the preset named by its file stem into the user's
 # cache folder on first use (`nebulon vol gen --preset NAME` makes one by hand). The four
-# with a photograph in assets/images/ (Calabash, Red Rectangle, NGC 6826, NGC 7009) are
-# reconstructed from it instead (`nebulon vol reconstruct`), and oriented on the sky from
-# the photograph's footprint (assets/images/CREDITS.md): box +z towards the Sun, box +y the
-# photograph's up (celestial north, turned by the footprint's rotation), Radius half the
-# photograph's field at the catalog distance, CentralStar where the catalog position falls
-# in the field.
+# with a photograph beside this file (Calabash, Red Rectangle, NGC 6826, NGC 7009; credits
+# in CREDITS.md) name it as their Mesh and are reconstructed from it on first use, like any
+# add-on's photograph. Their placement is what `nebulon addon photo` writes for them from
+# the photograph's footprint (the command above each entry): box +z towards the Sun, box +y
+# the photograph's up, Radius half the photograph's field at the catalog distance, the
+# position and CentralStar at the central star the reconstruction finds.
 # `Intensity` is a Nebulon extension (Celestia ignores unknown keys): the emission
 # intensity each nebula starts with.
 
 # Calabash Nebula: a protoplanetary nebula, a long, lopsided bipolar outflow of gas knots.
+# Placed by: nebulon addon photo catalogs/calabash.png --name "Calabash Nebula:OH 231.8+04.2:Rotten Egg Nebula" --distance 5000 \
+#   --ra 7.7046333 --dec -14.716300 --field 70.088 --rotation -0.2021 --type Protoplanetary --out DIR
 Nebula "Calabash Nebula:OH 231.8+04.2:Rotten Egg Nebula"
 {
 	Type      "Protoplanetary"
-	Mesh      "calabash.vol"
+	Mesh      "calabash.png"
 	Intensity 1          # Nebulon extension: times the intensity that reproduces the photograph
-	RA        7.7047
-	Dec       -14.7139
+	RA        7.70463330
+	Dec       -14.7163000
 	Distance  5000
-	Radius    0.8495     # half the photograph's 70.1" field at 5000 ly (was 0.7)
-	Axis      [-0.82227 0.56711 -0.04756]   # box +z to the Sun, +y north (field turned -0.20 deg)
-	Angle     45.672
-	CentralStar [-0.100 0.246 0]           # Nebulon extension: the catalog position in the field
+	Radius    0.8494905   # half the photograph's 70.088" field at 5000 ly
+	Axis      [-0.82229243 0.56707514 -0.04754939]   # box +z to the Sun, +y the photograph's up
+	Angle     45.673474
+	CentralStar [0.00000 0.00000 0.00000]   # Nebulon extension: the central star in the box
 	InfoURL   "https://en.wikipedia.org/wiki/Calabash_Nebula"
 }
 
 # Red Rectangle: a protoplanetary nebula, an X-shaped bicone with ladder-like rungs.
+# Placed by: nebulon addon photo catalogs/red-rectangle.png --name "Red Rectangle:HD 44179" --distance 2300 \
+#   --ra 6.3328467 --dec -10.637400 --field 28.907 --rotation -0.2108 --type Protoplanetary --out DIR
 Nebula "Red Rectangle:HD 44179"
 {
 	Type      "Protoplanetary"
-	Mesh      "red-rectangle.vol"
+	Mesh      "red-rectangle.png"
 	Intensity 1          # Nebulon extension: times the intensity that reproduces the photograph
-	RA        6.3328
-	Dec       -10.6375
+	RA        6.33284776
+	Dec       -10.6373843
 	Distance  2300
-	Radius    0.1612     # half the photograph's 28.9" field at 2300 ly (was 0.35)
-	Axis      [-0.98927 0.14440 -0.02234]   # box +z to the Sun, +y north (field turned -0.21 deg)
-	Angle     34.434
-	CentralStar [0.171 -0.024 0]           # Nebulon extension: the catalog position in the field
+	Radius    0.1611669   # half the photograph's 28.907" field at 2300 ly
+	Axis      [-0.98926484 0.14441574 -0.02234190]   # box +z to the Sun, +y the photograph's up
+	Angle     34.433849
+	CentralStar [-0.00391 0.00391 0.00000]   # Nebulon extension: the central star in the box
 	InfoURL   "https://en.wikipedia.org/wiki/Red_Rectangle_Nebula"
 }
 
@@ -99,33 +103,37 @@ Nebula "Cat's Eye Nebula:NGC 6543"
 }
 
 # NGC 6826, the Blinking Planetary: a bright inner shell with two red knots, a faint halo.
+# Placed by: nebulon addon photo catalogs/ngc6826.png --name "NGC 6826:Blinking Planetary" --distance 2000 \
+#   --ra 19.7467191 --dec 50.525366 --field 33.338 --rotation 31.4510 --out DIR
 Nebula "NGC 6826:Blinking Planetary"
 {
 	Type      "Planetary"
-	Mesh      "ngc6826.vol"
+	Mesh      "ngc6826.png"
 	Intensity 1          # Nebulon extension: times the intensity that reproduces the photograph
-	RA        19.7467
-	Dec       50.5250
+	RA        19.74672538
+	Dec       50.5251173
 	Distance  2000
-	Radius    0.1616     # half the photograph's 33.3" field at 2000 ly (was 0.2)
-	Axis      [-0.16000 -0.76439 0.62459]   # box +z to the Sun, +y north turned by 31.45 deg
-	Angle     173.888
-	CentralStar [-0.008 -0.088 0]          # Nebulon extension: the catalog position in the field
+	Radius    0.1616272   # half the photograph's 33.338" field at 2000 ly
+	Axis      [-0.16000531 -0.76438304 0.62459336]   # box +z to the Sun, +y the photograph's up
+	Angle     173.888369
+	CentralStar [-0.03906 -0.03906 0.00000]   # Nebulon extension: the central star in the box
 	InfoURL   "https://en.wikipedia.org/wiki/NGC_6826"
 }
 
 # NGC 7009, the Saturn Nebula: an ellipsoidal shell with ansae on thin jets.
+# Placed by: nebulon addon photo catalogs/ngc7009.png --name "NGC 7009:Saturn Nebula" --distance 3000 \
+#   --ra 21.0697000 --dec -11.363500 --field 145.426 --rotation 0.0054 --out DIR
 Nebula "NGC 7009:Saturn Nebula"
 {
 	Type      "Planetary"
-	Mesh      "ngc7009.vol"
+	Mesh      "ngc7009.png"
 	Intensity 1          # Nebulon extension: times the intensity that reproduces the photograph
-	RA        21.0697
-	Dec       -11.3633
+	RA        21.06966244
+	Dec       -11.3634210
 	Distance  3000
-	Radius    1.0576     # half the photograph's 145.4" field at 3000 ly (was 0.4)
-	Axis      [-0.12612 -0.98651 0.10437]   # box +z to the Sun, +y north (field turned 0.01 deg)
-	Angle     136.175
-	CentralStar [0.000 0.010 0]            # Nebulon extension: the catalog position in the field
+	Radius    1.0575678   # half the photograph's 145.426" field at 3000 ly
+	Axis      [-0.12611757 -0.98651009 0.10436571]   # box +z to the Sun, +y the photograph's up
+	Angle     136.174687
+	CentralStar [0.02734 0.00391 0.00000]   # Nebulon extension: the central star in the box
 	InfoURL   "https://en.wikipedia.org/wiki/Saturn_Nebula"
 }

@@ -13,7 +13,7 @@ use nebulon::volume::VolumeLocation;
 
 use common::gpu;
 
-/// Name, photograph, distance (ly) and the footprint as `assets/images/CREDITS.md` gives it:
+/// Name, photograph, distance (ly) and the footprint as `catalogs/CREDITS.md` gives it:
 /// two corners (RA°, Dec°) and how to read them. For three the two corners are opposite
 /// (bottom-left, top-right); NGC 6826's two are its left edge (bottom-left, top-left):
 /// read as opposite corners they would put the catalog's star outside the field, while the
@@ -79,7 +79,7 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
         match &universe.volumes[&id] {
             VolumeLocation::Reconstructed { image, .. } => {
                 assert!(
-                    image.ends_with(format!("assets/images/{stem}.png")),
+                    image.ends_with(format!("catalogs/{stem}.png")),
                     "{image:?}"
                 );
             }
@@ -126,7 +126,7 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
 fn issue_12_the_view_from_earth_looks_like_the_photograph() {
     let universe = Universe::load(&[], Some(64)).expect("demo catalog");
     for (name, stem, ..) in FOOTPRINTS {
-        let path = format!("{}/assets/images/{stem}.png", env!("CARGO_MANIFEST_DIR"));
+        let path = format!("{}/catalogs/{stem}.png", env!("CARGO_MANIFEST_DIR"));
         let photo = image::open(&path).expect("photo").to_rgba8();
         let size = [photo.width(), photo.height()];
         let id = universe.catalog.find(name).expect(name);
@@ -165,7 +165,7 @@ fn issue_12_a_reconstructed_demo_volume_is_made_once_with_its_intensity() {
     let _ = std::fs::remove_dir_all(&dir);
     let path = dir.join("photo-v1-32").join("ngc6826.vol");
     let loc = VolumeLocation::Reconstructed {
-        image: nebulon::volume::bundled_image_dir().join("ngc6826.png"),
+        image: nebulon::volume::bundled_catalog_dir().join("ngc6826.png"),
         size: 32,
         path: path.clone(),
     };

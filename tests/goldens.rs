@@ -5,6 +5,7 @@
 
 mod common;
 
+use nebulon::catalog::ObjectKind;
 use nebulon::universe::Universe;
 use nebulon::view::RenderSettings;
 use nebulon::view::scene::{View, nebula_camera};
@@ -25,12 +26,14 @@ fn issue_4_golden_views_of_the_eight_nebulae() {
         let o = universe.catalog.get(id).expect("id");
         let placement = universe.placement(id).expect("placement");
         let dims = universe.volume_dims(id).expect("dims");
-        let stem = universe.volumes[&id]
-            .path()
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .expect("stem")
-            .to_owned();
+        // Named by the catalog's Mesh (`m2-9.vol`, `calabash.png`), not by the cache file.
+        let stem = match &o.kind {
+            ObjectKind::Nebula {
+                mesh: Some(mesh), ..
+            } => mesh.file_stem().and_then(|s| s.to_str()).expect("stem"),
+            other => panic!("{}: {other:?}", o.name()),
+        }
+        .to_owned();
         for view in View::ALL {
             let camera = nebula_camera(&placement, dims, view, None, 45f64.to_radians());
             let img = universe

@@ -1,6 +1,6 @@
 //! Issue 12: `nebulon vol reconstruct`. Round trips through the CPU reference renderer on
 //! volumes whose shape is known, star removal on synthetic photographs, the real
-//! photographs in `assets/images/`, and every kind of bad input through the binary.
+//! photographs in `catalogs/`, and every kind of bad input through the binary.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -348,7 +348,7 @@ fn issue_12_field_stars_are_removed_and_the_central_star_kept() {
 
 #[test]
 fn issue_12_every_real_photograph_reconstructs() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/images");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalogs");
     let mut n = 0;
     for name in ["calabash", "red-rectangle", "ngc6826", "ngc7009"] {
         let path = dir.join(format!("{name}.png"));
@@ -452,7 +452,7 @@ fn issue_12_bad_input_is_exit_1_with_a_message() {
     image::RgbImage::from_pixel(1, 1, image::Rgb([255, 255, 255]))
         .save(&one)
         .expect("write");
-    let ok = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/images/ngc6826.png");
+    let ok = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalogs/ngc6826.png");
     let cases: Vec<(&Path, Vec<&str>, &str)> = vec![
         (&text, vec![], "not an image"),
         (Path::new("/nonexistent/nebula.png"), vec![], "cannot read"),
@@ -525,7 +525,7 @@ fn issue_12_sixteen_bit_grey_palette_and_alpha_read_alike() {
     );
     // The palette photograph (Red Rectangle, 256 colours) decodes to the colours of its
     // palette, as the image crate's own RGB conversion gives them.
-    let rr = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/images/red-rectangle.png");
+    let rr = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalogs/red-rectangle.png");
     let plane = reconstruct::photo::load(&rr).expect("decodes");
     let direct = image::open(&rr).expect("decodes").to_rgba8();
     assert_eq!(plane.to_rgba8(), direct);

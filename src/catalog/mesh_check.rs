@@ -15,10 +15,11 @@ use crate::volume::VolumeLocation;
 /// What a resolved `Mesh` path is to the renderer.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum MeshKind {
-    /// A `.vol` or `.cmod` that exists, or a bundled demo volume generated on first use.
+    /// A `.vol` or `.cmod` that exists, a photograph that exists (reconstructed on first
+    /// use), or a bundled demo volume generated on first use.
     Volume,
-    /// Neither a `.vol` nor a `.cmod` (the extension as written, lower-case; empty when
-    /// there is none).
+    /// Neither a `.vol` nor a `.cmod` nor an image (the extension as written, lower-case;
+    /// empty when there is none).
     NotAVolume { extension: String },
     /// A `.vol` or `.cmod` that is not there and cannot be generated.
     Missing,
@@ -29,7 +30,8 @@ pub fn classify(mesh: &Path) -> MeshKind {
         .extension()
         .map(|e| e.to_string_lossy().to_lowercase())
         .unwrap_or_default();
-    if extension != "vol" && extension != "cmod" {
+    let image = crate::imagery::has_image_extension(mesh);
+    if extension != "vol" && extension != "cmod" && !image {
         return MeshKind::NotAVolume { extension };
     }
     // A demo volume made on first use (a generated preset, a reconstruction from a
@@ -52,13 +54,15 @@ pub(crate) fn warning(written: &str, mesh: &Path) -> Option<String> {
                 format!(".{extension}")
             };
             Some(format!(
-                "Mesh \"{written}\" is not a volume ({ext}): drawn as a point (Nebulon draws .vol emission volumes and .cmod sprite models)"
+                "Mesh \"{written}\" is not a volume ({ext}): drawn as a point (Nebulon draws .vol emission volumes, .cmod sprite models and photographs)"
             ))
         }
         MeshKind::Missing => Some(format!(
             "Mesh \"{written}\" is drawn as a point: {} file not found: {}",
             if crate::volume::is_cmod(mesh) {
                 "model"
+            } else if crate::imagery::has_image_extension(mesh) {
+                "photograph"
             } else {
                 "volume"
             },

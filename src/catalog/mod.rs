@@ -12,6 +12,7 @@
 //! [`LoadReport`], every valid object before and after it is kept, and only I/O failures are
 //! a [`CatalogError`].
 
+pub mod addon;
 pub mod astro;
 pub(crate) mod lexer;
 pub mod mesh_check;

@@ -2,8 +2,9 @@
 //! human text and progress go to stderr. Exit status: 0 success, 1 invalid input, 2 usage.
 //! This file holds the top-level commands and the parsers they share; [`render`] has
 //! `fly`, `shot` and `tour`, [`data`] `catalog` and `vol`, [`reconstruct`] `vol
-//! reconstruct`, [`bench`] the measurements.
+//! reconstruct`, [`addon`] `addon photo`, [`bench`] the measurements.
 
+mod addon;
 mod bench;
 mod data;
 mod reconstruct;
@@ -47,6 +48,9 @@ enum Command {
     /// Measurements, side by side in one run.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Make add-on folders (a photograph as a nebula you can fly into).
+    #[command(subcommand)]
+    Addon(addon::AddonCommand),
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -90,6 +94,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Vol(command) => data::vol(command),
         Command::Tour(args) => render::tour(args),
         Command::Bench(command) => bench::run(command),
+        Command::Addon(command) => addon::run(command),
     }
 }
 

@@ -62,8 +62,9 @@ pub enum VolumeLocation {
         size: u32,
         path: PathBuf,
     },
-    /// A demo volume reconstructed on first use into `path` from a photograph in
-    /// `assets/images/` (the nebulae that have one; see [`reconstruct`]).
+    /// A volume reconstructed on first use from the photograph a catalog's Mesh names (any
+    /// image `crate::imagery` reads; see [`reconstruct`]) into the cache entry `path`,
+    /// keyed by the image's content and [`reconstruct::RECONSTRUCTION_VERSION`].
     Reconstructed {
         image: PathBuf,
         size: u32,
@@ -85,9 +86,27 @@ pub fn reconstructed_intensity(vol: &Path) -> Option<f32> {
         .filter(|k| k.is_finite() && *k > 0.0)
 }
 
-/// The folder of the bundled photographs (`assets/images/`).
-pub fn bundled_image_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/images"))
+/// Where the universe caches the reconstruction of the photograph `image` at `size`:
+/// `photo-vV/STEM-HASH-SIZE.vol`, keyed by the image file's content and
+/// [`reconstruct::RECONSTRUCTION_VERSION`], so an edited image or a new reconstructor never
+/// reuses an old volume. `None` when the image cannot be read.
+pub fn reconstruction_cache_path(image: &Path, size: u32) -> Option<PathBuf> {
+    let bytes = std::fs::read(image).ok()?;
+    let stem = image
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("photo");
+    Some(reconstruction_cache_entry(stem, &bytes, size))
+}
+
+/// [`reconstruction_cache_path`] for an image's file stem and bytes.
+pub fn reconstruction_cache_entry(stem: &str, bytes: &[u8], size: u32) -> PathBuf {
+    cache_dir()
+        .join(format!("photo-v{}", reconstruct::RECONSTRUCTION_VERSION))
+        .join(format!(
+            "{stem}-{:016x}-{size}.vol",
+            cmod::splat::content_hash(bytes)
+        ))
 }
 
 impl VolumeLocation {
@@ -165,37 +184,35 @@ impl VolumeLocation {
             }
             VolumeLocation::Reconstructed { image, size, path } => {
                 log::info!(
-                    "reconstructing the demo volume from {} at {size} voxels into {}",
+                    "reconstructing {} at {size} voxels into {}",
                     image.display(),
                     path.display()
                 );
-                let photo = reconstruct::photo::load(image).map_err(|e| e.to_string())?;
-                let opts = reconstruct::Options {
-                    size: *size,
-                    ..reconstruct::Options::default()
-                };
-                let r = reconstruct::reconstruct(&photo, &opts, &|_| {})
-                    .map_err(|e| format!("{e}: {}", image.display()))?;
-                // The intensity that reproduces the photograph goes beside the volume, before
-                // it: the volume's presence is what says the entry is complete.
-                let side = intensity_path(path);
-                std::fs::write(&side, format!("{}\n", r.view.intensity))
-                    .map_err(|e| format!("cannot write {}: {e}", side.display()))?;
-                format::write_atomic(path, r.dims, &r.voxels)
-                    .map_err(|e| format!("cannot write {}: {e}", path.display()))
+                reconstruct_into(image, *size, path, &|_| {}).map(|_| ())
             }
         }
     }
 
-    /// Resolves a catalog Mesh path. A missing file of the bundled demo catalog whose stem
-    /// names a preset is generated into the cache; anything else is the file itself (and a
-    /// missing one fails with its path when it is loaded).
+    /// Resolves a catalog Mesh path. A `.cmod` model and a photograph (an image that
+    /// exists) are converted or reconstructed into the cache on first use; a missing file of
+    /// the bundled demo catalog whose stem names a preset is generated into the cache;
+    /// anything else is the file itself (and a missing one fails with its path when it is
+    /// loaded).
     pub fn resolve(mesh: &Path, demo_size: u32) -> Self {
         if is_cmod(mesh)
             && let Some(path) = cmod::splat::cache_path(mesh, demo_size)
         {
             return VolumeLocation::Cmod {
                 model: mesh.to_owned(),
+                size: demo_size,
+                path,
+            };
+        }
+        if crate::imagery::has_image_extension(mesh)
+            && let Some(path) = reconstruction_cache_path(mesh, demo_size)
+        {
+            return VolumeLocation::Reconstructed {
+                image: mesh.to_owned(),
                 size: demo_size,
                 path,
             };
@@ -212,28 +229,6 @@ impl VolumeLocation {
             .file_stem()
             .and_then(|s| s.to_str())
             .and_then(Preset::from_name);
-        // A demo nebula with a photograph is reconstructed from it.
-        let image = mesh
-            .file_stem()
-            .map(|stem| bundled_image_dir().join(stem).with_extension("png"))
-            .filter(|p| p.exists());
-        if let (Some(image), true) = (image, in_demo) {
-            let stem = image
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("nebula");
-            let path = cache_dir()
-                .join(format!(
-                    "photo-v{}-{demo_size}",
-                    reconstruct::RECONSTRUCTION_VERSION
-                ))
-                .join(format!("{stem}.vol"));
-            return VolumeLocation::Reconstructed {
-                image,
-                size: demo_size,
-                path,
-            };
-        }
         match preset {
             Some(preset) if in_demo => VolumeLocation::Generated {
                 preset,
@@ -245,6 +240,35 @@ impl VolumeLocation {
             _ => VolumeLocation::File(mesh.to_owned()),
         }
     }
+}
+
+/// Reconstructs the photograph `image` at `size` into the cache entry `vol` (the volume and
+/// its intensity beside it, atomically): what a catalog Mesh naming an image gets on first
+/// use, and what `nebulon addon photo` does ahead of it, so the two are one path.
+pub fn reconstruct_into(
+    image: &Path,
+    size: u32,
+    vol: &Path,
+    progress: &dyn Fn(&str),
+) -> Result<reconstruct::Reconstruction, String> {
+    if let Some(dir) = vol.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    let photo = reconstruct::photo::load(image).map_err(|e| e.to_string())?;
+    let opts = reconstruct::Options {
+        size,
+        ..reconstruct::Options::default()
+    };
+    let r = reconstruct::reconstruct(&photo, &opts, progress)
+        .map_err(|e| format!("{e}: {}", image.display()))?;
+    // The intensity that reproduces the photograph goes beside the volume, before it: the
+    // volume's presence is what says the entry is complete.
+    let side = intensity_path(vol);
+    std::fs::write(&side, format!("{}\n", r.view.intensity))
+        .map_err(|e| format!("cannot write {}: {e}", side.display()))?;
+    format::write_atomic(vol, r.dims, &r.voxels)
+        .map_err(|e| format!("cannot write {}: {e}", vol.display()))?;
+    Ok(r)
 }
 
 /// A Celestia model (`.cmod`), by its extension.
