@@ -78,10 +78,7 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
         let id = universe.catalog.find(name).expect(name);
         match &universe.volumes[&id] {
             VolumeLocation::Reconstructed { image, .. } => {
-                assert!(
-                    image.ends_with(format!("catalogs/{stem}.png")),
-                    "{image:?}"
-                );
+                assert!(image.ends_with(format!("catalogs/{stem}.png")), "{image:?}");
             }
             other => panic!("{name}: {other:?}"),
         }
@@ -152,9 +149,10 @@ fn issue_12_the_view_from_earth_looks_like_the_photograph() {
         );
         // A 45° perspective view from 2.4 radii is not the photograph's parallel one (the
         // box's front is magnified 1.7× against its back), and the volume has 64 voxels a
-        // side, but the picture is the same. Measured: Calabash 7.5, Red Rectangle 3.7,
-        // NGC 6826 11.2 (its halo fills the whole box's depth); a nebula turned or shifted
-        // on the sky by a few degrees or pixels is far off these.
+        // side, but the picture is the same. Measured when this test was written: Calabash
+        // 7.5, Red Rectangle 3.7, NGC 6826 11.2 (its halo fills the whole box's depth); in
+        // issue 24's run (entries from `addon photo`): 2.7, 1.9, 4.6, NGC 7009 0.8. A nebula
+        // turned or shifted on the sky by a few degrees or pixels is far off these.
         assert!(d.mean < 12.0, "{name}: {d:?}");
     }
 }

@@ -39,12 +39,19 @@ fn issue_24_png_and_8_bit_tiff_read_as_bytes_over_255() {
         let img = imagery::load(&path).expect("reads");
         assert_eq!(img.bits, 8);
         assert_eq!(img.kind, Kind::Display);
-        assert_eq!((img.plane.width, img.plane.height), (W as usize, H as usize));
+        assert_eq!(
+            (img.plane.width, img.plane.height),
+            (W as usize, H as usize)
+        );
         for y in 0..H {
             for x in 0..W {
                 let v = img.plane.get(x as usize, y as usize);
                 for c in 0..3 {
-                    assert_eq!(v[c as usize], byte(x, y, c) as f32 / 255.0, "{name} {x} {y}");
+                    assert_eq!(
+                        v[c as usize],
+                        byte(x, y, c) as f32 / 255.0,
+                        "{name} {x} {y}"
+                    );
                 }
             }
         }
@@ -61,7 +68,10 @@ fn issue_24_sixteen_bit_tiff_is_linear_over_65535() {
         .save_with_format(&path, image::ImageFormat::Tiff)
         .expect("write");
     let got = imagery::load(&path).expect("reads");
-    assert_eq!((got.format, got.bits, got.kind), (Format::Tiff, 16, Kind::Linear));
+    assert_eq!(
+        (got.format, got.bits, got.kind),
+        (Format::Tiff, 16, Kind::Linear)
+    );
     let v = got.plane.get(5, 3);
     for c in 0..3u32 {
         let want = (byte(5, 3, c) as u16 * 251 + c as u16) as f32 / 65535.0;
@@ -84,7 +94,10 @@ fn issue_24_jpeg_at_quality_95_reads_close_to_its_source() {
         .expect("encode");
     std::fs::write(&path, &bytes).expect("write");
     let got = imagery::load(&path).expect("reads");
-    assert_eq!((got.format, got.bits, got.kind), (Format::Jpeg, 8, Kind::Display));
+    assert_eq!(
+        (got.format, got.bits, got.kind),
+        (Format::Jpeg, 8, Kind::Display)
+    );
     let mut sum = 0.0;
     for (p, q) in got.plane.data.iter().zip(smooth.pixels()) {
         for c in 0..3 {
@@ -125,7 +138,10 @@ fn issue_24_fits_bitpix_scaling_and_rows_from_the_bottom() {
         &[header(&primary(16, &[w, h], &extra)), padded(data)],
     );
     let img = imagery::load(&path).expect("reads");
-    assert_eq!((img.format, img.bits, img.kind), (Format::Fits, 16, Kind::Linear));
+    assert_eq!(
+        (img.format, img.bits, img.kind),
+        (Format::Fits, 16, Kind::Linear)
+    );
     // Linear data from the smallest to the largest value: the closed form's bytes span
     // min..max, so a value maps to (b − bmin)/(bmax − bmin), grey in all three channels.
     let bytes: Vec<u8> = (0..h)
@@ -139,7 +155,10 @@ fn issue_24_fits_bitpix_scaling_and_rows_from_the_bottom() {
         for x in 0..w {
             let want = (byte(x as u32, y as u32, 0) as f32 - lo) / (hi - lo);
             let v = img.plane.get(x, y);
-            assert!((v[0] - want).abs() < 1e-6 && v[0] == v[2], "{x} {y}: {v:?} vs {want}");
+            assert!(
+                (v[0] - want).abs() < 1e-6 && v[0] == v[2],
+                "{x} {y}: {v:?} vs {want}"
+            );
         }
     }
 
@@ -183,7 +202,9 @@ fn issue_24_fits_floats_ints_blank_and_the_first_image_extension() {
                 match bitpix {
                     -32 => data.extend((if hole { f32::NAN } else { v as f32 }).to_be_bytes()),
                     -64 => data.extend((if hole { f64::NAN } else { v }).to_be_bytes()),
-                    _ => data.extend((if hole { -999_i32 } else { (v * 2.0) as i32 }).to_be_bytes()),
+                    _ => {
+                        data.extend((if hole { -999_i32 } else { (v * 2.0) as i32 }).to_be_bytes());
+                    }
                 }
             }
         }
@@ -296,15 +317,19 @@ fn issue_24_a_fits_wcs_is_read_from_cd_or_cdelt_and_crota2() {
     // CD = [[c1 cos ρ, −c2 sin ρ], [c1 sin ρ, c2 cos ρ]] by hand, ρ = 30°.
     let (s, c) = (0.5f64, 3f64.sqrt() / 2.0);
     let want = [[-2e-4 * c, -2e-4 * s], [-2e-4 * s, 2e-4 * c]];
-    for r in 0..2 {
-        for k in 0..2 {
-            assert!((got.cd_deg[r][k] - want[r][k]).abs() < 1e-15, "{:?}", got.cd_deg);
+    for (got_row, want_row) in got.cd_deg.iter().zip(&want) {
+        for (g, w) in got_row.iter().zip(want_row) {
+            assert!((g - w).abs() < 1e-15, "{:?}", got.cd_deg);
         }
     }
     assert_eq!(got.crpix, [4.5, 3.5]);
     let sky = img.sky().expect("placed");
     // Image up is (CD1_2, CD2_2) in (east, north): turned 30° towards west.
-    assert!((sky.rotation_deg() + 30.0).abs() < 1e-6, "{}", sky.rotation_deg());
+    assert!(
+        (sky.rotation_deg() + 30.0).abs() < 1e-6,
+        "{}",
+        sky.rotation_deg()
+    );
     assert!((sky.field_arcsec() - 8.0 * 0.72).abs() < 1e-9);
 
     // A non-TAN projection is refused, naming both CTYPEs and the file.
@@ -321,14 +346,21 @@ fn issue_24_a_fits_wcs_is_read_from_cd_or_cdelt_and_crota2() {
     let path = write_fits("sin.fits", &[header(&primary(-32, &[w, h], &sin)), data]);
     let e = imagery::load(&path).expect_err("SIN");
     let msg = e.to_string();
-    assert!(msg.contains("RA---SIN") && msg.contains("only TAN"), "{msg}");
+    assert!(
+        msg.contains("RA---SIN") && msg.contains("only TAN"),
+        "{msg}"
+    );
     assert!(msg.ends_with(&path.display().to_string()), "{msg}");
 }
 
 #[test]
 fn issue_24_broken_images_are_located_errors() {
     let (w, h) = (8usize, 6usize);
-    let full = [header(&primary(16, &[w, h], &[])), padded(vec![0u8; w * h * 2])].concat();
+    let full = [
+        header(&primary(16, &[w, h], &[])),
+        padded(vec![0u8; w * h * 2]),
+    ]
+    .concat();
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("trunc.fits", full[..2880 + 40].to_vec(), "truncated data"),
         ("trunc-head.fits", full[..1000].to_vec(), "truncated header"),
@@ -337,13 +369,25 @@ fn issue_24_broken_images_are_located_errors() {
             header(&primary(16, &[], &[])),
             "no image in the file",
         ),
-        ("text.jpg", b"hello, I am text, not a JPEG".to_vec(), "not an image"),
+        (
+            "text.jpg",
+            b"hello, I am text, not a JPEG".to_vec(),
+            "not an image",
+        ),
         (
             "naxis3.fits",
-            [header(&primary(8, &[w, h, 2], &[])), padded(vec![0; w * h * 2])].concat(),
+            [
+                header(&primary(8, &[w, h, 2], &[])),
+                padded(vec![0; w * h * 2]),
+            ]
+            .concat(),
             "NAXIS3 2",
         ),
-        ("bitpix.fits", header(&primary(12, &[w, h], &[])), "BITPIX 12"),
+        (
+            "bitpix.fits",
+            header(&primary(12, &[w, h], &[])),
+            "BITPIX 12",
+        ),
         ("zero.tif", tiff_zero_width(), "0"),
     ];
     for (name, bytes, want) in cases {

@@ -56,7 +56,11 @@ fn eq_unit(ra_deg: f64, dec_deg: f64) -> DVec3 {
 
 fn universe_from_eq(v: DVec3) -> DVec3 {
     let e = J2000_OBLIQUITY_DEG.to_radians();
-    DVec3::new(v.x, e.cos() * v.z - e.sin() * v.y, -(e.sin() * v.z + e.cos() * v.y))
+    DVec3::new(
+        v.x,
+        e.cos() * v.z - e.sin() * v.y,
+        -(e.sin() * v.z + e.cos() * v.y),
+    )
 }
 
 fn eq_from_universe(u: DVec3) -> DVec3 {
@@ -168,7 +172,15 @@ fn issue_24_a_fits_with_a_tan_wcs_becomes_an_addon_with_no_placement_flags() {
     let _ = std::fs::remove_dir_all(&out);
     let (code, stdout, stderr) = addon(
         &fits,
-        &["--name", "Test Saturn:TS 1", "--distance", "3000", "--size", "64", "--json"],
+        &[
+            "--name",
+            "Test Saturn:TS 1",
+            "--distance",
+            "3000",
+            "--size",
+            "64",
+            "--json",
+        ],
         &out,
     );
     assert_eq!(code, 0, "{stderr}");
@@ -181,9 +193,11 @@ fn issue_24_a_fits_with_a_tan_wcs_becomes_an_addon_with_no_placement_flags() {
     assert!((doc["rotation_deg"].as_f64().expect("rot") - 25.0).abs() < 0.01);
     assert!(out.join("Test Saturn.dsc").exists() && out.join("saturn-25.fits").exists());
 
-    let universe = Universe::load(&[out.clone()], Some(64)).expect("the add-on loads");
+    let universe = Universe::load(std::slice::from_ref(&out), Some(64)).expect("the add-on loads");
     let id = universe.catalog.find("TS 1").expect("by alias");
-    assert!(matches!(&universe.volumes[&id], VolumeLocation::Reconstructed { image, .. } if image.ends_with("saturn-25.fits")));
+    assert!(
+        matches!(&universe.volumes[&id], VolumeLocation::Reconstructed { image, .. } if image.ends_with("saturn-25.fits"))
+    );
     let o = universe.catalog.get(id).expect("object");
     let p = universe.placement(id).expect("placement");
     let (w, h) = (src.width() as f64, src.height() as f64);
@@ -200,7 +214,10 @@ fn issue_24_a_fits_with_a_tan_wcs_becomes_an_addon_with_no_placement_flags() {
     let centre_sky = wcs.pixel_to_sky([(w + 1.0) / 2.0, (h + 1.0) / 2.0]);
     let off = arcsec(centre_sky, eq_from_universe(p.center_ly.normalize()));
     assert!(off < 2.0, "box centre {off}\" from the WCS centre");
-    eprintln!("star at {star_px:?} px; position {:.3}\" off", arcsec(star_sky, pos_sky));
+    eprintln!(
+        "star at {star_px:?} px; position {:.3}\" off",
+        arcsec(star_sky, pos_sky)
+    );
 
     // Seen from the Sun's side with north up, the nebula lies on the sky as the image does
     // through its WCS.
@@ -244,7 +261,10 @@ fn issue_24_a_fits_with_a_tan_wcs_becomes_an_addon_with_no_placement_flags() {
         .render_shot(gpu(), &earth, [src.width(), src.height()], settings, false)
         .expect("render");
     let d = common::diff(&img, &prepared_rgba(&fits));
-    eprintln!("earth view vs the image: mean {:.2}/255, max {}", d.mean, d.max);
+    eprintln!(
+        "earth view vs the image: mean {:.2}/255, max {}",
+        d.mean, d.max
+    );
     assert!(d.mean < 12.0, "{d:?}");
 }
 
@@ -394,13 +414,25 @@ fn issue_24_placement_by_flags_is_within_4_arcsec_and_turned_as_asked() {
     let (code, _, stderr) = addon(
         &photo("ngc6826"),
         &[
-            "--name", "Flagged", "--distance", "1500", "--ra", "5.5", "--dec", "-20.25",
-            "--field", "60", "--rotation", "40", "--size", "32",
+            "--name",
+            "Flagged",
+            "--distance",
+            "1500",
+            "--ra",
+            "5.5",
+            "--dec",
+            "-20.25",
+            "--field",
+            "60",
+            "--rotation",
+            "40",
+            "--size",
+            "32",
         ],
         &out,
     );
     assert_eq!(code, 0, "{stderr}");
-    let universe = Universe::load(&[out.clone()], Some(32)).expect("loads");
+    let universe = Universe::load(std::slice::from_ref(&out), Some(32)).expect("loads");
     let id = universe.catalog.find("Flagged").expect("found");
     let p = universe.placement(id).expect("placement");
     let want = eq_unit(ra_h * 15.0, dec);
@@ -416,7 +448,12 @@ fn issue_24_placement_by_flags_is_within_4_arcsec_and_turned_as_asked() {
     let up = universe_from_eq(north * rot.to_radians().cos() + east * rot.to_radians().sin());
     assert!((p.orientation * DVec3::Y).angle_between(up).to_degrees() < 0.01);
     let to_sun = -universe_from_eq(want);
-    assert!((p.orientation * DVec3::Z).angle_between(to_sun).to_degrees() < 0.01);
+    assert!(
+        (p.orientation * DVec3::Z)
+            .angle_between(to_sun)
+            .to_degrees()
+            < 0.01
+    );
     let radius = 1500.0 * (30f64 / 3600.0).to_radians().tan();
     assert!((p.radius_ly / radius - 1.0).abs() < 1e-6);
 }
@@ -440,28 +477,56 @@ const DEMOS: [Demo; 4] = [
         stem: "calabash",
         distance: 5000.0,
         flags: ["7.7046333", "-14.716300", "70.088", "-0.2021"],
-        old: (7.7047, -14.7139, 0.8495, [-0.82227, 0.56711, -0.04756], 45.672, [-0.100, 0.246, 0.0]),
+        old: (
+            7.7047,
+            -14.7139,
+            0.8495,
+            [-0.82227, 0.56711, -0.04756],
+            45.672,
+            [-0.100, 0.246, 0.0],
+        ),
     },
     Demo {
         name: "Red Rectangle",
         stem: "red-rectangle",
         distance: 2300.0,
         flags: ["6.3328467", "-10.637400", "28.907", "-0.2108"],
-        old: (6.3328, -10.6375, 0.1612, [-0.98927, 0.14440, -0.02234], 34.434, [0.171, -0.024, 0.0]),
+        old: (
+            6.3328,
+            -10.6375,
+            0.1612,
+            [-0.98927, 0.14440, -0.02234],
+            34.434,
+            [0.171, -0.024, 0.0],
+        ),
     },
     Demo {
         name: "NGC 6826",
         stem: "ngc6826",
         distance: 2000.0,
         flags: ["19.7467191", "50.525366", "33.338", "31.4510"],
-        old: (19.7467, 50.5250, 0.1616, [-0.16000, -0.76439, 0.62459], 173.888, [-0.008, -0.088, 0.0]),
+        old: (
+            19.7467,
+            50.5250,
+            0.1616,
+            [-0.16000, -0.76439, 0.62459],
+            173.888,
+            [-0.008, -0.088, 0.0],
+        ),
     },
     Demo {
         name: "NGC 7009",
         stem: "ngc7009",
         distance: 3000.0,
         flags: ["21.0697000", "-11.363500", "145.426", "0.0054"],
-        old: (21.0697, -11.3633, 1.0576, [-0.12612, -0.98651, 0.10437], 136.175, [0.0, 0.010, 0.0]),
+        old: (
+            21.0697,
+            -11.3633,
+            1.0576,
+            [-0.12612, -0.98651, 0.10437],
+            136.175,
+            [0.0, 0.010, 0.0],
+        ),
     },
 ];
 
@@ -496,8 +561,21 @@ fn issue_24_the_demo_photo_nebulae_are_what_addon_photo_writes_for_them() {
         let (code, stdout, stderr) = addon(
             &photo(demo.stem),
             &[
-                "--name", demo.name, "--distance", &d, "--ra", ra_f, "--dec", dec_f,
-                "--field", field, "--rotation", rot, "--size", "48", "--json",
+                "--name",
+                demo.name,
+                "--distance",
+                &d,
+                "--ra",
+                ra_f,
+                "--dec",
+                dec_f,
+                "--field",
+                field,
+                "--rotation",
+                rot,
+                "--size",
+                "48",
+                "--json",
             ],
             &out,
         );
@@ -508,15 +586,27 @@ fn issue_24_the_demo_photo_nebulae_are_what_addon_photo_writes_for_them() {
         let v = |k: &str, i: usize| w[k][i].as_f64().expect(k);
         let pos = universe_from_equatorial(f("ra_hours"), f("dec_deg"), demo.distance);
         assert!(arcsec(pos, o.position_ly) < 0.01, "{}: position", demo.name);
-        assert!((f("radius_ly") / o.radius_ly - 1.0).abs() < 1e-6, "{}", demo.name);
+        assert!(
+            (f("radius_ly") / o.radius_ly - 1.0).abs() < 1e-6,
+            "{}",
+            demo.name
+        );
         let q = DQuat::from_axis_angle(
             DVec3::new(v("axis", 0), v("axis", 1), v("axis", 2)),
             f("angle_deg").to_radians(),
         );
-        assert!(q.angle_between(o.orientation()).to_degrees() < 1e-4, "{}", demo.name);
+        assert!(
+            q.angle_between(o.orientation()).to_degrees() < 1e-4,
+            "{}",
+            demo.name
+        );
         let cs = o_central_star(&universe, id);
         for (i, c) in cs.to_array().iter().enumerate() {
-            assert!((v("central_star", i) - c).abs() < 1e-5, "{}: star", demo.name);
+            assert!(
+                (v("central_star", i) - c).abs() < 1e-5,
+                "{}: star",
+                demo.name
+            );
         }
         let _ = std::fs::remove_dir_all(&out);
     }
@@ -565,7 +655,11 @@ fn issue_24_broken_inputs_exit_1_with_the_file_and_leave_no_folder() {
     cases.push((good.clone(), flags("0"), "--field 0:"));
     cases.push((good.clone(), flags("1e9"), "--field 1000000000:"));
     cases.push((good.clone(), vec![], "no world coordinates"));
-    cases.push((good.clone(), vec!["--ra", "25", "--dec", "2", "--field", "30"], "--ra 25"));
+    cases.push((
+        good.clone(),
+        vec!["--ra", "25", "--dec", "2", "--field", "30"],
+        "--ra 25",
+    ));
     for (image, extra, want) in cases {
         let out = tmp("broken-addon");
         let _ = std::fs::remove_dir_all(&out);
@@ -588,7 +682,18 @@ fn issue_24_broken_inputs_exit_1_with_the_file_and_leave_no_folder() {
     let out = tmp("broken-addon");
     let (code, _, stderr) = addon(
         &good,
-        &["--name", "Broken", "--distance", "-5", "--ra", "1", "--dec", "2", "--field", "30"],
+        &[
+            "--name",
+            "Broken",
+            "--distance",
+            "-5",
+            "--ra",
+            "1",
+            "--dec",
+            "2",
+            "--field",
+            "30",
+        ],
         &out,
     );
     assert_eq!(code, 1);

@@ -378,6 +378,8 @@ fn issue_12_every_real_photograph_reconstructs() {
             [
                 "axis_deg",
                 "dims",
+                // How the photograph was read (issue 24): format, bits, display or linear.
+                "image",
                 "inclination_deg",
                 "reprojection",
                 "stars_removed",
@@ -385,6 +387,8 @@ fn issue_12_every_real_photograph_reconstructs() {
             ],
             "{doc}"
         );
+        assert_eq!(doc["image"]["kind"], "display", "{name}: 8-bit PNG");
+        assert_eq!(doc["image"]["stretch"], "linear", "{name}");
         let mae = doc["reprojection"]["mae_255"].as_f64().expect("mae");
         eprintln!("{name}: {doc}");
         assert!(mae <= 3.0, "{name}: {doc}");

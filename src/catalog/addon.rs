@@ -145,7 +145,13 @@ mod tests {
 
     #[test]
     fn the_direction_rotation_is_the_position_formulas() {
-        for (ra, dec) in [(0.0, 0.0), (7.7, -14.7), (19.75, 50.5), (3.0, 90.0), (12.0, -89.0)] {
+        for (ra, dec) in [
+            (0.0, 0.0),
+            (7.7, -14.7),
+            (19.75, 50.5),
+            (3.0, 90.0),
+            (12.0, -89.0),
+        ] {
             let v = crate::imagery::wcs::unit_from_ra_dec(ra * 15.0, dec);
             let want = universe_from_equatorial(ra, dec, 1.0);
             assert!((universe_from_equatorial_dir(v) - want).length() < 1e-12);

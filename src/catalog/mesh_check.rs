@@ -114,6 +114,13 @@ mod tests {
             )),
             "{w}"
         );
+        // A photograph is reconstructed on first use (issue 24); a missing one is missing.
+        let photo = dir.join("here.JPG");
+        std::fs::write(&photo, b"not really a JPEG").expect("write");
+        assert_eq!(classify(&photo), MeshKind::Volume);
+        assert_eq!(classify(&dir.join("gone.fits")), MeshKind::Missing);
+        let w = warning("gone.fits", &dir.join("gone.fits")).expect("warned");
+        assert!(w.contains("photograph file not found"), "{w}");
         let w = warning("m.3ds", &dir.join("m.3ds")).expect("warned");
         assert!(w.contains("not a volume (.3ds): drawn as a point"), "{w}");
     }

@@ -137,7 +137,10 @@ fn photo(args: &PhotoArgs) -> anyhow::Result<ExitCode> {
     let path = args.image.display();
     let stem = file_stem(&args.name);
     if stem.is_empty() || stem.starts_with('.') {
-        bail!("--name {:?}: a name is needed (not starting with '.')", args.name);
+        bail!(
+            "--name {:?}: a name is needed (not starting with '.')",
+            args.name
+        );
     }
     if !(args.distance.is_finite() && DISTANCE_RANGE_LY.contains(&args.distance)) {
         bail!(
@@ -239,7 +242,15 @@ fn build(
     let progress = Progress::new(&format!("reconstructing {}", args.image.display()));
     let r = nebulon::volume::reconstruct_into(&mesh, args.size, &cache, &|s| progress.stage(s));
     progress.finish();
-    let r = r.map_err(|e| anyhow::anyhow!("{}", e.replace(&mesh.display().to_string(), &args.image.display().to_string())))?;
+    let r = r.map_err(|e| {
+        anyhow::anyhow!(
+            "{}",
+            e.replace(
+                &mesh.display().to_string(),
+                &args.image.display().to_string()
+            )
+        )
+    })?;
     let star = r.stars.central.map(|c| [f64::from(c[0]), f64::from(c[1])]);
     let placement = addon::place(frame, args.distance, star);
     let text = format!(
@@ -264,12 +275,14 @@ fn temp_sibling(out: &Path) -> anyhow::Result<PathBuf> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     if !parent.is_dir() {
-        bail!("the folder {} does not exist", parent.display());
+        bail!(
+            "the folder {} does not exist (--out DIR is made inside it)",
+            parent.display()
+        );
     }
     let name = out
         .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "addon".to_owned());
+        .map_or_else(|| "addon".to_owned(), |n| n.to_string_lossy().into_owned());
     let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
@@ -305,7 +318,10 @@ fn png16(p: &imagery::Plane) -> anyhow::Result<Vec<u8>> {
     );
     let mut bytes = Vec::new();
     image::DynamicImage::ImageRgb16(img)
-        .write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
         .context("encoding the stretched image")?;
     Ok(bytes)
 }

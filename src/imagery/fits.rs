@@ -237,7 +237,8 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Image, ImageError> {
     }
     let data = &bytes[data_at..data_at + size];
     let values = physical(data, bitpix, &header, width * height * planes);
-    let bscaled = header.f64("BSCALE").unwrap_or(1.0) != 1.0 || header.f64("BZERO").unwrap_or(0.0) != 0.0;
+    let bscaled =
+        header.f64("BSCALE").unwrap_or(1.0) != 1.0 || header.f64("BZERO").unwrap_or(0.0) != 0.0;
     let display = bitpix == 8 && !bscaled;
     // Row 0 of the plane is the top: FITS's last row.
     let n = width * height;
@@ -258,7 +259,15 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Image, ImageError> {
             height,
             data: rgb
                 .iter()
-                .map(|p| p.map(|v| if v.is_finite() { (v / 255.0) as f32 } else { 0.0 }))
+                .map(|p| {
+                    p.map(|v| {
+                        if v.is_finite() {
+                            (v / 255.0) as f32
+                        } else {
+                            0.0
+                        }
+                    })
+                })
                 .collect(),
         }
     } else {

@@ -285,10 +285,12 @@ fn raster_format(format: Format) -> image::ImageFormat {
 
 /// PNG, JPEG and TIFF through the `image` crate.
 fn decode_raster(bytes: &[u8], format: Format, path: &Path) -> Result<Image, ImageError> {
-    let img = image::load_from_memory_with_format(bytes, raster_format(format)).map_err(|e| ImageError::Decode {
-        format: format.name(),
-        reason: e.to_string(),
-        path: path.to_owned(),
+    let img = image::load_from_memory_with_format(bytes, raster_format(format)).map_err(|e| {
+        ImageError::Decode {
+            format: format.name(),
+            reason: e.to_string(),
+            path: path.to_owned(),
+        }
     })?;
     use image::DynamicImage as D;
     let (bits, kind) = match &img {

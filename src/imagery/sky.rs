@@ -169,7 +169,11 @@ mod tests {
             ..w
         };
         let f = SkyFrame::from_wcs(&turned, 101, 51);
-        assert!((f.rotation_deg() + 30.0).abs() < 1e-6, "{}", f.rotation_deg());
+        assert!(
+            (f.rotation_deg() + 30.0).abs() < 1e-6,
+            "{}",
+            f.rotation_deg()
+        );
         // Mirrored (CDELT1 > 0: the pixel right is east).
         let flipped = Wcs {
             cd_deg: [[s, 0.0], [0.0, s]],

@@ -69,7 +69,10 @@ impl Wcs {
         let (Some(c1), Some(c2)) = (h.str("CTYPE1"), h.str("CTYPE2")) else {
             return Ok(None);
         };
-        let (c1, c2) = (c1.trim().to_ascii_uppercase(), c2.trim().to_ascii_uppercase());
+        let (c1, c2) = (
+            c1.trim().to_ascii_uppercase(),
+            c2.trim().to_ascii_uppercase(),
+        );
         let proj = |c: &str, axis: &str| -> Option<String> {
             let rest = c.strip_prefix(axis)?;
             Some(rest.trim_start_matches('-').to_owned())
@@ -221,7 +224,13 @@ mod tests {
             [[-0.8e-3, 0.5e-3], [0.6e-3, 0.9e-3]],
             [[2e-2, 1e-3], [-3e-3, 1.5e-2]],
         ];
-        for crval in [[0.0, 0.0], [120.0, -35.0], [300.0, 89.5], [15.0, 90.0], [200.0, -90.0]] {
+        for crval in [
+            [0.0, 0.0],
+            [120.0, -35.0],
+            [300.0, 89.5],
+            [15.0, 90.0],
+            [200.0, -90.0],
+        ] {
             for cd in cds {
                 let w = wcs(crval, cd);
                 for p in [[10.0, 20.0], [1.0, 1.0], [250.0, -30.0], [-80.0, 400.0]] {
@@ -229,7 +238,11 @@ mod tests {
                     let x = cd[0][0] * d[0] + cd[0][1] * d[1];
                     let y = cd[1][0] * d[0] + cd[1][1] * d[1];
                     let got = w.pixel_to_sky(p);
-                    close(got, reference(crval, x, y), &format!("{crval:?} {cd:?} {p:?}"));
+                    close(
+                        got,
+                        reference(crval, x, y),
+                        &format!("{crval:?} {cd:?} {p:?}"),
+                    );
                     let back = w.unit_to_pixel(w.pixel_to_unit(p)).expect("near side");
                     assert!(
                         (back[0] - p[0]).abs() < 1e-6 && (back[1] - p[1]).abs() < 1e-6,
@@ -262,12 +275,32 @@ mod tests {
         // At the north pole with CRVAL1 = 0: "north" of the reference (y < 0) is the
         // meridian 0°, a step along +x (east) is the meridian 90°.
         let w = wcs([0.0, 90.0], [[1.0, 0.0], [0.0, 1.0]]);
-        close(w.pixel_to_sky([10.0, 19.0]), (0.0, 90.0 - want), "pole, y<0");
-        close(w.pixel_to_sky([11.0, 20.0]), (90.0, 90.0 - want), "pole, x>0");
-        close(w.pixel_to_sky([10.0, 21.0]), (180.0, 90.0 - want), "pole, y>0");
+        close(
+            w.pixel_to_sky([10.0, 19.0]),
+            (0.0, 90.0 - want),
+            "pole, y<0",
+        );
+        close(
+            w.pixel_to_sky([11.0, 20.0]),
+            (90.0, 90.0 - want),
+            "pole, x>0",
+        );
+        close(
+            w.pixel_to_sky([10.0, 21.0]),
+            (180.0, 90.0 - want),
+            "pole, y>0",
+        );
         // The south pole: +y (north) leads to the meridian CRVAL1, +x to CRVAL1 + 90°.
         let w = wcs([30.0, -90.0], [[1.0, 0.0], [0.0, 1.0]]);
-        close(w.pixel_to_sky([10.0, 21.0]), (30.0, -90.0 + want), "south, y>0");
-        close(w.pixel_to_sky([11.0, 20.0]), (120.0, -90.0 + want), "south, x>0");
+        close(
+            w.pixel_to_sky([10.0, 21.0]),
+            (30.0, -90.0 + want),
+            "south, y>0",
+        );
+        close(
+            w.pixel_to_sky([11.0, 20.0]),
+            (120.0, -90.0 + want),
+            "south, x>0",
+        );
     }
 }

@@ -252,7 +252,8 @@ pub fn reconstruct_into(
     progress: &dyn Fn(&str),
 ) -> Result<reconstruct::Reconstruction, String> {
     if let Some(dir) = vol.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
     let photo = reconstruct::photo::load(image).map_err(|e| e.to_string())?;
     let opts = reconstruct::Options {

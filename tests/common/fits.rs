@@ -16,7 +16,7 @@ pub fn card(key: &str, value: &str) -> String {
 pub fn header(cards: &[(&str, String)]) -> Vec<u8> {
     let mut s: String = cards.iter().map(|(k, v)| card(k, v)).collect();
     s.push_str(&card("END", ""));
-    while s.len() % 2880 != 0 {
+    while !s.len().is_multiple_of(2880) {
         s.push(' ');
     }
     s.into_bytes()
@@ -24,7 +24,7 @@ pub fn header(cards: &[(&str, String)]) -> Vec<u8> {
 
 /// Data padded with zeros to whole blocks.
 pub fn padded(mut data: Vec<u8>) -> Vec<u8> {
-    while data.len() % 2880 != 0 {
+    while !data.len().is_multiple_of(2880) {
         data.push(0);
     }
     data
@@ -47,7 +47,6 @@ pub fn primary(
     cards.extend(extra.iter().cloned());
     cards
 }
-
 
 /// A FITS file of `planes` float planes (`BITPIX -32`), `data[c][row][col]` with row 0 the
 /// picture's *top* (written bottom row first, as FITS wants), plus `extra` cards.
