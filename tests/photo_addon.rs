@@ -146,21 +146,38 @@ impl TanWcs {
 /// NGC 7009's photograph as a 3-plane float FITS with a TAN WCS: the pixel's up turned
 /// `rot`° from north towards east, 145.4″ across, the reference pixel off the centre.
 fn saturn_fits(rot: f64) -> (PathBuf, TanWcs, image::RgbaImage) {
-    let src = image::open(photo("ngc7009")).expect("photo").to_rgba8();
+    saturn_fits_as(rot, false)
+}
+
+/// [`saturn_fits`], or with `mirror` the same sky stored mirrored: columns reversed and the
+/// WCS's first axis turned round (`CD·1` negated, `CRPIX1 → W + 1 − CRPIX1`).
+fn saturn_fits_as(rot: f64, mirror: bool) -> (PathBuf, TanWcs, image::RgbaImage) {
+    let mut src = image::open(photo("ngc7009")).expect("photo").to_rgba8();
+    if mirror {
+        image::imageops::flip_horizontal_in_place(&mut src);
+    }
     let (w, h) = (src.width() as usize, src.height() as usize);
     let s = 145.4 / 3600.0 / w as f64;
     let (sn, c) = rot.to_radians().sin_cos();
     // Pixel up → (east, north) = s·(sin, cos); pixel right → s·(−cos, sin) (west, turned).
-    let wcs = TanWcs {
+    let mut wcs = TanWcs {
         crval: [316.0455, -11.3635],
         crpix: [100.5, 140.25],
         cd: [[-s * c, s * sn], [s * sn, s * c]],
     };
+    if mirror {
+        wcs.crpix[0] = w as f64 + 1.0 - wcs.crpix[0];
+        wcs.cd[0][0] = -wcs.cd[0][0];
+        wcs.cd[1][0] = -wcs.cd[1][0];
+    }
     let planes: Vec<Vec<f32>> = (0..3)
         .map(|ch| src.pixels().map(|p| 10.0 + 3.0 * p[ch] as f32).collect())
         .collect();
     let bytes = common::fits::float_image(w, h, &planes, &wcs.cards());
-    let path = tmp(&format!("saturn-{rot}.fits"));
+    let path = tmp(&format!(
+        "saturn-{rot}{}.fits",
+        if mirror { "-m" } else { "" }
+    ));
     std::fs::write(&path, bytes).expect("write");
     (path, wcs, src)
 }
@@ -266,6 +283,107 @@ fn issue_24_a_fits_with_a_tan_wcs_becomes_an_addon_with_no_placement_flags() {
         d.mean, d.max
     );
     assert!(d.mean < 12.0, "{d:?}");
+}
+
+#[test]
+fn issue_24_a_mirrored_wcs_places_the_same_sky_the_same_way() {
+    let place = |mirror: bool| {
+        let (fits, _, _) = saturn_fits_as(-40.0, mirror);
+        let out = tmp(&format!("mirror-{mirror}"));
+        let _ = std::fs::remove_dir_all(&out);
+        let (code, stdout, stderr) = addon(
+            &fits,
+            &[
+                "--name",
+                "M",
+                "--distance",
+                "3000",
+                "--size",
+                "32",
+                "--json",
+            ],
+            &out,
+        );
+        assert_eq!(code, 0, "{stderr}");
+        let doc: serde_json::Value = serde_json::from_str(&stdout).expect("json");
+        assert_eq!(doc["image"]["mirrored"], mirror);
+        let u = Universe::load(std::slice::from_ref(&out), Some(32)).expect("loads");
+        let id = u.catalog.find("M").expect("found");
+        let p = u.placement(id).expect("placement");
+        let camera = nebula_camera(&p, u.volume_dims(id).expect("dims"), View::Earth, None, 0.6);
+        let shot = u
+            .render_shot(
+                gpu(),
+                &camera,
+                [96, 96],
+                |i| RenderSettings {
+                    intensity: u.catalog_intensity(i),
+                    ..RenderSettings::default()
+                },
+                false,
+            )
+            .expect("render");
+        (p, shot)
+    };
+    let (a, shot_a) = place(false);
+    let (b, shot_b) = place(true);
+    // The same box on the sky, turned the same way: a mirrored image is turned back before
+    // it is reconstructed, so the orientation stays a rotation.
+    assert!(a.orientation.angle_between(b.orientation).to_degrees() < 0.01);
+    let sep = arcsec(a.center_ly, b.center_ly);
+    assert!(sep < 0.5, "{sep}\"");
+    assert!((a.radius_ly / b.radius_ly - 1.0).abs() < 1e-9);
+    let d = common::diff(&shot_a, &shot_b);
+    eprintln!("mirrored vs plain FITS from Earth: {d:?}");
+    assert!(d.mean < 0.5, "{d:?}");
+}
+
+#[test]
+fn issue_24_a_stretch_is_written_as_the_image_beside_the_entry() {
+    let out = tmp("stretched-addon");
+    let _ = std::fs::remove_dir_all(&out);
+    let src = photo("ngc6826");
+    let (code, stdout, stderr) = addon(
+        &src,
+        &[
+            "--name",
+            "Stretched",
+            "--distance",
+            "2000",
+            "--ra",
+            "19.7",
+            "--dec",
+            "50.5",
+            "--field",
+            "33",
+            "--stretch",
+            "asinh",
+            "--size",
+            "32",
+            "--json",
+        ],
+        &out,
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let doc: serde_json::Value = serde_json::from_str(&stdout).expect("json");
+    assert_eq!(doc["image"]["stretch"], "asinh");
+    assert_eq!(doc["image"]["emission"], "stretched");
+    let mesh = out.join("Stretched.png");
+    let img = imagery::load(&mesh).expect("the stretched image");
+    assert_eq!(img.bits, 16);
+    let orig = image::open(&src).expect("photo").to_rgb8();
+    for (p, q) in img.plane.data.iter().zip(orig.pixels()).step_by(97) {
+        for c in 0..3 {
+            // asinh(10 v)/asinh(10), by hand.
+            let v = q[c] as f64 / 255.0;
+            let want = (10.0 * v).asinh() / 10f64.asinh();
+            assert!(
+                (p[c] as f64 - want).abs() < 1.0 / 65535.0,
+                "{p:?} vs {want}"
+            );
+        }
+    }
+    assert!(out.join("Stretched.dsc").exists());
 }
 
 /// The CentralStar of object `id`.

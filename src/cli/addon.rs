@@ -242,6 +242,7 @@ fn build(
     let progress = Progress::new(&format!("reconstructing {}", args.image.display()));
     let r = nebulon::volume::reconstruct_into(&mesh, args.size, &cache, &|s| progress.stage(s));
     progress.finish();
+    // The message names the copy in the temporary folder; the user knows the original.
     let r = r.map_err(|e| {
         anyhow::anyhow!(
             "{}",

@@ -114,10 +114,14 @@ fn read_header(bytes: &[u8], at: usize, path: &Path) -> Result<(Header, usize), 
             )));
         }
         for card in bytes[pos..pos + BLOCK].chunks(CARD) {
-            let Ok(text) = std::str::from_utf8(card) else {
-                return Err(err(format!(
-                    "a header card at byte {pos} is not ASCII text"
-                )));
+            // ASCII only (the standard's rule), which also makes the column slices safe.
+            let text = match std::str::from_utf8(card) {
+                Ok(t) if card.is_ascii() => t,
+                _ => {
+                    return Err(err(format!(
+                        "a header card in the block at byte {pos} is not ASCII text"
+                    )));
+                }
             };
             let key = text[..8].trim_end().to_owned();
             if key == "END" {
@@ -237,6 +241,14 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Image, ImageError> {
     }
     let data = &bytes[data_at..data_at + size];
     let values = physical(data, bitpix, &header, width * height * planes);
+    if values.len() < width * height * planes {
+        return Err(err(format!(
+            "the data hold {} values, the {width}x{height}x{planes} image needs {} (GCOUNT {})",
+            values.len(),
+            width * height * planes,
+            header.int("GCOUNT").unwrap_or(1)
+        )));
+    }
     let bscaled =
         header.f64("BSCALE").unwrap_or(1.0) != 1.0 || header.f64("BZERO").unwrap_or(0.0) != 0.0;
     let display = bitpix == 8 && !bscaled;
@@ -337,5 +349,36 @@ mod tests {
         assert_eq!(parse_value(" 1.5D-3"), Value::Float(1.5e-3));
         assert_eq!(parse_value(" -2.75E+01 / x"), Value::Float(-27.5));
         assert_eq!(parse_value("'unterminated"), Value::None);
+    }
+
+    #[test]
+    fn non_ascii_headers_and_empty_groups_are_errors_not_panics() {
+        let card = |t: &str| format!("{t:<80}");
+        let mut h = card("SIMPLE  =                    T");
+        h.push_str(&card("BITPIX  =                    8"));
+        h.push_str(&card("NAXIS   =                    2"));
+        h.push_str(&card("NAXIS1  =                    2"));
+        h.push_str(&card("NAXIS2  =                    2"));
+        let mut good = h.clone();
+        good.push_str(&card("END"));
+        let pad = |mut s: Vec<u8>| {
+            s.resize(s.len().div_ceil(BLOCK) * BLOCK, b' ');
+            s
+        };
+        // A multibyte character across the keyword's columns.
+        let mut bad = "ÄÖ".to_owned();
+        bad.push_str(&card("AU= 1")[4..]);
+        let mut text = bad;
+        text.push_str(&good);
+        let e = decode(&pad(text.into_bytes()), Path::new("u.fits")).expect_err("not ASCII");
+        assert!(e.to_string().contains("not ASCII"), "{e}");
+        // GCOUNT 0: no data for the image.
+        let mut zero = h;
+        zero.push_str(&card("GCOUNT  =                    0"));
+        zero.push_str(&card("END"));
+        let mut bytes = pad(zero.into_bytes());
+        bytes.extend([0u8; BLOCK]);
+        let e = decode(&bytes, Path::new("g.fits")).expect_err("no data");
+        assert!(e.to_string().contains("GCOUNT 0"), "{e}");
     }
 }
