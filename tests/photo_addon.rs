@@ -817,6 +817,36 @@ fn issue_24_broken_inputs_exit_1_with_the_file_and_leave_no_folder() {
     assert_eq!(code, 1);
     assert!(stderr.contains("--distance -5"), "{stderr}");
     assert!(!out.exists());
+    // A picture that decodes but holds nothing fails in the reconstruction, after the
+    // folder was begun: it is removed.
+    let black = tmp("black.png");
+    image::RgbImage::new(64, 64).save(&black).expect("write");
+    let (code, _, stderr) = addon(
+        &black,
+        &[
+            "--name",
+            "Broken",
+            "--distance",
+            "5",
+            "--ra",
+            "1",
+            "--dec",
+            "2",
+            "--field",
+            "30",
+        ],
+        &out,
+    );
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("nothing in the photograph"), "{stderr}");
+    assert!(stderr.contains(&black.display().to_string()), "{stderr}");
+    assert!(!out.exists());
+    let leftovers = std::fs::read_dir(out.parent().expect("parent"))
+        .expect("dir")
+        .filter_map(Result::ok)
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".broken-addon"))
+        .count();
+    assert_eq!(leftovers, 0);
 }
 
 /// A little-endian baseline TIFF whose ImageWidth is 0.
