@@ -1,12 +1,12 @@
-//! Embeds the bundled universe (`catalogs/`, `assets/`) in the binary, so that an installed
-//! `nebulon` finds its catalogs and photographs without the source tree (`src/bundled.rs`
-//! writes them out on first use). Generates `$OUT_DIR/bundled_files.rs`: every file below
-//! those folders, in sorted order, with a content hash that names the copy.
+//! Embeds the bundled universe (`catalogs/`: catalogs, star catalogs, photographs) in the
+//! binary, so that an installed `nebulon` finds it without the source tree
+//! (`src/bundled.rs` writes it out on first use). Generates `$OUT_DIR/bundled_files.rs`:
+//! every file below that folder, in sorted order, with a content hash that names the copy.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-const FOLDERS: [&str; 2] = ["catalogs", "assets"];
+const FOLDERS: [&str; 1] = ["catalogs"];
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("set by cargo"));

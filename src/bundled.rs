@@ -1,6 +1,6 @@
 //! The bundled universe travels inside the binary: `build.rs` embeds every file of
-//! `catalogs/` (the demo nebulae, Celestia's deep sky, the star catalogs) and `assets/`
-//! (the photographs), and the first call here writes them out once into the user's cache
+//! `catalogs/` (the demo nebulae with their photographs, Celestia's deep sky, the star
+//! catalogs), and the first call here writes them out once into the user's cache
 //! folder (`bundled-HASH/`, named by their content hash, written to a temporary folder and
 //! renamed into place, so two processes starting at once never see half a copy). Everything
 //! downstream then reads ordinary files: a Mesh resolves beside its catalog, a photograph
@@ -39,11 +39,6 @@ pub fn root() -> &'static Path {
 /// The bundled catalogs (`catalogs/`): the whole default universe.
 pub fn catalog_dir() -> PathBuf {
     root().join("catalogs")
-}
-
-/// The bundled photographs (`assets/images/`).
-pub fn image_dir() -> PathBuf {
-    root().join("assets/images")
 }
 
 const COMPLETE: &str = ".complete";
@@ -99,13 +94,13 @@ fn write_out(dir: &Path) -> std::io::Result<()> {
 mod tests {
     use super::*;
 
-    /// Every file of the source tree's `catalogs/` and `assets/` is embedded, byte for byte
+    /// Every file of the source tree's `catalogs/` is embedded, byte for byte
     /// (the walk of the source tree here is this test's own).
     #[test]
     fn every_bundled_file_is_embedded_and_written_out_as_it_is() {
         let src = Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut on_disk = Vec::new();
-        for folder in ["catalogs", "assets"] {
+        for folder in ["catalogs"] {
             let mut stack = vec![src.join(folder)];
             while let Some(dir) = stack.pop() {
                 for e in std::fs::read_dir(&dir).expect("a bundled folder").flatten() {
@@ -135,7 +130,7 @@ mod tests {
             );
         }
         assert!(catalog_dir().join("nebulae.dsc").is_file());
-        assert!(contains(&catalog_dir()) && contains(&image_dir()));
+        assert!(contains(&catalog_dir()) && contains(&catalog_dir().join("ngc7009.png")));
         assert!(!contains(Path::new(env!("CARGO_MANIFEST_DIR"))));
     }
 }

@@ -13,7 +13,7 @@ use nebulon::volume::VolumeLocation;
 
 use common::gpu;
 
-/// Name, photograph, distance (ly) and the footprint as `assets/images/CREDITS.md` gives it:
+/// Name, photograph, distance (ly) and the footprint as `catalogs/CREDITS.md` gives it:
 /// two corners (RA°, Dec°) and how to read them. For three the two corners are opposite
 /// (bottom-left, top-right); NGC 6826's two are its left edge (bottom-left, top-left):
 /// read as opposite corners they would put the catalog's star outside the field, while the
@@ -78,10 +78,7 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
         let id = universe.catalog.find(name).expect(name);
         match &universe.volumes[&id] {
             VolumeLocation::Reconstructed { image, .. } => {
-                assert!(
-                    image.ends_with(format!("assets/images/{stem}.png")),
-                    "{image:?}"
-                );
+                assert!(image.ends_with(format!("catalogs/{stem}.png")), "{image:?}");
             }
             other => panic!("{name}: {other:?}"),
         }
@@ -126,7 +123,7 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
 fn issue_12_the_view_from_earth_looks_like_the_photograph() {
     let universe = Universe::load(&[demo_catalog_path()], Some(64)).expect("demo catalog");
     for (name, stem, ..) in FOOTPRINTS {
-        let path = format!("{}/assets/images/{stem}.png", env!("CARGO_MANIFEST_DIR"));
+        let path = format!("{}/catalogs/{stem}.png", env!("CARGO_MANIFEST_DIR"));
         let photo = image::open(&path).expect("photo").to_rgba8();
         let size = [photo.width(), photo.height()];
         let id = universe.catalog.find(name).expect(name);
@@ -152,9 +149,10 @@ fn issue_12_the_view_from_earth_looks_like_the_photograph() {
         );
         // A 45° perspective view from 2.4 radii is not the photograph's parallel one (the
         // box's front is magnified 1.7× against its back), and the volume has 64 voxels a
-        // side, but the picture is the same. Measured: Calabash 7.5, Red Rectangle 3.7,
-        // NGC 6826 11.2 (its halo fills the whole box's depth); a nebula turned or shifted
-        // on the sky by a few degrees or pixels is far off these.
+        // side, but the picture is the same. Measured when this test was written: Calabash
+        // 7.5, Red Rectangle 3.7, NGC 6826 11.2 (its halo fills the whole box's depth); in
+        // issue 24's run (entries from `addon photo`): 2.7, 1.9, 4.6, NGC 7009 0.8. A nebula
+        // turned or shifted on the sky by a few degrees or pixels is far off these.
         assert!(d.mean < 12.0, "{name}: {d:?}");
     }
 }
@@ -165,7 +163,7 @@ fn issue_12_a_reconstructed_demo_volume_is_made_once_with_its_intensity() {
     let _ = std::fs::remove_dir_all(&dir);
     let path = dir.join("photo-v1-32").join("ngc6826.vol");
     let loc = VolumeLocation::Reconstructed {
-        image: nebulon::bundled::image_dir().join("ngc6826.png"),
+        image: nebulon::bundled::catalog_dir().join("ngc6826.png"),
         size: 32,
         path: path.clone(),
     };

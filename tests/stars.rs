@@ -113,7 +113,17 @@ fn the_bundled_catalogs_have_the_stars_and_no_errors() {
     assert!(errors(reports).is_empty(), "{:?}", errors(reports));
     let stars: usize = reports.iter().map(|r| r.star_counts[&StarKind::Star]).sum();
     assert!(stars >= 100_000, "{stars}");
-    assert_eq!(c.len(), 8, "the demo nebulae are still there");
+    // The whole Celestia deep sky (10,937 + 196 + 6,476) and the eight demo nebulae.
+    assert_eq!(c.len(), 17_617, "the deep sky is still there");
+    for name in [
+        "M2-9",
+        "Cat's Eye Nebula",
+        "NGC 7009",
+        "Andromeda Galaxy",
+        "NGC 5139",
+    ] {
+        assert!(c.find(name).is_some(), "{name}");
+    }
     // Celestia's order: the binary first, the names, then the .stc files, then .dsc.
     let order: Vec<String> = reports
         .iter()
@@ -135,7 +145,10 @@ fn the_bundled_catalogs_have_the_stars_and_no_errors() {
             "stars-revised.stc",
             "stars-spectbins.stc",
             "stars-visualbins.stc",
-            "nebulae.dsc"
+            "galaxies.dsc",
+            "globulars.dsc",
+            "nebulae.dsc",
+            "openclusters.dsc"
         ]
     );
     // Through the command line too.
@@ -165,6 +178,20 @@ fn the_bundled_catalogs_have_the_stars_and_no_errors() {
         })
         .sum();
     assert!(bary > 100, "{bary}");
+    let galaxies: u64 = doc["files"]
+        .as_array()
+        .expect("files")
+        .iter()
+        .filter_map(|f| f["objects"]["Galaxy"].as_u64())
+        .sum();
+    assert!(galaxies >= 10_000, "{galaxies}");
+    let errors: usize = doc["files"]
+        .as_array()
+        .expect("files")
+        .iter()
+        .map(|f| f["errors"].as_array().map_or(0, Vec::len))
+        .sum();
+    assert_eq!(errors, 0);
 }
 
 /// Literature V (Bright Star Catalogue) and HIP numbers.

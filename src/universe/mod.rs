@@ -22,8 +22,8 @@ use crate::gpu::{Draw, GpuContext};
 use crate::octree::{Frustum, Octree};
 use crate::raymarch::NebulaView;
 use crate::raymarch::lod::pixel_matched_level;
-use crate::star_octree::{StarOctree, StarQuery};
 use crate::residency::{GpuResidency, VolumeSource};
+use crate::star_octree::{StarOctree, StarQuery};
 use crate::tour::{Timeline, Tour, TourError, TourSettings, TourWorld};
 use crate::view::starlight::{StarInstance, StarLight, StarView};
 use crate::view::{Camera, Intensity, Lod, NebulaPlacement, RenderSettings};
@@ -305,7 +305,12 @@ impl Universe {
     /// brighter than the faintest visible magnitude seen from the camera, each turned into
     /// what the star pass draws (camera-relative, so the floating origin holds). Barycenters
     /// are points in space, not lights: their member stars are drawn instead.
-    pub fn frame_stars(&self, camera: &Camera, size: [u32; 2], light: StarLight) -> Vec<StarInstance> {
+    pub fn frame_stars(
+        &self,
+        camera: &Camera,
+        size: [u32; 2],
+        light: StarLight,
+    ) -> Vec<StarInstance> {
         let frustum = Self::frustum(camera, size);
         let mut hits = Vec::new();
         self.star_octree.query(
