@@ -8,6 +8,7 @@ use anyhow::{Context as _, anyhow, bail};
 use clap::Args;
 use glam::{DQuat, DVec3};
 
+use nebulon::catalog::CatalogRef;
 use nebulon::gpu::target::OffscreenTarget;
 use nebulon::gpu::volume_texture::Upload;
 use nebulon::gpu::{Draw, FrameRenderer, GpuVolume};
@@ -16,6 +17,7 @@ use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
 use nebulon::residency::ResidencySettings;
 use nebulon::universe::Universe;
 use nebulon::view::scene::{View, nebula_camera};
+use nebulon::view::starlight::{FaintestMag, StarLight};
 use nebulon::view::{
     Camera, DEFAULT_FOV_Y_DEG, Intensity, Method, NebulaPlacement, PassMode, RenderSettings, Step,
 };
@@ -74,6 +76,39 @@ pub(super) struct TourArgs {
     /// full movie).
     #[arg(long, default_value_t = 1)]
     every: usize,
+    #[command(flatten)]
+    stars: StarArgs,
+}
+
+/// How `shot` and `tour` draw stars.
+#[derive(Args, Debug)]
+pub(super) struct StarArgs {
+    /// Leave the stars out.
+    #[arg(long)]
+    no_stars: bool,
+    /// The faintest apparent magnitude drawn, in [1, 15] (the window's `[` and `]`).
+    #[arg(long, default_value_t = FaintestMag::DEFAULT, value_parser = parse_faintest_mag)]
+    faintest_mag: f32,
+}
+
+impl StarArgs {
+    pub(super) fn light(&self) -> Option<StarLight> {
+        (!self.no_stars).then(|| StarLight {
+            faintest_mag: FaintestMag::clamped(self.faintest_mag),
+            ..StarLight::default()
+        })
+    }
+}
+
+fn parse_faintest_mag(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (FaintestMag::MIN..=FaintestMag::MAX).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "{s:?} is not a magnitude in [{}, {}]",
+            FaintestMag::MIN,
+            FaintestMag::MAX
+        )),
+    }
 }
 
 /// An explicit camera, shared by `shot` and `bench render`.
@@ -135,6 +170,8 @@ pub(super) struct ShotArgs {
     size: [u32; 2],
     #[command(flatten)]
     pose: PoseArgs,
+    #[command(flatten)]
+    stars: StarArgs,
     /// Raymarch step in path units, in [1e-4, 1e-2] (default: one sample per voxel).
     #[arg(long)]
     step: Option<Step>,
@@ -247,29 +284,17 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     if args.regenerate {
         universe.forget_generated_volumes();
     }
-    let id = universe
+    let found = universe
         .catalog
-        .find(name)
+        .lookup(name)
         .ok_or_else(|| anyhow!("no object named {name:?} in the loaded catalogs"))?;
-    let placement = universe.placement(id).expect("found index is valid");
-    let dims = universe.volume_dims(id).unwrap_or([1, 1, 1]);
-    // An explicit pose (universe frame, ly) wins over --view and --distance; the target
-    // defaults to the object's centre.
-    let camera = match args.pose.camera {
-        Some(eye) => Camera::look_at(
-            eye,
-            args.pose.target.unwrap_or(placement.center_ly),
-            args.pose.up.unwrap_or(DVec3::Y),
-            fov,
-        ),
-        None => nebula_camera(&placement, dims, args.view, args.distance, fov),
-    };
+    let camera = shot_camera(&universe, found, &args, fov);
     let ctx = gpu()?;
     let intensity = args.intensity.map(Intensity::get);
-    let img = universe.render_shot(
-        &ctx,
+    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size);
+    headless.set_stars(args.stars.light());
+    let img = headless.render(
         &camera,
-        args.size,
         |id| RenderSettings {
             intensity: intensity.unwrap_or_else(|| universe.catalog_intensity(id)),
             ..settings
@@ -278,6 +303,40 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     )?;
     save_png(&img, &args.out)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The camera of `shot --goto`: an explicit pose (universe frame, ly) wins over `--view`
+/// and `--distance`, its target defaulting to the object. Without one, a deep-sky object
+/// is seen from its `--view`; a star from `--distance` ly (default 1) on the Sun's side.
+fn shot_camera(universe: &Universe, found: CatalogRef, args: &ShotArgs, fov: f64) -> Camera {
+    let (center, default_camera) = match found {
+        CatalogRef::DeepSky(id) => {
+            let placement = universe.placement(id).expect("found index is valid");
+            let dims = universe.volume_dims(id).unwrap_or([1, 1, 1]);
+            let near = nebula_camera(&placement, dims, args.view, args.distance, fov);
+            (placement.center_ly, near)
+        }
+        CatalogRef::Star(i) => {
+            let star = universe
+                .catalog
+                .stars()
+                .get(i)
+                .expect("found index is valid")
+                .pos_ly;
+            let towards_sun = (-star).try_normalize().unwrap_or(DVec3::Z);
+            let eye = star + towards_sun * args.distance.unwrap_or(1.0);
+            (star, Camera::look_at(eye, star, DVec3::Y, fov))
+        }
+    };
+    match args.pose.camera {
+        Some(eye) => Camera::look_at(
+            eye,
+            args.pose.target.unwrap_or(center),
+            args.pose.up.unwrap_or(DVec3::Y),
+            fov,
+        ),
+        None => default_camera,
+    }
 }
 
 /// Loads and compiles a tour, printing every located problem; `None` when it has errors.
@@ -318,6 +377,7 @@ pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("creating {}", args.out.display()))?;
     let ctx = gpu()?;
     let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size);
+    headless.set_stars(args.stars.light());
     let frames = timeline.frame_count(args.fps);
     let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(
