@@ -13,6 +13,7 @@ pub mod accuracy;
 pub mod load;
 pub mod octree;
 pub mod render;
+pub mod sky;
 pub mod stars;
 pub mod tour;
 

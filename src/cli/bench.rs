@@ -48,6 +48,19 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The stars' share of whole frames of the bundled universe, with and without stars
+    /// interleaved.
+    Sky {
+        #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+        size: [u32; 2],
+        /// Frames per pose and variant (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        frames: usize,
+        #[arg(long)]
+        demo_size: Option<u32>,
+        #[arg(long)]
+        json: bool,
+    },
     /// Error against run time of every method and step.
     Accuracy(AccuracyArgs),
     /// A 512×512 photograph into a 256³ volume (`vol reconstruct`), timed.
@@ -133,6 +146,17 @@ pub fn run(command: BenchCommand) -> anyhow::Result<ExitCode> {
     match command {
         BenchCommand::Octree { json } => {
             let report = bench::octree::run();
+            report.print_table();
+            print_json(json, &report)?;
+        }
+        BenchCommand::Sky {
+            size,
+            frames,
+            demo_size,
+            json,
+        } => {
+            let universe = Universe::load(&[], demo_size)?;
+            let report = bench::sky::run(&gpu()?, &universe, size, frames)?;
             report.print_table();
             print_json(json, &report)?;
         }

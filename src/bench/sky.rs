@@ -1,0 +1,175 @@
+//! `nebulon bench sky`: what the stars cost a whole frame. Over poses of the whole bundled
+//! universe (each demo nebula from near and far, the Sun towards Orion and towards the
+//! galactic centre, where the Milky Way is densest), the same headless frame is timed with
+//! the stars and without them, interleaved (A, B, A, B…), and the stars' share of the frame
+//! is `(with + instances − without) / (with + instances)` of the medians, where `instances`
+//! is the CPU time that turns the star octree's query into what the star pass draws (the
+//! frame timer starts after it). Beside it: how many stars each frame draws.
+
+use std::time::Instant;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::median;
+use crate::gpu::GpuContext;
+use crate::universe::{Headless, Universe, placement_of};
+use crate::view::scene::{View, nebula_camera};
+use crate::view::starlight::StarLight;
+use crate::view::{Camera, RenderSettings};
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SkyRow {
+    pub pose: String,
+    pub stars_drawn: usize,
+    /// CPU time of [`Universe::frame_stars`] (octree query and instances), median.
+    pub instances_ms: f64,
+    pub with_stars_ms: f64,
+    pub without_stars_ms: f64,
+    /// `with + instances − without` (at least 0): what the stars add to the frame.
+    pub stars_ms: f64,
+    /// `stars_ms / (with + instances)`: the stars' share of the frame, their CPU work
+    /// included.
+    pub star_share: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SkyBenchReport {
+    pub adapter: String,
+    pub size: [u32; 2],
+    pub frames: usize,
+    pub stars_in_catalog: usize,
+    pub rows: Vec<SkyRow>,
+    /// The median of the rows' shares, and the largest.
+    pub median_share: f64,
+    pub max_share: f64,
+    /// The median and largest `stars_ms`, and the largest as a share of the window's
+    /// default frame budget (33 ms).
+    pub median_stars_ms: f64,
+    pub max_stars_ms: f64,
+    pub max_stars_of_budget: f64,
+}
+
+impl SkyBenchReport {
+    pub fn print_table(&self) {
+        eprintln!(
+            "sky at {}x{} on {} ({} stars in the catalog; {} frames each, with/without interleaved)",
+            self.size[0], self.size[1], self.adapter, self.stars_in_catalog, self.frames
+        );
+        eprintln!(
+            "  {:28} {:>7} {:>9} {:>10} {:>10} {:>9} {:>7}",
+            "pose", "stars", "inst ms", "with ms", "without", "stars ms", "share"
+        );
+        for r in &self.rows {
+            eprintln!(
+                "  {:28} {:>7} {:>9.2} {:>10.2} {:>10.2} {:>9.2} {:>6.1}%",
+                r.pose,
+                r.stars_drawn,
+                r.instances_ms,
+                r.with_stars_ms,
+                r.without_stars_ms,
+                r.stars_ms,
+                100.0 * r.star_share
+            );
+        }
+        eprintln!(
+            "  stars' share of a frame: median {:.1} %, max {:.1} %; stars' cost: median {:.2} ms, max {:.2} ms ({:.1} % of a 33 ms budget)",
+            100.0 * self.median_share,
+            100.0 * self.max_share,
+            self.median_stars_ms,
+            self.max_stars_ms,
+            100.0 * self.max_stars_of_budget
+        );
+    }
+}
+
+/// The poses: each demo nebula from near and far, and two views from the Sun.
+fn poses(universe: &Universe, fov_y_rad: f64) -> Vec<(String, Camera)> {
+    let mut out = Vec::new();
+    let mut ids: Vec<usize> = universe.volumes.keys().copied().collect();
+    ids.sort_unstable();
+    for id in ids {
+        let o = universe
+            .catalog
+            .get(id)
+            .expect("volume ids are catalog ids");
+        let dims = universe.volume_dims(id).unwrap_or([1, 1, 1]);
+        for view in [View::Far, View::Near] {
+            let camera = nebula_camera(&placement_of(o), dims, view, None, fov_y_rad);
+            out.push((format!("{} {}", o.name(), view.name()), camera));
+        }
+    }
+    // Orion's belt (RA 5h36m, Dec −1.2°) and the galactic centre (RA 17h46m, Dec −28.9°).
+    for (name, ra_h, dec) in [
+        ("Sun → Orion", 5.6, -1.2),
+        ("Sun → galactic centre", 17.76, -28.94),
+    ] {
+        let target = crate::catalog::universe_from_equatorial(ra_h, dec, 100.0);
+        out.push((
+            name.into(),
+            Camera::look_at(DVec3::ZERO, target, DVec3::Y, fov_y_rad),
+        ));
+    }
+    out
+}
+
+/// Times `frames` frames of each pose with and without stars, interleaved.
+pub fn run(
+    ctx: &GpuContext,
+    universe: &Universe,
+    size: [u32; 2],
+    frames: usize,
+) -> anyhow::Result<SkyBenchReport> {
+    let light = StarLight::default();
+    let settings = |id: usize| RenderSettings {
+        intensity: universe.catalog_intensity(id),
+        ..RenderSettings::default()
+    };
+    let mut headless = Headless::new(universe, ctx, size);
+    let mut rows = Vec::new();
+    for (pose, camera) in poses(universe, crate::view::DEFAULT_FOV_Y_DEG.to_radians()) {
+        // One untimed frame each way first: residency settles, pipelines are built.
+        for stars in [Some(light), None] {
+            headless.set_stars(stars);
+            headless.time_frame(&camera, settings)?;
+        }
+        let (mut with, mut without, mut inst) = (Vec::new(), Vec::new(), Vec::new());
+        let mut drawn = 0;
+        for _ in 0..frames.max(1) {
+            let t = Instant::now();
+            drawn = universe.frame_stars(&camera, size, light).len();
+            inst.push(t.elapsed().as_secs_f64() * 1e3);
+            headless.set_stars(Some(light));
+            with.push(headless.time_frame(&camera, settings)?);
+            headless.set_stars(None);
+            without.push(headless.time_frame(&camera, settings)?);
+        }
+        let (w, wo, i) = (median(&mut with), median(&mut without), median(&mut inst));
+        let stars_ms = (w + i - wo).max(0.0);
+        rows.push(SkyRow {
+            stars_ms,
+            star_share: stars_ms / (w + i),
+            pose,
+            stars_drawn: drawn,
+            instances_ms: i,
+            with_stars_ms: w,
+            without_stars_ms: wo,
+        });
+    }
+    let mut shares: Vec<f64> = rows.iter().map(|r| r.star_share).collect();
+    let max_share = shares.iter().copied().fold(0.0, f64::max);
+    let mut costs: Vec<f64> = rows.iter().map(|r| r.stars_ms).collect();
+    let max_stars_ms = costs.iter().copied().fold(0.0, f64::max);
+    Ok(SkyBenchReport {
+        adapter: ctx.adapter_info.name.clone(),
+        size,
+        frames,
+        stars_in_catalog: universe.catalog.stars().len(),
+        median_share: median(&mut shares),
+        max_share,
+        median_stars_ms: median(&mut costs),
+        max_stars_ms,
+        max_stars_of_budget: max_stars_ms / crate::view::budget::DEFAULT_BUDGET_MS,
+        rows,
+    })
+}
