@@ -4,7 +4,7 @@
 //! residency's own loader: first once with no cached coarse levels (they are computed by a
 //! pass over the file, then cached), then as every later load runs, with them cached,
 //! alternating the two ways a file is read (its memory map and positioned reads, A, B,
-//! A, B…) so that their ratio is measured side by side; `--no-mmap` runs only the reads.
+//! B, A…) so that their ratio is measured side by side; `--no-mmap` runs only the reads.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -20,7 +20,7 @@ use crate::volume::format::{Access, set_default_access};
 use crate::volume::{Preset, VolumeFile, VolumeLocation, coarse_cache};
 
 /// Loads per path after the first (cold) one.
-const ROUNDS: usize = 3;
+const ROUNDS: usize = 4;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct LoadBenchReport {
@@ -227,9 +227,14 @@ pub fn run(ctx: &GpuContext, size: u32, accesses: &[Access]) -> anyhow::Result<L
     coarse_cache::forget(&path);
     let cold = measured_load(ctx, &renderer, &path, &rss, headline)?;
     let mut runs: Vec<Vec<Measured>> = accesses.iter().map(|_| Vec::new()).collect();
-    for _ in 0..ROUNDS {
-        for (access, runs) in accesses.iter().zip(&mut runs) {
-            runs.push(measured_load(ctx, &renderer, &path, &rss, *access)?);
+    // A, B, B, A, A, B…: neither path always runs first after the other's freed memory.
+    for round in 0..ROUNDS {
+        let mut order: Vec<usize> = (0..accesses.len()).collect();
+        if round % 2 == 1 {
+            order.reverse();
+        }
+        for i in order {
+            runs[i].push(measured_load(ctx, &renderer, &path, &rss, accesses[i])?);
         }
     }
     drop(rss);
