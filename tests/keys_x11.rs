@@ -1,4 +1,4 @@
-//! Issue 11: the viewer driven by real X key events, as a user drives it. Xvfb with a
+//! Issues 11 and 22: the viewer driven by real X key events, as a user drives it. Xvfb with a
 //! window manager (openbox), the built `nebulon` started with a fresh HOME, `xdotool key`
 //! taps (each press and release back to back, far shorter than a lavapipe frame), then
 //! Alt+F4 through the window manager; what the taps did is read back from the settings file
@@ -97,68 +97,119 @@ fn find_file(dir: &Path, name: &str) -> Option<PathBuf> {
     None
 }
 
+/// Xvfb, openbox and the viewer on it, its window focused; everything ends with the test.
+struct Session {
+    display: String,
+    log: Log,
+    // Fields drop in this order: the viewer, the window manager, then the display.
+    viewer: Guard,
+    _wm: Guard,
+    _xvfb: Guard,
+}
+
+impl Session {
+    /// Starts `nebulon fly ARGS` (a 320×240 window, 32³ demo volumes) in `dir` with a fresh
+    /// `home`, and waits until its window has the focus.
+    fn start(dir: &Path, home: &Path, args: &[&str]) -> Session {
+        let (xvfb, display) = start_xvfb();
+        let wm = Guard(
+            Command::new("openbox")
+                .env("DISPLAY", &display)
+                .env("HOME", home)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap_or_else(|e| {
+                    panic!("cannot start openbox ({e}); install it: apt-get install openbox")
+                }),
+        );
+        // The window manager is up once it answers EWMH queries.
+        wait_until(20, "openbox running", || {
+            xdotool(&display, &["get_desktop"], 5).is_ok()
+        });
+
+        // A new user's start: a fresh HOME (no settings, no cache), the bundled sky. A small
+        // window and demo volumes keep lavapipe's frames and the volume generation short.
+        let mut viewer = Command::new(env!("CARGO_BIN_EXE_nebulon"));
+        viewer
+            .args(["fly", "--size", "320x240", "--demo-size", "32"])
+            .args(args)
+            .current_dir(dir)
+            .env("DISPLAY", &display)
+            .env("HOME", home)
+            .env("RUST_LOG", "info,wgpu=warn,naga=warn")
+            .env_remove("XDG_CONFIG_HOME")
+            .env_remove("XDG_CACHE_HOME")
+            .env_remove("NEBULON_CONFIG_DIR")
+            .env_remove("NEBULON_CACHE_DIR")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        let mut child = viewer.spawn().expect("start nebulon");
+        let stderr = child.stderr.take().expect("piped stderr");
+        let viewer = Guard(child);
+        let (tx, rx) = channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let log = Log {
+            lines: rx,
+            seen: Vec::new(),
+        };
+
+        let window = xdotool(&display, &["search", "--sync", "--name", "^Nebulon$"], 120)
+            .expect("the viewer's window maps");
+        let window = window.lines().next().expect("a window id").to_owned();
+        xdotool(&display, &["windowactivate", "--sync", &window], 20).expect("activate");
+        wait_until(20, "the viewer's window has the focus", || {
+            xdotool(&display, &["getwindowfocus"], 5).is_ok_and(|w| w == window)
+        });
+        Session {
+            display,
+            log,
+            viewer,
+            _wm: wm,
+            _xvfb: xvfb,
+        }
+    }
+
+    /// Waits up to `secs` for the viewer to exit; its status, which must be success.
+    fn wait_exit(&mut self, secs: u64, what: &str) {
+        let t = Instant::now();
+        let status = loop {
+            if let Some(s) = self.viewer.0.try_wait().expect("wait for the viewer") {
+                break s;
+            }
+            assert!(
+                t.elapsed() < Duration::from_secs(secs),
+                "{what}: the viewer did not exit within {secs} s; its log:\n{}",
+                self.log.seen.join("\n")
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        };
+        while let Ok(line) = self.log.lines.try_recv() {
+            self.log.seen.push(line);
+        }
+        assert!(
+            status.success(),
+            "the viewer exited with {status}; its log:\n{}",
+            self.log.seen.join("\n")
+        );
+    }
+}
+
 #[test]
 fn issue_11_quick_key_taps_through_x_each_count_once() {
     let dir = std::env::temp_dir().join(format!("nebulon-keys-x11-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let home = dir.join("home");
     std::fs::create_dir_all(&home).expect("temp HOME");
+    let mut session = Session::start(&dir, &home, &[]);
+    let (display, log) = (session.display.clone(), &mut session.log);
 
-    let (_xvfb, display) = start_xvfb();
-    let _wm = Guard(
-        Command::new("openbox")
-            .env("DISPLAY", &display)
-            .env("HOME", &home)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap_or_else(|e| {
-                panic!("cannot start openbox ({e}); install it: apt-get install openbox")
-            }),
-    );
-    // The window manager is up once it answers EWMH queries.
-    wait_until(20, "openbox running", || {
-        xdotool(&display, &["get_desktop"], 5).is_ok()
-    });
-
-    // A new user's start: a fresh HOME (no settings, no cache), the bundled demo. A small
-    // window and demo volumes keep lavapipe's frames and the volume generation short.
-    let mut viewer = Command::new(env!("CARGO_BIN_EXE_nebulon"));
-    viewer
-        .args(["fly", "--size", "320x240", "--demo-size", "32"])
-        .current_dir(&dir)
-        .env("DISPLAY", &display)
-        .env("HOME", &home)
-        .env("RUST_LOG", "info,wgpu=warn,naga=warn")
-        .env_remove("XDG_CONFIG_HOME")
-        .env_remove("XDG_CACHE_HOME")
-        .env_remove("NEBULON_CONFIG_DIR")
-        .env_remove("NEBULON_CACHE_DIR")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
-    let mut child = viewer.spawn().expect("start nebulon");
-    let stderr = child.stderr.take().expect("piped stderr");
-    let mut viewer = Guard(child);
-    let (tx, rx) = channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            if tx.send(line).is_err() {
-                break;
-            }
-        }
-    });
-    let mut log = Log {
-        lines: rx,
-        seen: Vec::new(),
-    };
-
-    let window = xdotool(&display, &["search", "--sync", "--name", "^Nebulon$"], 120)
-        .expect("the viewer's window maps");
-    let window = window.lines().next().expect("a window id").to_owned();
-    xdotool(&display, &["windowactivate", "--sync", &window], 20).expect("activate");
-    wait_until(20, "the viewer's window has the focus", || {
-        xdotool(&display, &["getwindowfocus"], 5).is_ok_and(|w| w == window)
-    });
     // The step PageDown divides is the loaded volume's own, so tap once it is resident.
     log.wait_for("volume of M2-9 resident", 180);
     // A frame or two after the load, on a slow CPU adapter.
@@ -177,26 +228,7 @@ fn issue_11_quick_key_taps_through_x_each_count_once() {
 
     // Alt+F4 is the window manager's: it asks the window to close, and the viewer saves.
     xdotool(&display, &["key", "alt+F4"], 20).expect("Alt+F4");
-    let t = Instant::now();
-    let status = loop {
-        if let Some(s) = viewer.0.try_wait().expect("wait for the viewer") {
-            break s;
-        }
-        assert!(
-            t.elapsed() < Duration::from_secs(60),
-            "Alt+F4 did not close the viewer; its log:\n{}",
-            log.seen.join("\n")
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    while let Ok(line) = log.lines.try_recv() {
-        log.seen.push(line);
-    }
-    assert!(
-        status.success(),
-        "the viewer exited with {status}; its log:\n{}",
-        log.seen.join("\n")
-    );
+    session.wait_exit(60, "Alt+F4");
 
     let settings = find_file(&home, "settings.toml")
         .unwrap_or_else(|| panic!("the viewer saved no settings.toml under {}", home.display()));
@@ -221,5 +253,170 @@ fn issue_11_quick_key_taps_through_x_each_count_once() {
         (step - want).abs() < 1e-4 * want,
         "step {step}, expected 0.01/1.25³ = {want} (three PageDown taps); settings:\n{text}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The limiting magnitude a state dump reports, checked against the HUD line it draws.
+fn faintest_of(dump: &serde_json::Value) -> f64 {
+    let m = dump["hud"]["faintest_mag"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no hud.faintest_mag in {dump}"));
+    assert_eq!(dump["faintest_mag"].as_f64(), Some(m), "{dump}");
+    let line = format!("stars ≤ {m:.1} mag");
+    let lines = dump["hud_lines"].as_array().expect("hud_lines");
+    assert!(
+        lines.iter().any(|l| l.as_str() == Some(line.as_str())),
+        "the HUD lacks {line:?}: {lines:?}"
+    );
+    m
+}
+
+/// Pixels whose brightest channel is at least `level`, outside the box `(x0, y0, x1, y1)`.
+fn lit_outside(img: &image::RgbaImage, level: u8, skip: (u32, u32, u32, u32)) -> usize {
+    img.enumerate_pixels()
+        .filter(|(x, y, p)| {
+            let inside = (skip.0..skip.2).contains(x) && (skip.1..skip.3).contains(y);
+            !inside && p.0[..3].iter().copied().max().unwrap_or(0) >= level
+        })
+        .count()
+}
+
+#[test]
+fn issue_22_bracket_taps_step_the_star_limit_and_sirius_is_found_by_name() {
+    let dir = std::env::temp_dir().join(format!("nebulon-stars-x11-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let home = dir.join("home");
+    std::fs::create_dir_all(&home).expect("temp HOME");
+    let out = |name: &str| dir.join(name);
+    // The script only paces the dumps and captures; every key comes from X. Each
+    // `wait-file` waits for this test to say its keys were sent, then a few frames for the
+    // viewer to have read them.
+    std::fs::write(
+        out("script.txt"),
+        "wait-loaded\nwait 3\nhud off\ncapture default.png\ndump s0.json\n\
+         wait-file tap1\nwait 5\ndump s1.json\n\
+         wait-file tap2\nwait 5\ndump s2.json\n\
+         wait-file tap3\nwait 5\ncapture bright.png\ndump s3.json\n\
+         wait-file tap4\nwait 5\ndump s4.json\nquit\n",
+    )
+    .expect("script");
+    let script = out("script.txt");
+    let settings = out("settings.toml");
+    let mut session = Session::start(
+        &dir,
+        &home,
+        &[
+            "--script",
+            script.to_str().expect("utf-8 path"),
+            "--settings",
+            settings.to_str().expect("utf-8 path"),
+        ],
+    );
+    let display = session.display.clone();
+    let wait_dump = |name: &str| {
+        let p = out(name);
+        wait_until(240, &format!("the viewer writes {name}"), || p.exists());
+        // Written in one `fs::write`; give it a moment to be complete.
+        std::thread::sleep(Duration::from_millis(300));
+        json(&p)
+    };
+    let tap = |key: &str, n: usize, then: &str| {
+        let keys: Vec<&str> = std::iter::once("key")
+            .chain(std::iter::repeat_n(key, n))
+            .collect();
+        xdotool(&display, &keys, 30).expect("taps");
+        std::fs::write(out(then), "").expect("touch");
+    };
+
+    let s0 = wait_dump("s0.json");
+    assert_eq!(faintest_of(&s0), 6.5, "Celestia's default limit");
+    // Three `]`: fainter by 0.2 each.
+    tap("bracketright", 3, "tap1");
+    let s1 = wait_dump("s1.json");
+    let m1 = faintest_of(&s1);
+    assert!(
+        (m1 - 7.1).abs() < 1e-5,
+        "6.5 + 3·0.2 = 7.1 after three ], got {m1}"
+    );
+    // Five `[`: brighter by 0.2 each.
+    tap("bracketleft", 5, "tap2");
+    let m2 = faintest_of(&wait_dump("s2.json"));
+    assert!(
+        (m2 - 6.1).abs() < 1e-5,
+        "7.1 − 5·0.2 = 6.1 after five [, got {m2}"
+    );
+    // Thirty more: down to the limit's floor, 1.0 (6.1 − 6.0 = 0.1 is below it).
+    tap("bracketleft", 30, "tap3");
+    let m3 = faintest_of(&wait_dump("s3.json"));
+    assert!((m3 - 1.0).abs() < 1e-6, "clamped at 1.0, got {m3}");
+
+    // The sky at 6.5 mag has stars the sky at 1.0 mag lacks; the nebula, in the middle, is
+    // the same in both (its box is left out of the count anyway).
+    let default = image::open(out("default.png"))
+        .expect("default.png")
+        .to_rgba8();
+    let bright = image::open(out("bright.png"))
+        .expect("bright.png")
+        .to_rgba8();
+    let (w, h) = default.dimensions();
+    let nebula = (w / 4, h / 4, 3 * w / 4, 3 * h / 4);
+    let (lit_default, lit_bright) = (
+        lit_outside(&default, 60, nebula),
+        lit_outside(&bright, 60, nebula),
+    );
+    assert!(
+        lit_default >= lit_bright + 10,
+        "stars at 6.5 mag light {lit_default} px around the nebula, at 1.0 mag {lit_bright} \
+         (see {})",
+        dir.display()
+    );
+
+    // Enter, type the name, Enter: the search selects the star (Sirius is the barycenter of
+    // Sirius A and B in Celestia's catalogs). Pauses let egui's text box take the focus.
+    xdotool(&display, &["key", "Return"], 10).expect("Enter");
+    std::thread::sleep(Duration::from_millis(1500));
+    xdotool(&display, &["type", "--delay", "50", "Sirius"], 20).expect("type");
+    std::thread::sleep(Duration::from_millis(1500));
+    xdotool(&display, &["key", "Return"], 10).expect("Enter");
+    std::fs::write(out("tap4"), "").expect("touch");
+    let s4 = wait_dump("s4.json");
+    assert_eq!(s4["selection"], "Sirius", "{s4}");
+    let sel = &s4["hud"]["selection"];
+    assert_eq!(sel["kind"], "Barycenter", "{sel}");
+    let d = sel["distance_ly"].as_f64().expect("distance");
+    let app = sel["star"]["app_mag"].as_f64().expect("app_mag");
+    let abs = sel["star"]["abs_mag"].as_f64().expect("abs_mag");
+    // Literature: V = −1.46 at 8.60 ly gives M = −1.46 − 5·log10(8.60 / 32.6156) = 1.43.
+    assert!((abs - 1.43).abs() < 0.05, "absolute magnitude {abs}");
+    // The Sun is the universe's origin and Sirius 8.6 ly from it: the camera's distance to
+    // Sirius is within 8.6 ly of its distance to the Sun.
+    let cam: Vec<f64> = s4["camera"]["position_ly"]
+        .as_array()
+        .expect("position")
+        .iter()
+        .map(|v| v.as_f64().expect("number"))
+        .collect();
+    let from_sun = cam.iter().map(|c| c * c).sum::<f64>().sqrt();
+    assert!(
+        (d - from_sun).abs() <= 8.7,
+        "{d} ly from Sirius, {from_sun} from the Sun"
+    );
+    // m = M + 5·log10(d / 10 pc).
+    let want = abs + 5.0 * (d / 32.6156).log10();
+    assert!((app - want).abs() < 1e-3, "apparent {app}, expected {want}");
+    let lines = s4["hud_lines"].as_array().expect("lines");
+    assert_eq!(lines[0], "Sirius (Barycenter)", "{lines:?}");
+
+    session.wait_exit(60, "the script's quit");
+    // The limit is saved with the selection, by name.
+    let text = std::fs::read_to_string(&settings).expect("settings saved");
+    let saved: toml::Value = toml::from_str(&text).expect("settings are TOML");
+    assert_eq!(saved["faintest_mag"].as_float(), Some(1.0), "{text}");
+    assert_eq!(saved["last_selection"].as_str(), Some("Sirius"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }

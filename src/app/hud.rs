@@ -1,5 +1,5 @@
 //! The HUD (egui): the selection, camera speed, frame time, residency and loads in flight,
-//! the raymarch settings, labels of nearby objects, the name search and the help overlay.
+//! the raymarch settings, the stars' limiting magnitude, labels of nearby objects, the name search and the help overlay.
 //! It only displays a [`HudModel`] the window fills each frame; nothing here changes state
 //! except the search box's text.
 
@@ -22,6 +22,8 @@ pub struct HudModel {
     pub step_is_default: bool,
     pub intensity: f32,
     pub method: String,
+    /// The faintest apparent magnitude of the stars drawn (`[` / `]`).
+    pub faintest_mag: f32,
     /// Screen position (points) and text of each label.
     pub labels: Vec<([f32; 2], String)>,
     pub message: Option<String>,
@@ -53,11 +55,28 @@ impl LoadBar {
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct SelectionInfo {
     pub name: String,
+    /// The deep-sky type (`Nebula`, `Galaxy`…), or `Star` / `Barycenter`.
     pub kind: String,
+    /// From the camera.
     pub distance_ly: f64,
-    pub radius_ly: f64,
+    /// A deep-sky object's radius; `None` for a star.
+    pub radius_ly: Option<f64>,
     /// `Some(true)`: its volume is on the GPU; `None`: it has no volume.
     pub resident: Option<bool>,
+    /// What a star (or barycenter) adds.
+    pub star: Option<StarInfo>,
+}
+
+/// A selected star's light. For a barycenter, the magnitudes are of its system's stars
+/// together.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StarInfo {
+    /// Apparent magnitude from the camera.
+    pub app_mag: f64,
+    /// Absolute magnitude (Johnson V).
+    pub abs_mag: f32,
+    /// As the catalog gives it (`A1V`); empty for a barycenter.
+    pub spectral_type: String,
 }
 
 impl HudModel {
@@ -66,11 +85,25 @@ impl HudModel {
         let mut l = Vec::new();
         if let Some(s) = &self.selection {
             l.push(format!("{} ({})", s.name, s.kind));
-            l.push(format!(
-                "distance {} · radius {}",
-                format_ly(s.distance_ly),
-                format_ly(s.radius_ly)
-            ));
+            match (&s.star, s.radius_ly) {
+                (Some(star), _) => {
+                    l.push(format!(
+                        "distance {} · apparent mag {:.2} · absolute {:.2}",
+                        format_ly(s.distance_ly),
+                        star.app_mag,
+                        star.abs_mag
+                    ));
+                    if !star.spectral_type.is_empty() {
+                        l.push(format!("spectral type {}", star.spectral_type));
+                    }
+                }
+                (None, Some(r)) => l.push(format!(
+                    "distance {} · radius {}",
+                    format_ly(s.distance_ly),
+                    format_ly(r)
+                )),
+                (None, None) => l.push(format!("distance {}", format_ly(s.distance_ly))),
+            }
             match s.resident {
                 Some(true) => l.push("volume resident".into()),
                 Some(false) => l.push("volume not loaded".into()),
@@ -100,6 +133,7 @@ impl HudModel {
             self.intensity,
             self.method
         ));
+        l.push(format!("stars ≤ {:.1} mag", self.faintest_mag));
         l
     }
 }

@@ -31,6 +31,10 @@ pub enum Action {
     IntensityDown,
     StepUp,
     StepDown,
+    /// `]`: a fainter magnitude limit, more stars.
+    MoreStars,
+    /// `[`: a brighter magnitude limit, fewer stars.
+    FewerStars,
     NextMethod,
     Help,
     ToggleHud,
@@ -51,11 +55,16 @@ impl Action {
         )
     }
 
-    /// Tuning keys repeat while held (×1.25 per repeat).
+    /// Tuning keys repeat while held (×1.25 per repeat; one magnitude step for `[` / `]`).
     pub fn repeats(self) -> bool {
         matches!(
             self,
-            Action::IntensityUp | Action::IntensityDown | Action::StepUp | Action::StepDown
+            Action::IntensityUp
+                | Action::IntensityDown
+                | Action::StepUp
+                | Action::StepDown
+                | Action::MoreStars
+                | Action::FewerStars
         )
     }
 }
@@ -99,6 +108,11 @@ pub const BINDINGS: &[(&str, &str, &[Action])] = &[
         "raise / lower the step ×1.25",
         &[Action::StepUp, Action::StepDown],
     ),
+    (
+        "[ / ]",
+        "fewer / more stars (limiting magnitude ∓0.2)",
+        &[Action::FewerStars, Action::MoreStars],
+    ),
     ("M", "next integration method", &[Action::NextMethod]),
     ("V", "show / hide the HUD", &[Action::ToggleHud]),
     (
@@ -113,7 +127,10 @@ pub const MOUSE_HELP: &[(&str, &str)] = &[
     ("left-drag", "look around"),
     ("right-drag", "orbit the selection"),
     ("wheel", "dolly towards / away from the selection"),
-    ("click", "select the object under the cursor"),
+    (
+        "click",
+        "select the object or the brightest star under the cursor",
+    ),
 ];
 
 /// The action of a logical key, if any. Letters are matched case-insensitively, except `?`.
@@ -145,6 +162,8 @@ pub fn action_for(key: &Key) -> Option<Action> {
             "m" => Some(Action::NextMethod),
             "v" => Some(Action::ToggleHud),
             "?" => Some(Action::Help),
+            "[" => Some(Action::FewerStars),
+            "]" => Some(Action::MoreStars),
             _ => None,
         },
         _ => None,
@@ -283,7 +302,7 @@ mod tests {
     #[test]
     fn every_action_is_bound_and_listed() {
         for a in BINDINGS.iter().flat_map(|(_, _, a)| a.iter()) {
-            let bound = ["a", "z", "s", "q", "g", "c", "m", "v", "?"]
+            let bound = ["a", "z", "s", "q", "g", "c", "m", "v", "?", "[", "]"]
                 .iter()
                 .filter_map(|k| key_from_name(k))
                 .chain(
@@ -297,6 +316,21 @@ mod tests {
                 .any(|k| action_for(&k) == Some(*a));
             assert!(bound, "{a:?} is listed but no key triggers it");
         }
+    }
+
+    #[test]
+    fn brackets_change_the_star_limit_and_repeat_like_tuning_keys() {
+        let key = |k: &str| action_for(&key_from_name(k).expect(k));
+        assert_eq!(key("["), Some(Action::FewerStars));
+        assert_eq!(key("]"), Some(Action::MoreStars));
+        assert!(Action::FewerStars.repeats() && Action::MoreStars.repeats());
+        assert!(!Action::MoreStars.is_continuous());
+        assert!(
+            BINDINGS
+                .iter()
+                .any(|(keys, _, a)| *keys == "[ / ]" && a.contains(&Action::MoreStars)),
+            "the help lists [ and ]"
+        );
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub mod controller;
 pub mod hud;
 pub mod input;
 mod overlay;
+pub mod pick;
 mod running;
 pub mod script;
 pub mod settings;
@@ -122,7 +123,7 @@ impl ApplicationHandler for App {
                 r.cursor_moved(universe, [position.x, position.y]);
             }
             WindowEvent::MouseInput { state, button, .. } if !consumed => {
-                r.mouse_button(universe, button, state == ElementState::Pressed);
+                r.mouse_button(universe, settings, button, state == ElementState::Pressed);
             }
             WindowEvent::MouseWheel { delta, .. } if !consumed => {
                 let notches = match delta {
@@ -199,7 +200,7 @@ impl App {
                 Command::Capture(path) => r.pending_capture = Some(Capture::Window(path)),
                 Command::Dump(path) => out.dumps.push(path),
                 Command::Quit => out.quit = true,
-                Command::Wait(_) | Command::WaitLoaded => {}
+                Command::Wait(_) | Command::WaitLoaded | Command::WaitFile(_) => {}
             }
         }
         out

@@ -15,19 +15,21 @@ use winit::event_loop::ActiveEventLoop;
 use winit::keyboard::{Key, NamedKey};
 
 use super::controller::{Controller, Target};
-use super::hud::{HudModel, LoadBar, Search, SelectionInfo};
+use super::hud::{HudModel, LoadBar, Search, SelectionInfo, StarInfo};
 use super::input::{Action, HeldActions, Repeater, action_for};
 use super::overlay::Overlay;
 use super::settings::Settings;
 use super::surface::WindowSurface;
 use super::{FlyOptions, TUNE_FACTOR};
-use crate::catalog::ObjectType;
+use crate::catalog::CatalogRef;
+use crate::flight::GOTO_DURATION_SECS;
 use crate::gpu::layer::BudgetedVolumes;
 use crate::gpu::target::{OffscreenTarget, Readback};
 use crate::gpu::{FrameRenderer, GpuContext, Sprites};
 use crate::residency::{GpuResidency, SlotState, gpu_residency};
 use crate::tour::{Timeline, TourSettings};
 use crate::universe::{DEMO_START, Universe};
+use crate::view::starlight::{MIN_STAR_DISTANCE_LY, StarLight, TEN_PARSECS_LY};
 use crate::view::{Camera, DEFAULT_FOV_Y_DEG, Intensity, Lod, RenderSettings, Step};
 
 /// A screenshot asked for this frame.
@@ -55,7 +57,8 @@ pub struct Running {
     pub residency: GpuResidency,
     overlay: Overlay,
     pub controller: Controller,
-    pub selection: Option<usize>,
+    /// A deep-sky object or a star.
+    pub selection: Option<CatalogRef>,
     held: HeldActions,
     repeaters: HashMap<Action, Repeater>,
     /// The clock of key presses and repeats.
@@ -106,7 +109,7 @@ impl Running {
             .last_selection
             .clone()
             .unwrap_or_else(|| DEMO_START.to_owned());
-        let mut selection = universe.catalog.find(&start_name);
+        let mut selection = universe.catalog.lookup(&start_name);
         let camera = match settings.last_pose() {
             Some((position_ly, orientation)) => Camera {
                 position_ly,
@@ -120,12 +123,10 @@ impl Running {
             selection = Some(
                 universe
                     .catalog
-                    .find(name)
+                    .lookup(name)
                     .ok_or_else(|| anyhow!("--goto: no object named {name:?}"))?,
             );
-            if let Some(t) = target_of(universe, selection) {
-                controller.goto(&t);
-            }
+            goto(&mut controller, universe, selection);
         }
         let tour = match &options.tour {
             None => None,
@@ -181,8 +182,24 @@ impl Running {
         self.message = Some((message.into(), Instant::now()));
     }
 
+    /// The selection's name (a star's first name, else its designation `HIP 32349`), which
+    /// [`crate::catalog::Catalog::lookup`] finds again.
     pub fn selected_name(&self, universe: &Universe) -> Option<String> {
-        Some(universe.catalog.get(self.selection?)?.name().to_owned())
+        match self.selection? {
+            CatalogRef::DeepSky(id) => Some(universe.catalog.get(id)?.name().to_owned()),
+            CatalogRef::Star(i) => {
+                let stars = universe.catalog.stars();
+                stars.get(i).map(|_| stars.display_name(i))
+            }
+        }
+    }
+
+    /// The selected deep-sky object, if the selection is one.
+    fn selected_deep_sky(&self) -> Option<usize> {
+        match self.selection? {
+            CatalogRef::DeepSky(id) => Some(id),
+            CatalogRef::Star(_) => None,
+        }
     }
 
     /// The step now in effect for the selection's volume (its default when unset).
@@ -191,7 +208,7 @@ impl Running {
             return s;
         }
         let dims = self
-            .selection
+            .selected_deep_sky()
             .and_then(|id| self.residency.volume(id).map(|v| v.dims))
             .unwrap_or([128, 128, 128]);
         Step::default_for(dims).get()
@@ -199,7 +216,7 @@ impl Running {
 
     /// Shift / Ctrl: tune the selected nebula's intensity (and remember it).
     fn tune_intensity(&mut self, universe: &Universe, settings: &mut Settings, factor: f32) {
-        let Some(id) = self.selection else {
+        let Some(id) = self.selected_deep_sky() else {
             self.say("select a nebula to tune its intensity");
             return;
         };
@@ -269,9 +286,9 @@ impl Running {
                     .cloned()
                     .unwrap_or_else(|| search.text.clone());
                 search.open = false;
-                match universe.catalog.find(&pick) {
-                    Some(id) => {
-                        self.selection = Some(id);
+                match universe.catalog.lookup(&pick) {
+                    Some(found) => {
+                        self.selection = Some(found);
                         self.say(format!("selected {pick}"));
                     }
                     None => self.say(format!("no object named {pick:?}")),
@@ -287,10 +304,8 @@ impl Running {
         match action {
             Action::Stop => self.controller.stop(),
             Action::Reverse => self.controller.reverse(),
-            Action::Goto => match target {
-                Some(t) => self.controller.goto(&t),
-                None => self.say("nothing selected"),
-            },
+            Action::Goto if target.is_none() => self.say("nothing selected"),
+            Action::Goto => goto(&mut self.controller, universe, self.selection),
             Action::Center => {
                 if let Some(t) = target {
                     self.controller.center(&t);
@@ -326,6 +341,8 @@ impl Running {
             Action::StepDown => {
                 settings.step = Some(Step::clamped(step_now / TUNE_FACTOR, step_now).get());
             }
+            Action::MoreStars => settings.faintest_mag = settings.faintest().fainter().get(),
+            Action::FewerStars => settings.faintest_mag = settings.faintest().brighter().get(),
             _ => {}
         }
     }
@@ -363,33 +380,30 @@ impl Running {
         }
     }
 
-    pub fn mouse_button(&mut self, universe: &Universe, button: MouseButton, pressed: bool) {
+    pub fn mouse_button(
+        &mut self,
+        universe: &Universe,
+        settings: &Settings,
+        button: MouseButton,
+        pressed: bool,
+    ) {
         if pressed {
             self.drag = Some((button, self.cursor, 0.0));
         } else if let Some((MouseButton::Left, at, moved)) = self.drag.take()
             && moved < 3.0
         {
-            self.pick(universe, at);
+            let limit = f64::from(settings.faintest().get());
+            let camera = self.controller.camera;
+            if let Some(hit) = super::pick::pick(universe, &camera, self.surface.size(), at, limit)
+            {
+                self.selection = Some(hit);
+            }
         }
     }
 
     pub fn wheel(&mut self, universe: &Universe, notches: f64) {
         if let Some(t) = target_of(universe, self.selection) {
             self.controller.dolly(&t, notches);
-        }
-    }
-
-    fn pick(&mut self, universe: &Universe, at: [f64; 2]) {
-        let camera = self.controller.camera;
-        let dir = camera.pixel_dir(self.surface.size(), at[0] - 0.5, at[1] - 0.5);
-        let catalog = &universe.catalog;
-        let hit = universe.octree.pick(camera.position_ly, dir, |i| {
-            catalog
-                .get(i as usize)
-                .is_some_and(|o| o.clickable && o.object_type() != ObjectType::OpenCluster)
-        });
-        if let Some((i, _)) = hit {
-            self.selection = Some(i as usize);
         }
     }
 
@@ -435,7 +449,7 @@ impl Running {
         // One frustum query for the sprites and the labels.
         let in_view = universe.in_view(&camera, size);
         let intensity = self
-            .selection
+            .selected_deep_sky()
             .map_or(1.0, |id| own_intensity(settings, universe, id));
         self.last_hud = self.hud_model(universe, settings, &camera, &in_view, intensity);
         Some(FramePlan {
@@ -461,7 +475,11 @@ impl Running {
         self.controller.camera = f.camera;
         tour.settings = f.settings;
         if let Some(name) = &f.selection {
-            self.selection = universe.catalog.find(name).or(self.selection);
+            self.selection = universe
+                .catalog
+                .find(name)
+                .map(CatalogRef::DeepSky)
+                .or(self.selection);
         }
         if tour.elapsed_secs >= tour.timeline.duration_secs() {
             self.tour = None;
@@ -478,19 +496,9 @@ impl Running {
         intensity: f32,
     ) -> HudModel {
         let status = self.residency.status();
-        let selection = self.selection.and_then(|id| {
-            let o = universe.catalog.get(id)?;
-            Some(SelectionInfo {
-                name: o.name().to_owned(),
-                kind: o.object_type().to_string(),
-                distance_ly: o.position_ly.distance(camera.position_ly),
-                radius_ly: o.radius_ly,
-                resident: universe
-                    .volumes
-                    .contains_key(&id)
-                    .then(|| self.residency.volume(id).is_some()),
-            })
-        });
+        let selection = self
+            .selection
+            .and_then(|s| self.selection_info(universe, s, camera));
         HudModel {
             selection,
             speed_ly_s: self.controller.speed_ly_s,
@@ -514,6 +522,7 @@ impl Running {
             step_is_default: settings.step.is_none(),
             intensity,
             method: settings.method.to_string(),
+            faintest_mag: settings.faintest().get(),
             labels: labels(
                 universe,
                 camera,
@@ -525,6 +534,31 @@ impl Running {
             adapter: self.ctx.adapter_info.name.clone(),
             budget: self.budgeted.status(),
         }
+    }
+
+    /// What the HUD says about the selection, seen from `camera`.
+    fn selection_info(
+        &self,
+        universe: &Universe,
+        selection: CatalogRef,
+        camera: &Camera,
+    ) -> Option<SelectionInfo> {
+        let id = match selection {
+            CatalogRef::DeepSky(id) => id,
+            CatalogRef::Star(i) => return star_info(universe, i, camera),
+        };
+        let o = universe.catalog.get(id)?;
+        Some(SelectionInfo {
+            name: o.name().to_owned(),
+            kind: o.object_type().to_string(),
+            distance_ly: o.position_ly.distance(camera.position_ly),
+            radius_ly: Some(o.radius_ly),
+            resident: universe
+                .volumes
+                .contains_key(&id)
+                .then(|| self.residency.volume(id).is_some()),
+            star: None,
+        })
     }
 
     /// The render step: the scene through the shared renderer, egui on top, captures,
@@ -568,11 +602,18 @@ impl Running {
         let settings_of = |id| per_nebula.get(&id).copied().unwrap_or_default();
         let draws = universe.frame_draws(&self.residency, &camera, size, settings_of, Lod::Full);
         let sprites = universe.frame_sprites(&self.residency, &camera, size, in_view);
+        // Stars are sprites at the window's full resolution, whatever the volume layer's
+        // scale this frame.
+        let light = StarLight {
+            faintest_mag: settings.faintest(),
+            ..StarLight::default()
+        };
+        let stars = universe.frame_stars(&camera, size, light);
         let sprites = Some(Sprites {
             camera: &camera,
             size,
             instances: &sprites,
-            stars: &[],
+            stars: &stars,
         });
         let mut encoder = self
             .ctx
@@ -671,6 +712,7 @@ impl Running {
             "intensity": plan.intensity,
             "step": settings.step,
             "method": settings.method,
+            "faintest_mag": settings.faintest().get(),
         });
         std::fs::write(path, serde_json::to_string_pretty(&dump)?)
             .with_context(|| format!("writing {}", path.display()))
@@ -716,11 +758,77 @@ fn save_capture(img: &image::RgbaImage, path: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub fn target_of(universe: &Universe, selection: Option<usize>) -> Option<Target> {
-    let o = universe.catalog.get(selection?)?;
-    Some(Target {
-        center_ly: o.position_ly,
-        radius_ly: o.bounding_radius_ly(),
+pub fn target_of(universe: &Universe, selection: Option<CatalogRef>) -> Option<Target> {
+    match selection? {
+        CatalogRef::DeepSky(id) => {
+            let o = universe.catalog.get(id)?;
+            Some(Target {
+                center_ly: o.position_ly,
+                radius_ly: o.bounding_radius_ly(),
+            })
+        }
+        // A star is a point; the wheel stops at the star pass's own closest distance.
+        CatalogRef::Star(i) => Some(Target {
+            center_ly: universe.catalog.stars().get(i)?.pos_ly,
+            radius_ly: MIN_STAR_DISTANCE_LY,
+        }),
+    }
+}
+
+/// A star is approached until it shines at this apparent magnitude…
+const STAR_GOTO_APP_MAG: f64 = -20.0;
+/// …but no closer than 1 AU and no further than 0.1 ly.
+const STAR_GOTO_RANGE_LY: (f64, f64) = (1.581_250_740_982_9e-5, 0.1);
+
+/// Where G ends for a star of absolute magnitude `abs_mag`: where it looks as bright as
+/// [`STAR_GOTO_APP_MAG`] (d = 10 pc · 10^((m − M) / 5): 22 AU for the Sun, 110 AU for
+/// Sirius, 0.08 ly for Rigel), within [`STAR_GOTO_RANGE_LY`].
+pub fn star_goto_distance_ly(abs_mag: f64) -> f64 {
+    let (near, far) = STAR_GOTO_RANGE_LY;
+    let d = TEN_PARSECS_LY * 10f64.powf((STAR_GOTO_APP_MAG - abs_mag) / 5.0);
+    if d.is_finite() {
+        d.clamp(near, far)
+    } else {
+        far
+    }
+}
+
+/// G: a flight to the selection (Celestia's goto distance for a deep-sky object,
+/// [`star_goto_distance_ly`] for a star, of its system's light for a barycenter).
+fn goto(controller: &mut Controller, universe: &Universe, selection: Option<CatalogRef>) {
+    let Some(t) = target_of(universe, selection) else {
+        return;
+    };
+    match selection {
+        Some(CatalogRef::Star(i)) => {
+            let abs_mag = f64::from(universe.catalog.stars().system_abs_mag(i));
+            controller.goto_distance(&t, star_goto_distance_ly(abs_mag), GOTO_DURATION_SECS);
+        }
+        _ => controller.goto(&t),
+    }
+}
+
+/// The HUD's view of star `index` from `camera`.
+fn star_info(universe: &Universe, index: usize, camera: &Camera) -> Option<SelectionInfo> {
+    let stars = universe.catalog.stars();
+    let star = stars.get(index)?;
+    let abs_mag = stars.system_abs_mag(index);
+    let distance_ly = star.pos_ly.distance(camera.position_ly);
+    Some(SelectionInfo {
+        name: stars.display_name(index),
+        kind: star.kind.to_string(),
+        distance_ly,
+        radius_ly: None,
+        resident: None,
+        star: Some(StarInfo {
+            app_mag: crate::catalog::stars::app_mag(f64::from(abs_mag), distance_ly),
+            abs_mag,
+            spectral_type: if star.is_barycenter() {
+                String::new()
+            } else {
+                star.spectral_type.to_string()
+            },
+        }),
     })
 }
 
@@ -767,4 +875,26 @@ fn screenshot_path() -> PathBuf {
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
     PathBuf::from(format!("nebulon-{stamp}.png"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1 AU in ly: 149 597 870 700 m / 9 460 730 472 580 800 m.
+    const AU_LY: f64 = 149_597_870_700.0 / 9_460_730_472_580_800.0;
+
+    #[test]
+    fn a_star_goto_ends_where_it_shines_at_magnitude_minus_20() {
+        // The Sun (M = 4.83): 10 pc · 10^(−24.83 / 5) = 22.3 AU, worked by hand.
+        let sun = star_goto_distance_ly(4.83) / AU_LY;
+        assert!((sun - 22.3).abs() < 0.1, "{sun} AU");
+        // Sirius A (M = 1.42): 10 pc · 10^(−21.42 / 5) = 107 AU.
+        let sirius = star_goto_distance_ly(1.42) / AU_LY;
+        assert!((sirius - 107.3).abs() < 0.5, "{sirius} AU");
+        // A supergiant would be 3 ly away: capped at 0.1 ly; a faint dwarf at 1 AU.
+        assert_eq!(star_goto_distance_ly(-15.0), 0.1);
+        assert!((star_goto_distance_ly(20.0) / AU_LY - 1.0).abs() < 1e-9);
+        assert_eq!(star_goto_distance_ly(f64::NAN), 0.1);
+    }
 }

@@ -5,6 +5,8 @@
 //! ```text
 //! wait 10            # let 10 frames pass
 //! wait-loaded        # wait until no volume load is in flight (and at least one is resident)
+//! wait-file go.txt   # wait until this file exists (a test driving real X input says
+//!                    # "my keys are sent" by creating it)
 //! key Shift          # press and release a key (names: a, Shift, Ctrl, PageUp, F10, Enter…)
 //! press a            # hold a key …
 //! release a          # … and let it go
@@ -26,6 +28,7 @@ use super::input::key_from_name;
 pub enum Command {
     Wait(u32),
     WaitLoaded,
+    WaitFile(PathBuf),
     Key(Key),
     Press(Key),
     Release(Key),
@@ -99,6 +102,7 @@ impl Script {
                         .map_err(|_| err(format!("`wait` needs a frame count, got {arg:?}")))?,
                 ),
                 "wait-loaded" => Command::WaitLoaded,
+                "wait-file" => Command::WaitFile(file(arg)?),
                 "key" => Command::Key(key(arg)?),
                 "press" => Command::Press(key(arg)?),
                 "release" => Command::Release(key(arg)?),
@@ -143,6 +147,8 @@ impl Script {
                 }
                 Command::WaitLoaded if !loads_idle => break,
                 Command::WaitLoaded => self.next += 1,
+                Command::WaitFile(path) if !path.exists() => break,
+                Command::WaitFile(_) => self.next += 1,
                 // A capture sees this frame's pixels: stop here so keys before it take
                 // effect first.
                 Command::Capture(_) => {
@@ -185,6 +191,23 @@ mod tests {
         assert!(s.due(true, true).is_empty(), "the capture is not taken yet");
         assert_eq!(s.due(true, false), vec![Command::Quit]);
         assert!(s.finished());
+    }
+
+    #[test]
+    fn wait_file_holds_until_the_file_exists() {
+        let dir = std::env::temp_dir().join(format!("nebulon-script-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let go = dir.join("go");
+        let _ = std::fs::remove_file(&go);
+        let mut s = Script::parse("wait-file go\nhud off\n", &dir.join("s.txt")).expect("parses");
+        assert!(s.due(true, false).is_empty());
+        assert!(s.due(true, false).is_empty(), "still no file");
+        std::fs::write(&go, "").expect("touch");
+        assert_eq!(s.due(true, false), vec![Command::Hud(false)]);
+        assert!(s.finished());
+        let e = Script::parse("wait-file\n", Path::new("s.txt")).expect_err("no file");
+        assert_eq!(e.to_string(), "s.txt:1: `wait-file` needs a file name");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

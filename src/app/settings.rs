@@ -1,6 +1,6 @@
 //! What the window remembers between runs (TOML in the user's config folder): intensity per
-//! nebula (the thesis's "Speicherfunktion", 5.2), step, method, window size and the last
-//! camera pose. A missing file gives defaults; a corrupt or unreadable one gives a warning
+//! nebula (the thesis's "Speicherfunktion", 5.2), step, method, the stars' limiting
+//! magnitude (`[` / `]`), window size and the last camera pose (and selection, by name). A missing file gives defaults; a corrupt or unreadable one gives a warning
 //! with its path and the parser's location, then defaults, never a crash.
 
 use std::collections::BTreeMap;
@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::residency::ResidencySettings;
 use crate::view::budget::{BUDGET_RANGE_MS, DEFAULT_BUDGET_MS, clamp_budget_ms};
+use crate::view::starlight::FaintestMag;
 use crate::view::{Intensity, Method, Step};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,6 +32,9 @@ pub struct Settings {
     pub residency: ResidencySettings,
     /// The frame budget in ms (the window lowers the volumes' resolution to hold it).
     pub budget_ms: f64,
+    /// The faintest apparent magnitude of the stars drawn (`[` / `]`), inside
+    /// [`FaintestMag::MIN`, `FaintestMag::MAX`].
+    pub faintest_mag: f32,
 }
 
 impl Default for Settings {
@@ -45,6 +49,7 @@ impl Default for Settings {
             last_selection: None,
             residency: ResidencySettings::default(),
             budget_ms: DEFAULT_BUDGET_MS,
+            faintest_mag: FaintestMag::DEFAULT,
         }
     }
 }
@@ -75,7 +80,12 @@ impl Settings {
             }
         };
         match toml::from_str::<Settings>(&text) {
-            Ok(s) => s.sanitized(),
+            Ok(mut s) => {
+                if let Some(w) = s.fix_faintest_mag(&text, path) {
+                    log::warn!("{w}");
+                }
+                s.sanitized()
+            }
             Err(e) => {
                 let at = e.span().map_or_else(
                     || path.display().to_string(),
@@ -139,6 +149,34 @@ impl Settings {
         self
     }
 
+    /// Brings `faintest_mag` into range (the nearest limit; the default when not finite) and
+    /// says so, located at its line in `text` (the file at `path`); `None` when it was fine.
+    fn fix_faintest_mag(&mut self, text: &str, path: &Path) -> Option<String> {
+        let v = self.faintest_mag;
+        let fixed = FaintestMag::clamped(v).get();
+        if fixed == v {
+            return None;
+        }
+        self.faintest_mag = fixed;
+        let at = text
+            .lines()
+            .position(|l| l.trim_start().starts_with("faintest_mag"))
+            .map_or_else(
+                || path.display().to_string(),
+                |i| format!("{}:{}", path.display(), i + 1),
+            );
+        Some(format!(
+            "{at}: faintest_mag {v} is outside [{}, {}] mag, using {fixed}",
+            FaintestMag::MIN,
+            FaintestMag::MAX
+        ))
+    }
+
+    /// The stars' limiting magnitude as the star pass takes it.
+    pub fn faintest(&self) -> FaintestMag {
+        FaintestMag::clamped(self.faintest_mag)
+    }
+
     /// Writes atomically (temp file + rename), creating the folder.
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         if let Some(dir) = path.parent() {
@@ -183,8 +221,49 @@ mod tests {
         s.method = Method::Exact;
         s.last_position_ly = Some([1.0, 2.0, 3.0]);
         s.last_orientation = Some([0.0, 0.0, 0.0, 1.0]);
+        s.last_selection = Some("HIP 32349".into());
+        // Three presses of `]` from the default: an f32 that TOML writes as an f64.
+        s.faintest_mag = FaintestMag::default().fainter().fainter().fainter().get();
         s.save(&p).expect("save");
         assert_eq!(Settings::load(&p), s);
+        assert!((s.faintest_mag - 7.1).abs() < 1e-5, "{}", s.faintest_mag);
+    }
+
+    #[test]
+    fn faintest_mag_out_of_range_is_located_and_clamped() {
+        let p = tmp("mag");
+        let path = Path::new("/cfg/settings.toml");
+        for (text, want) in [
+            ("method = \"exact\"\nfaintest_mag = 40.0\n", 15.0),
+            ("faintest_mag = -3\n", 1.0),
+            ("\n\nfaintest_mag = nan\n", 6.5),
+            ("faintest_mag = -inf\n", 6.5),
+        ] {
+            let mut s: Settings = toml::from_str(text).expect(text);
+            let w = s.fix_faintest_mag(text, path).expect("a warning");
+            assert_eq!(s.faintest_mag, want, "{text:?}");
+            let line = text
+                .lines()
+                .position(|l| l.starts_with("faintest"))
+                .expect("line")
+                + 1;
+            assert!(
+                w.starts_with(&format!("/cfg/settings.toml:{line}: faintest_mag ")),
+                "{w}"
+            );
+            assert!(w.ends_with(&format!("using {want}")), "{w}");
+            // Through the file: the same value.
+            std::fs::write(&p, text).expect("write");
+            assert_eq!(Settings::load(&p).faintest_mag, want, "{text:?}");
+        }
+        let mut s: Settings = toml::from_str("faintest_mag = 9.25").expect("ok");
+        assert_eq!(s.fix_faintest_mag("", path), None);
+        assert_eq!(s.faintest_mag, 9.25);
+        // A missing key is the default; a corrupt value (a string) spoils the file as any
+        // other corrupt value does: defaults everywhere.
+        assert_eq!(Settings::default().faintest_mag, 6.5);
+        std::fs::write(&p, "faintest_mag = \"dark\"\nbudget_ms = 20.0\n").expect("write");
+        assert_eq!(Settings::load(&p), Settings::default());
     }
 
     #[test]
