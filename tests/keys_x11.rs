@@ -100,6 +100,8 @@ fn find_file(dir: &Path, name: &str) -> Option<PathBuf> {
 /// Xvfb, openbox and the viewer on it, its window focused; everything ends with the test.
 struct Session {
     display: String,
+    /// The viewer's X window id.
+    window: String,
     log: Log,
     // Fields drop in this order: the viewer, the window manager, then the display.
     viewer: Guard,
@@ -169,6 +171,7 @@ impl Session {
         });
         Session {
             display,
+            window,
             log,
             viewer,
             _wm: wm,
@@ -276,18 +279,19 @@ fn faintest_of(dump: &serde_json::Value) -> f64 {
     m
 }
 
-/// Pixels whose brightest channel is at least `level`, outside the box `(x0, y0, x1, y1)`.
-fn lit_outside(img: &image::RgbaImage, level: u8, skip: (u32, u32, u32, u32)) -> usize {
-    img.enumerate_pixels()
-        .filter(|(x, y, p)| {
-            let inside = (skip.0..skip.2).contains(x) && (skip.1..skip.3).contains(y);
-            !inside && p.0[..3].iter().copied().max().unwrap_or(0) >= level
+/// Pixels where `a` is brighter than `b` by at least `by` (in its brightest channel).
+fn brighter_pixels(a: &image::RgbaImage, b: &image::RgbaImage, by: u8) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| {
+            let d = (0..3).map(|c| i16::from(p.0[c]) - i16::from(q.0[c])).max();
+            d.unwrap_or(0) >= i16::from(by)
         })
         .count()
 }
 
 #[test]
-fn issue_22_bracket_taps_step_the_star_limit_and_sirius_is_found_by_name() {
+fn issue_22_star_limit_keys_and_stars_found_by_name_flown_to_and_clicked() {
     let dir = std::env::temp_dir().join(format!("nebulon-stars-x11-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let home = dir.join("home");
@@ -302,7 +306,10 @@ fn issue_22_bracket_taps_step_the_star_limit_and_sirius_is_found_by_name() {
          wait-file tap1\nwait 5\ndump s1.json\n\
          wait-file tap2\nwait 5\ndump s2.json\n\
          wait-file tap3\nwait 5\ncapture bright.png\ndump s3.json\n\
-         wait-file tap4\nwait 5\ndump s4.json\nquit\n",
+         wait-file tap4\nwait 5\ndump s4.json\n\
+         wait-file tap5\nwait 5\ndump s5.json\n\
+         wait-file tap6a\nwait 5\ndump s6a.json\n\
+         wait-file tap6\nwait 5\ndump s6.json\nquit\n",
     )
     .expect("script");
     let script = out("script.txt");
@@ -355,24 +362,23 @@ fn issue_22_bracket_taps_step_the_star_limit_and_sirius_is_found_by_name() {
     let m3 = faintest_of(&wait_dump("s3.json"));
     assert!((m3 - 1.0).abs() < 1e-6, "clamped at 1.0, got {m3}");
 
-    // The sky at 6.5 mag has stars the sky at 1.0 mag lacks; the nebula, in the middle, is
-    // the same in both (its box is left out of the count anyway).
+    // The same pose, nebula and deep-sky sprites at both limits: what differs is stars.
+    // At 6.5 mag the sky has stars that 1.0 mag lacks, and a brighter limit never adds
+    // light (every star's brightness (limit − m) / range only falls).
     let default = image::open(out("default.png"))
         .expect("default.png")
         .to_rgba8();
     let bright = image::open(out("bright.png"))
         .expect("bright.png")
         .to_rgba8();
-    let (w, h) = default.dimensions();
-    let nebula = (w / 4, h / 4, 3 * w / 4, 3 * h / 4);
-    let (lit_default, lit_bright) = (
-        lit_outside(&default, 60, nebula),
-        lit_outside(&bright, 60, nebula),
+    let (gained, lost) = (
+        brighter_pixels(&default, &bright, 30),
+        brighter_pixels(&bright, &default, 30),
     );
+    eprintln!("pixels lit by the stars between 1.0 and 6.5 mag: {gained} (the reverse: {lost})");
     assert!(
-        lit_default >= lit_bright + 10,
-        "stars at 6.5 mag light {lit_default} px around the nebula, at 1.0 mag {lit_bright} \
-         (see {})",
+        gained >= 50 && lost == 0,
+        "6.5 mag is brighter than 1.0 mag at {gained} px, darker at {lost} (see {})",
         dir.display()
     );
 
@@ -412,11 +418,70 @@ fn issue_22_bracket_taps_step_the_star_limit_and_sirius_is_found_by_name() {
     let lines = s4["hud_lines"].as_array().expect("lines");
     assert_eq!(lines[0], "Sirius (Barycenter)", "{lines:?}");
 
+    // Sirius A by name, G: a 5 s flight that ends where the star shines at magnitude −20,
+    // d = 10 pc · 10^((−20 − M) / 5).
+    let find = |name: &str| {
+        xdotool(&display, &["key", "Return"], 10).expect("Enter");
+        std::thread::sleep(Duration::from_millis(1000));
+        xdotool(&display, &["type", "--delay", "50", name], 20).expect("type");
+        std::thread::sleep(Duration::from_millis(1000));
+        xdotool(&display, &["key", "Return"], 10).expect("Enter");
+        std::thread::sleep(Duration::from_millis(500));
+    };
+    find("Sirius A");
+    xdotool(&display, &["key", "g"], 10).expect("G");
+    std::thread::sleep(Duration::from_secs(7));
+    std::fs::write(out("tap5"), "").expect("touch");
+    let s5 = wait_dump("s5.json");
+    assert_eq!(s5["selection"], "Sirius A", "{s5}");
+    let sel = &s5["hud"]["selection"];
+    assert_eq!(sel["kind"], "Star", "{sel}");
+    assert_eq!(sel["star"]["spectral_type"], "A1V", "{sel}");
+    let abs = sel["star"]["abs_mag"].as_f64().expect("abs_mag");
+    let want = 32.6156 * 10f64.powf((-20.0 - abs) / 5.0);
+    let d = sel["distance_ly"].as_f64().expect("distance");
+    assert!(
+        (d - want).abs() < 1e-6 * want,
+        "G ended {d} ly away, expected {want}"
+    );
+    assert!(
+        (sel["star"]["app_mag"].as_f64().expect("m") + 20.0).abs() < 1e-6,
+        "{sel}"
+    );
+
+    // Select something else, then click the middle of the window, where G left the star:
+    // the click selects it again (the brightest star within a few pixels of the click).
+    find("M2-9");
+    std::fs::write(out("tap6a"), "").expect("touch");
+    assert_eq!(wait_dump("s6a.json")["selection"], "M2-9");
+    xdotool(
+        &display,
+        &[
+            "mousemove",
+            "--window",
+            &session.window,
+            "160",
+            "120",
+            "click",
+            "1",
+        ],
+        10,
+    )
+    .expect("click");
+    std::thread::sleep(Duration::from_millis(500));
+    std::fs::write(out("tap6"), "").expect("touch");
+    let s6 = wait_dump("s6.json");
+    assert_eq!(
+        s6["selection"], "Sirius A",
+        "the click selected {}",
+        s6["selection"]
+    );
+
     session.wait_exit(60, "the script's quit");
     // The limit is saved with the selection, by name.
     let text = std::fs::read_to_string(&settings).expect("settings saved");
     let saved: toml::Value = toml::from_str(&text).expect("settings are TOML");
     assert_eq!(saved["faintest_mag"].as_float(), Some(1.0), "{text}");
-    assert_eq!(saved["last_selection"].as_str(), Some("Sirius"), "{text}");
+    assert_eq!(saved["last_selection"].as_str(), Some("Sirius A"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }

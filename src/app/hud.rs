@@ -87,11 +87,10 @@ impl HudModel {
             l.push(format!("{} ({})", s.name, s.kind));
             match (&s.star, s.radius_ly) {
                 (Some(star), _) => {
+                    l.push(format!("distance {}", format_star_distance(s.distance_ly)));
                     l.push(format!(
-                        "distance {} · apparent mag {:.2} · absolute {:.2}",
-                        format_ly(s.distance_ly),
-                        star.app_mag,
-                        star.abs_mag
+                        "apparent mag {:.2} · absolute {:.2}",
+                        star.app_mag, star.abs_mag
                     ));
                     if !star.spectral_type.is_empty() {
                         l.push(format!("spectral type {}", star.spectral_type));
@@ -146,6 +145,19 @@ pub fn format_ly(ly: f64) -> String {
         format!("{ly:.3} ly")
     } else {
         format!("{:.3} Mly", ly / 1e6)
+    }
+}
+
+/// 1 AU in ly (149 597 870 700 m / 9 460 730 472 580 800 m).
+pub const AU_LY: f64 = 1.581_250_740_982_9e-5;
+
+/// A star's distance: in AU below 0.1 ly (where G leaves the camera), else as
+/// [`format_ly`].
+pub fn format_star_distance(ly: f64) -> String {
+    if ly < 0.1 {
+        format!("{:.1} AU", ly / AU_LY)
+    } else {
+        format_ly(ly)
     }
 }
 

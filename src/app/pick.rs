@@ -1,7 +1,9 @@
 //! What a click selects: the deep-sky object whose sphere the click's ray enters first
 //! ([`crate::octree::Octree::pick`]) or the brightest star drawn within
 //! [`STAR_PICK_RADIUS_PX`] of the click (the star octree's magnitude-limited frustum query,
-//! then the projection the star pass uses), whichever is nearer to the click on screen.
+//! then the projection the star pass uses), whichever is nearer to the click on screen (a
+//! deep-sky object by its centre; one around the camera, or whose centre is behind it, is
+//! farther than any star under the cursor).
 //! Pure functions of the camera and the catalogs, so the window's `pick` stays a few lines
 //! and the choice is unit-tested with synthetic stars.
 
@@ -90,9 +92,16 @@ pub fn pick(
                 .get(i as usize)
                 .is_some_and(|o| o.clickable && o.object_type() != ObjectType::OpenCluster)
         })
-        .map(|(i, _)| {
+        .map(|(i, t)| {
+            // Inside its sphere (t = 0: the Milky Way, seen from the Sun) every click is on
+            // it, so it is nowhere in particular on screen: any star under the cursor wins.
             let centre = catalog.get(i as usize).map(|o| o.position_ly);
-            (i as usize, screen_distance(camera, size, at, centre))
+            let px = if t > 0.0 {
+                screen_distance(camera, size, at, centre)
+            } else {
+                f64::INFINITY
+            };
+            (i as usize, px)
         });
     let stars = catalog.stars().stars();
     let star = brightest_star_near(
@@ -110,9 +119,8 @@ pub fn pick(
     nearer(deep_sky, star)
 }
 
-/// How far from `at` the centre `centre_ly` appears, in pixels; 0 when it cannot be
-/// projected (behind the camera while the click's ray still enters its sphere, as from
-/// inside a nebula).
+/// How far from `at` the centre `centre_ly` appears, in pixels; infinite when it cannot be
+/// projected (behind the camera while the click's ray still enters its sphere).
 fn screen_distance(camera: &Camera, size: [u32; 2], at: [f64; 2], centre_ly: Option<DVec3>) -> f64 {
     centre_ly
         .and_then(|c| {
@@ -120,7 +128,7 @@ fn screen_distance(camera: &Camera, size: [u32; 2], at: [f64; 2], centre_ly: Opt
                 .projection(size)
                 .pixel_of_view(camera.view_from_world(c))
         })
-        .map_or(0.0, |px| px.distance(DVec2::from_array(at)))
+        .map_or(f64::INFINITY, |px| px.distance(DVec2::from_array(at)))
 }
 
 /// The deep-sky hit `(index, its centre's distance from the click in px)` or the star hit,
@@ -259,6 +267,15 @@ mod tests {
         );
         assert_eq!(nearer(None, Some(star(2.0))), Some(CatalogRef::Star(7)));
         assert_eq!(nearer(Some((3, 0.0)), None), Some(CatalogRef::DeepSky(3)));
+        // Around the camera (the Milky Way): any star under the cursor is nearer.
+        assert_eq!(
+            nearer(Some((3, f64::INFINITY)), Some(star(6.0))),
+            Some(CatalogRef::Star(7))
+        );
+        assert_eq!(
+            nearer(Some((3, f64::INFINITY)), None),
+            Some(CatalogRef::DeepSky(3))
+        );
         assert_eq!(nearer(None, None), None);
     }
 }

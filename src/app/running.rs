@@ -778,7 +778,7 @@ pub fn target_of(universe: &Universe, selection: Option<CatalogRef>) -> Option<T
 /// A star is approached until it shines at this apparent magnitude…
 const STAR_GOTO_APP_MAG: f64 = -20.0;
 /// …but no closer than 1 AU and no further than 0.1 ly.
-const STAR_GOTO_RANGE_LY: (f64, f64) = (1.581_250_740_982_9e-5, 0.1);
+const STAR_GOTO_RANGE_LY: (f64, f64) = (super::hud::AU_LY, 0.1);
 
 /// Where G ends for a star of absolute magnitude `abs_mag`: where it looks as bright as
 /// [`STAR_GOTO_APP_MAG`] (d = 10 pc · 10^((m − M) / 5): 22 AU for the Sun, 110 AU for
