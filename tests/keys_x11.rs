@@ -290,18 +290,58 @@ fn brighter_pixels(a: &image::RgbaImage, b: &image::RgbaImage, by: u8) -> usize 
         .count()
 }
 
+/// Sends X input to the viewer and reads what its script dumps in `dir`.
+struct Driver {
+    display: String,
+    dir: PathBuf,
+}
+
+impl Driver {
+    /// Tells the script (its `wait-file NAME`) that the input before this was sent.
+    fn touch(&self, name: &str) {
+        std::fs::write(self.dir.join(name), "").expect("touch");
+    }
+
+    fn wait_dump(&self, name: &str) -> serde_json::Value {
+        let p = self.dir.join(name);
+        wait_until(240, &format!("the viewer writes {name}"), || p.exists());
+        // Written in one `fs::write`; give it a moment to be complete.
+        std::thread::sleep(Duration::from_millis(300));
+        json(&p)
+    }
+
+    /// `n` taps of `key`, back to back, then [`Self::touch`]es `then`.
+    fn tap(&self, key: &str, n: usize, then: &str) {
+        let keys: Vec<&str> = std::iter::once("key")
+            .chain(std::iter::repeat_n(key, n))
+            .collect();
+        xdotool(&self.display, &keys, 30).expect("taps");
+        self.touch(then);
+    }
+
+    /// Enter, type `name`, Enter; pauses let egui's text box take the focus.
+    fn find(&self, name: &str) {
+        xdotool(&self.display, &["key", "Return"], 10).expect("Enter");
+        std::thread::sleep(Duration::from_millis(1000));
+        xdotool(&self.display, &["type", "--delay", "50", name], 20).expect("type");
+        std::thread::sleep(Duration::from_millis(1000));
+        xdotool(&self.display, &["key", "Return"], 10).expect("Enter");
+        std::thread::sleep(Duration::from_millis(500));
+    }
+}
+
 #[test]
 fn issue_22_star_limit_keys_and_stars_found_by_name_flown_to_and_clicked() {
     let dir = std::env::temp_dir().join(format!("nebulon-stars-x11-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let home = dir.join("home");
     std::fs::create_dir_all(&home).expect("temp HOME");
-    let out = |name: &str| dir.join(name);
     // The script only paces the dumps and captures; every key comes from X. Each
     // `wait-file` waits for this test to say its keys were sent, then a few frames for the
     // viewer to have read them.
+    let script = dir.join("script.txt");
     std::fs::write(
-        out("script.txt"),
+        &script,
         "wait-loaded\nwait 3\nhud off\ncapture default.png\ndump s0.json\n\
          wait-file tap1\nwait 5\ndump s1.json\n\
          wait-file tap2\nwait 5\ndump s2.json\n\
@@ -312,8 +352,7 @@ fn issue_22_star_limit_keys_and_stars_found_by_name_flown_to_and_clicked() {
          wait-file tap6\nwait 5\ndump s6.json\nquit\n",
     )
     .expect("script");
-    let script = out("script.txt");
-    let settings = out("settings.toml");
+    let settings = dir.join("settings.toml");
     let mut session = Session::start(
         &dir,
         &home,
@@ -324,53 +363,55 @@ fn issue_22_star_limit_keys_and_stars_found_by_name_flown_to_and_clicked() {
             settings.to_str().expect("utf-8 path"),
         ],
     );
-    let display = session.display.clone();
-    let wait_dump = |name: &str| {
-        let p = out(name);
-        wait_until(240, &format!("the viewer writes {name}"), || p.exists());
-        // Written in one `fs::write`; give it a moment to be complete.
-        std::thread::sleep(Duration::from_millis(300));
-        json(&p)
+    let driver = Driver {
+        display: session.display.clone(),
+        dir: dir.clone(),
     };
-    let tap = |key: &str, n: usize, then: &str| {
-        let keys: Vec<&str> = std::iter::once("key")
-            .chain(std::iter::repeat_n(key, n))
-            .collect();
-        xdotool(&display, &keys, 30).expect("taps");
-        std::fs::write(out(then), "").expect("touch");
-    };
+    star_limit_steps(&driver);
+    star_selection_steps(&driver, &session.window);
 
-    let s0 = wait_dump("s0.json");
+    session.wait_exit(60, "the script's quit");
+    // The limit is saved with the selection, by name.
+    let text = std::fs::read_to_string(&settings).expect("settings saved");
+    let saved: toml::Value = toml::from_str(&text).expect("settings are TOML");
+    assert_eq!(saved["faintest_mag"].as_float(), Some(1.0), "{text}");
+    assert_eq!(saved["last_selection"].as_str(), Some("Sirius A"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `]` and `[` taps step the limit by exactly 0.2 each, and the sky at the default limit
+/// has stars that the sky at 1.0 mag lacks.
+fn star_limit_steps(driver: &Driver) {
+    let s0 = driver.wait_dump("s0.json");
     assert_eq!(faintest_of(&s0), 6.5, "Celestia's default limit");
     // Three `]`: fainter by 0.2 each.
-    tap("bracketright", 3, "tap1");
-    let s1 = wait_dump("s1.json");
-    let m1 = faintest_of(&s1);
+    driver.tap("bracketright", 3, "tap1");
+    let m1 = faintest_of(&driver.wait_dump("s1.json"));
     assert!(
         (m1 - 7.1).abs() < 1e-5,
         "6.5 + 3·0.2 = 7.1 after three ], got {m1}"
     );
     // Five `[`: brighter by 0.2 each.
-    tap("bracketleft", 5, "tap2");
-    let m2 = faintest_of(&wait_dump("s2.json"));
+    driver.tap("bracketleft", 5, "tap2");
+    let m2 = faintest_of(&driver.wait_dump("s2.json"));
     assert!(
         (m2 - 6.1).abs() < 1e-5,
         "7.1 − 5·0.2 = 6.1 after five [, got {m2}"
     );
     // Thirty more: down to the limit's floor, 1.0 (6.1 − 6.0 = 0.1 is below it).
-    tap("bracketleft", 30, "tap3");
-    let m3 = faintest_of(&wait_dump("s3.json"));
+    driver.tap("bracketleft", 30, "tap3");
+    let m3 = faintest_of(&driver.wait_dump("s3.json"));
     assert!((m3 - 1.0).abs() < 1e-6, "clamped at 1.0, got {m3}");
 
     // The same pose, nebula and deep-sky sprites at both limits: what differs is stars.
     // At 6.5 mag the sky has stars that 1.0 mag lacks, and a brighter limit never adds
     // light (every star's brightness (limit − m) / range only falls).
-    let default = image::open(out("default.png"))
-        .expect("default.png")
-        .to_rgba8();
-    let bright = image::open(out("bright.png"))
-        .expect("bright.png")
-        .to_rgba8();
+    let open = |name: &str| {
+        image::open(driver.dir.join(name))
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .to_rgba8()
+    };
+    let (default, bright) = (open("default.png"), open("bright.png"));
     let (gained, lost) = (
         brighter_pixels(&default, &bright, 30),
         brighter_pixels(&bright, &default, 30),
@@ -379,18 +420,16 @@ fn issue_22_star_limit_keys_and_stars_found_by_name_flown_to_and_clicked() {
     assert!(
         gained >= 50 && lost == 0,
         "6.5 mag is brighter than 1.0 mag at {gained} px, darker at {lost} (see {})",
-        dir.display()
+        driver.dir.display()
     );
+}
 
-    // Enter, type the name, Enter: the search selects the star (Sirius is the barycenter of
-    // Sirius A and B in Celestia's catalogs). Pauses let egui's text box take the focus.
-    xdotool(&display, &["key", "Return"], 10).expect("Enter");
-    std::thread::sleep(Duration::from_millis(1500));
-    xdotool(&display, &["type", "--delay", "50", "Sirius"], 20).expect("type");
-    std::thread::sleep(Duration::from_millis(1500));
-    xdotool(&display, &["key", "Return"], 10).expect("Enter");
-    std::fs::write(out("tap4"), "").expect("touch");
-    let s4 = wait_dump("s4.json");
+/// Sirius by name (a barycenter: Celestia's catalogs have Sirius A and B orbit it), its
+/// magnitudes in the HUD; Sirius A by name and G; then a click on it selects it again.
+fn star_selection_steps(driver: &Driver, window: &str) {
+    driver.find("Sirius");
+    driver.touch("tap4");
+    let s4 = driver.wait_dump("s4.json");
     assert_eq!(s4["selection"], "Sirius", "{s4}");
     let sel = &s4["hud"]["selection"];
     assert_eq!(sel["kind"], "Barycenter", "{sel}");
@@ -401,13 +440,13 @@ fn issue_22_star_limit_keys_and_stars_found_by_name_flown_to_and_clicked() {
     assert!((abs - 1.43).abs() < 0.05, "absolute magnitude {abs}");
     // The Sun is the universe's origin and Sirius 8.6 ly from it: the camera's distance to
     // Sirius is within 8.6 ly of its distance to the Sun.
-    let cam: Vec<f64> = s4["camera"]["position_ly"]
+    let from_sun = s4["camera"]["position_ly"]
         .as_array()
         .expect("position")
         .iter()
-        .map(|v| v.as_f64().expect("number"))
-        .collect();
-    let from_sun = cam.iter().map(|c| c * c).sum::<f64>().sqrt();
+        .map(|v| v.as_f64().expect("number").powi(2))
+        .sum::<f64>()
+        .sqrt();
     assert!(
         (d - from_sun).abs() <= 8.7,
         "{d} ly from Sirius, {from_sun} from the Sun"
@@ -420,19 +459,11 @@ fn issue_22_star_limit_keys_and_stars_found_by_name_flown_to_and_clicked() {
 
     // Sirius A by name, G: a 5 s flight that ends where the star shines at magnitude −20,
     // d = 10 pc · 10^((−20 − M) / 5).
-    let find = |name: &str| {
-        xdotool(&display, &["key", "Return"], 10).expect("Enter");
-        std::thread::sleep(Duration::from_millis(1000));
-        xdotool(&display, &["type", "--delay", "50", name], 20).expect("type");
-        std::thread::sleep(Duration::from_millis(1000));
-        xdotool(&display, &["key", "Return"], 10).expect("Enter");
-        std::thread::sleep(Duration::from_millis(500));
-    };
-    find("Sirius A");
-    xdotool(&display, &["key", "g"], 10).expect("G");
+    driver.find("Sirius A");
+    xdotool(&driver.display, &["key", "g"], 10).expect("G");
     std::thread::sleep(Duration::from_secs(7));
-    std::fs::write(out("tap5"), "").expect("touch");
-    let s5 = wait_dump("s5.json");
+    driver.touch("tap5");
+    let s5 = driver.wait_dump("s5.json");
     assert_eq!(s5["selection"], "Sirius A", "{s5}");
     let sel = &s5["hud"]["selection"];
     assert_eq!(sel["kind"], "Star", "{sel}");
@@ -444,44 +475,22 @@ fn issue_22_star_limit_keys_and_stars_found_by_name_flown_to_and_clicked() {
         (d - want).abs() < 1e-6 * want,
         "G ended {d} ly away, expected {want}"
     );
-    assert!(
-        (sel["star"]["app_mag"].as_f64().expect("m") + 20.0).abs() < 1e-6,
-        "{sel}"
-    );
+    let app = sel["star"]["app_mag"].as_f64().expect("app_mag");
+    assert!((app + 20.0).abs() < 1e-6, "{sel}");
 
     // Select something else, then click the middle of the window, where G left the star:
     // the click selects it again (the brightest star within a few pixels of the click).
-    find("M2-9");
-    std::fs::write(out("tap6a"), "").expect("touch");
-    assert_eq!(wait_dump("s6a.json")["selection"], "M2-9");
-    xdotool(
-        &display,
-        &[
-            "mousemove",
-            "--window",
-            &session.window,
-            "160",
-            "120",
-            "click",
-            "1",
-        ],
-        10,
-    )
-    .expect("click");
+    driver.find("M2-9");
+    driver.touch("tap6a");
+    assert_eq!(driver.wait_dump("s6a.json")["selection"], "M2-9");
+    let click = ["mousemove", "--window", window, "160", "120", "click", "1"];
+    xdotool(&driver.display, &click, 10).expect("click");
     std::thread::sleep(Duration::from_millis(500));
-    std::fs::write(out("tap6"), "").expect("touch");
-    let s6 = wait_dump("s6.json");
+    driver.touch("tap6");
+    let s6 = driver.wait_dump("s6.json");
     assert_eq!(
         s6["selection"], "Sirius A",
         "the click selected {}",
         s6["selection"]
     );
-
-    session.wait_exit(60, "the script's quit");
-    // The limit is saved with the selection, by name.
-    let text = std::fs::read_to_string(&settings).expect("settings saved");
-    let saved: toml::Value = toml::from_str(&text).expect("settings are TOML");
-    assert_eq!(saved["faintest_mag"].as_float(), Some(1.0), "{text}");
-    assert_eq!(saved["last_selection"].as_str(), Some("Sirius A"), "{text}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
