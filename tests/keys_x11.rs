@@ -210,7 +210,8 @@ fn issue_11_quick_key_taps_through_x_each_count_once() {
     let _ = std::fs::remove_dir_all(&dir);
     let home = dir.join("home");
     std::fs::create_dir_all(&home).expect("temp HOME");
-    let mut session = Session::start(&dir, &home, &[]);
+    // M2-9, whose catalog `Intensity` is the starting intensity the check below multiplies.
+    let mut session = Session::start(&dir, &home, &["--goto", "M2-9"]);
     let (display, log) = (session.display.clone(), &mut session.log);
 
     // The step PageDown divides is the loaded volume's own, so tap once it is resident.

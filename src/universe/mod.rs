@@ -347,11 +347,12 @@ impl Universe {
     }
 }
 
-/// The nebula the demo opens on.
-pub const DEMO_START: &str = "M2-9";
+/// The nebula the demo opens on: NGC 6826, the Blinking Planetary, reconstructed from its
+/// Hubble photograph, in the star fields of Cygnus.
+pub const DEMO_START: &str = "NGC 6826";
 
 impl Universe {
-    /// Where a session starts without a saved pose: `name`'s near view (the demo's M2-9
+    /// Where a session starts without a saved pose: `name`'s near view (the demo's NGC 6826
     /// from a few radii), or a plain view of the origin when there is no such object.
     pub fn start_camera(&self, name: &str, fov_y_rad: f64) -> Camera {
         let near = self.catalog.find(name).and_then(|id| {
