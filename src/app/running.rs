@@ -601,7 +601,13 @@ impl Running {
             .collect();
         let settings_of = |id| per_nebula.get(&id).copied().unwrap_or_default();
         let draws = universe.frame_draws(&self.residency, &camera, size, settings_of, Lod::Full);
-        let sprites = universe.frame_sprites(&self.residency, &camera, size, in_view);
+        let sprites = universe.frame_sprites(
+            &self.residency,
+            &camera,
+            size,
+            in_view,
+            settings.faintest().get(),
+        );
         // Stars are sprites at the window's full resolution, whatever the volume layer's
         // scale this frame.
         let light = StarLight {

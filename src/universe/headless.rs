@@ -150,9 +150,10 @@ impl<'u> Headless<'u> {
             .universe
             .frame_draws(&self.residency, camera, size, settings, Lod::Full);
         let in_view = self.universe.in_view(camera, size);
+        let faintest_mag = self.stars.unwrap_or_default().faintest_mag.get();
         let sprites = self
             .universe
-            .frame_sprites(&self.residency, camera, size, &in_view);
+            .frame_sprites(&self.residency, camera, size, &in_view, faintest_mag);
         let stars = self
             .stars
             .map(|light| self.universe.frame_stars(camera, size, light))

@@ -16,7 +16,9 @@ use anyhow::Context as _;
 use glam::DVec3;
 
 use crate::catalog::mesh_check::{self, MeshKind};
-use crate::catalog::{Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType};
+use crate::catalog::{
+    Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType, UNKNOWN_ABS_MAG,
+};
 use crate::gpu::points::{PointInstance, PointKind, sprite};
 use crate::gpu::{Draw, GpuContext};
 use crate::octree::{Frustum, Octree};
@@ -272,32 +274,71 @@ impl Universe {
     }
 
     /// This frame's sprites: every visible object of `in_view` that has no resident volume
-    /// (open clusters excepted: Celestia gives them only a label).
+    /// (open clusters excepted: Celestia gives them only a label), as bright as Celestia
+    /// draws it for the stars' faintest visible magnitude ([`dso_brightness`]); an object
+    /// too faint to see from here gets no sprite.
     pub fn frame_sprites(
         &self,
         residency: &GpuResidency,
         camera: &Camera,
         size: [u32; 2],
         in_view: &[u32],
+        faintest_mag: f32,
     ) -> Vec<PointInstance> {
         in_view
             .iter()
             .filter_map(|&i| {
                 let id = i as usize;
                 let o = self.catalog.get(id)?;
-                let kind = match o.object_type() {
-                    ObjectType::Galaxy => PointKind::Galaxy,
-                    ObjectType::Globular => PointKind::Globular,
-                    ObjectType::Nebula => PointKind::Nebula,
+                let (kind, average_abs_mag) = match o.object_type() {
+                    ObjectType::Galaxy => (PointKind::Galaxy, GALAXY_AVERAGE_ABS_MAG),
+                    ObjectType::Globular => (PointKind::Globular, GLOBULAR_AVERAGE_ABS_MAG),
+                    ObjectType::Nebula => (PointKind::Nebula, 0.0),
                     ObjectType::OpenCluster => return None,
                 };
                 if !o.visible || residency.volume(id).is_some() {
                     return None;
                 }
-                sprite(camera, size[1], o.position_ly, o.radius_ly, kind)
+                let brightness = if o.abs_mag > UNKNOWN_ABS_MAG && average_abs_mag < 0.0 {
+                    let d = (o.position_ly - camera.position_ly).length();
+                    dso_brightness(average_abs_mag, o.abs_mag, d, faintest_mag)
+                } else {
+                    // No magnitude (the demo nebulae, most add-ons): drawn as it always was.
+                    1.0
+                };
+                if brightness <= 0.0 {
+                    return None;
+                }
+                let mut s = sprite(camera, size[1], o.position_ly, o.radius_ly, kind)?;
+                s.colour[3] *= brightness;
+                Some(s)
             })
             .collect()
     }
+}
+
+/// Celestia's averages over its catalogs (`dsorenderer.cpp`): 10,937 galaxies, 150
+/// globulars.
+const GALAXY_AVERAGE_ABS_MAG: f32 = -19.04;
+const GLOBULAR_AVERAGE_ABS_MAG: f32 = -6.86;
+
+/// How bright a deep-sky object's sprite is, as Celestia's `DSORenderer` has it: with
+/// `r = M / M_average`, linear in the apparent magnitude `m` from `r` at `m = M` to 0.2 at
+/// the faintest visible magnitude, 0 below, times Celestia's correction
+/// `2.3·(faintest − 4.75) / 8.5` for that magnitude limit (8.5 its faintest magnitude at 45°).
+/// Closer than 10 pc, `m = M + 4·tanh(d/10 pc − 1)` (Celestia's "enhance"), so the Milky Way
+/// seen from inside still shows. The result is the sprite's peak factor, clamped to [0, 1].
+pub fn dso_brightness(average_abs_mag: f32, abs_mag: f32, distance_ly: f64, faintest_mag: f32) -> f32 {
+    const TEN_PC_LY: f64 = 32.6167;
+    let app_mag = if distance_ly >= TEN_PC_LY {
+        abs_mag + 5.0 * (distance_ly / TEN_PC_LY).log10() as f32
+    } else {
+        abs_mag + 4.0 * (distance_ly / TEN_PC_LY - 1.0).tanh() as f32
+    };
+    let r = abs_mag / average_abs_mag;
+    let b = r - (r - 0.2) * (abs_mag - app_mag) / (abs_mag - faintest_mag);
+    let correction = 2.3 * (faintest_mag - 4.75) / 8.5;
+    (b * correction).clamp(0.0, 1.0)
 }
 
 impl Universe {
@@ -403,5 +444,39 @@ pub fn placement_of(o: &DeepSkyObject) -> NebulaPlacement {
         center_ly: o.position_ly - orientation * (star * o.radius_ly),
         orientation,
         radius_ly: o.radius_ly,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dso_brightness;
+
+    const TEN_PC: f64 = 32.6167;
+
+    /// Celestia's line through (m = M, r) and (m = faintest, 0.2), times its correction
+    /// 2.3·(6.5 − 4.75)/8.5 = 0.473529… at the default limit, worked out by hand.
+    #[test]
+    fn deep_sky_brightness_follows_celestias_line() {
+        let corr = 2.3 * 1.75 / 8.5;
+        let close = |a: f32, b: f64| (f64::from(a) - b).abs() < 1e-5;
+        // An average galaxy at 10 pc: r = 1.
+        assert!(close(dso_brightness(-19.04, -19.04, TEN_PC, 6.5), corr));
+        // The same galaxy where it appears at the faintest magnitude: 0.2.
+        let d = TEN_PC * 10f64.powf((6.5 + 19.04) / 5.0);
+        assert!(close(dso_brightness(-19.04, -19.04, d, 6.5), 0.2 * corr));
+        // Halfway in magnitude: halfway between 1 and 0.2.
+        let d = TEN_PC * 10f64.powf((6.5 + 19.04) / 10.0);
+        assert!(close(dso_brightness(-19.04, -19.04, d, 6.5), 0.6 * corr));
+        // A typical catalog galaxy (m ≈ 13) is below the line: no sprite.
+        let d = TEN_PC * 10f64.powf((13.0 + 19.04) / 5.0);
+        assert_eq!(dso_brightness(-19.04, -19.04, d, 6.5), 0.0);
+        // Twice as luminous as the average (r = 2) at 10 pc, limit 15: clamped to 1.
+        assert_eq!(dso_brightness(-19.04, -38.08, TEN_PC, 15.0), 1.0);
+        // Inside 10 pc (the Milky Way from the Sun): M + 4·tanh(d/10 pc − 1), finite.
+        let b = dso_brightness(-19.04, -20.5, 0.0, 6.5);
+        let app = -20.5 + 4.0 * (-1f64).tanh();
+        let r = 20.5 / 19.04;
+        let want = (r - (r - 0.2) * (-20.5 - app) / (-20.5 - 6.5)) * corr;
+        assert!(close(b, want.clamp(0.0, 1.0)), "{b} vs {want}");
     }
 }
