@@ -1,10 +1,12 @@
 //! `nebulon bench sky`: what the stars cost a whole frame. Over poses of the whole bundled
 //! universe (each demo nebula from near and far, the Sun towards Orion and towards the
-//! galactic centre, where the Milky Way is densest), the same headless frame is timed with
-//! the stars and without them, interleaved (A, B, A, B…), and the stars' share of the frame
-//! is `(with + instances − without) / (with + instances)` of the medians, where `instances`
-//! is the CPU time that turns the star octree's query into what the star pass draws (the
-//! frame timer starts after it). Beside it: how many stars each frame draws.
+//! galactic centre, where the Milky Way is densest), three frames are timed, interleaved
+//! (A, B, C, A, B, C…): the whole frame, and the frame without its volumes with and without
+//! the stars. The star pass adds the same work whatever else is drawn, and a frame without
+//! volumes is short and steady, so the stars' cost is the difference of the last two
+//! medians plus the CPU time that turns the star octree's query into instances (the frame
+//! timer starts after it), and their share is that cost over the whole frame. (Taking the
+//! difference of two whole frames instead drowns the stars in the raymarcher's noise.)
 
 use std::time::Instant;
 
@@ -24,12 +26,14 @@ pub struct SkyRow {
     pub stars_drawn: usize,
     /// CPU time of [`Universe::frame_stars`] (octree query and instances), median.
     pub instances_ms: f64,
-    pub with_stars_ms: f64,
-    pub without_stars_ms: f64,
-    /// `with + instances − without` (at least 0): what the stars add to the frame.
+    /// The whole frame (volumes, sprites, stars), median.
+    pub frame_ms: f64,
+    /// Without volumes: with the stars, and without them.
+    pub sky_with_stars_ms: f64,
+    pub sky_without_stars_ms: f64,
+    /// `sky_with − sky_without + instances` (at least 0): what the stars add.
     pub stars_ms: f64,
-    /// `stars_ms / (with + instances)`: the stars' share of the frame, their CPU work
-    /// included.
+    /// `stars_ms / (frame + instances)`: the stars' share of the whole frame.
     pub star_share: f64,
 }
 
@@ -57,17 +61,18 @@ impl SkyBenchReport {
             self.size[0], self.size[1], self.adapter, self.stars_in_catalog, self.frames
         );
         eprintln!(
-            "  {:28} {:>7} {:>9} {:>10} {:>10} {:>9} {:>7}",
-            "pose", "stars", "inst ms", "with ms", "without", "stars ms", "share"
+            "  {:28} {:>7} {:>9} {:>10} {:>10} {:>10} {:>9} {:>7}",
+            "pose", "stars", "inst ms", "frame ms", "sky+stars", "sky", "stars ms", "share"
         );
         for r in &self.rows {
             eprintln!(
-                "  {:28} {:>7} {:>9.2} {:>10.2} {:>10.2} {:>9.2} {:>6.1}%",
+                "  {:28} {:>7} {:>9.2} {:>10.2} {:>10.2} {:>10.2} {:>9.2} {:>6.1}%",
                 r.pose,
                 r.stars_drawn,
                 r.instances_ms,
-                r.with_stars_ms,
-                r.without_stars_ms,
+                r.frame_ms,
+                r.sky_with_stars_ms,
+                r.sky_without_stars_ms,
                 r.stars_ms,
                 100.0 * r.star_share
             );
@@ -128,32 +133,38 @@ pub fn run(
     let mut headless = Headless::new(universe, ctx, size);
     let mut rows = Vec::new();
     for (pose, camera) in poses(universe, crate::view::DEFAULT_FOV_Y_DEG.to_radians()) {
-        // One untimed frame each way first: residency settles, pipelines are built.
-        for stars in [Some(light), None] {
+        // The three frames: the whole one, the sky with stars, the sky without them.
+        let variants = [(true, Some(light)), (false, Some(light)), (false, None)];
+        // One untimed frame each first: residency settles, pipelines are built.
+        for (volumes, stars) in variants {
+            headless.set_volumes(volumes);
             headless.set_stars(stars);
             headless.time_frame(&camera, settings)?;
         }
-        let (mut with, mut without, mut inst) = (Vec::new(), Vec::new(), Vec::new());
-        let mut drawn = 0;
+        let mut times = [Vec::new(), Vec::new(), Vec::new()];
+        let (mut inst, mut drawn) = (Vec::new(), 0);
         for _ in 0..frames.max(1) {
             let t = Instant::now();
             drawn = universe.frame_stars(&camera, size, light).len();
             inst.push(t.elapsed().as_secs_f64() * 1e3);
-            headless.set_stars(Some(light));
-            with.push(headless.time_frame(&camera, settings)?);
-            headless.set_stars(None);
-            without.push(headless.time_frame(&camera, settings)?);
+            for ((volumes, stars), times) in variants.iter().zip(&mut times) {
+                headless.set_volumes(*volumes);
+                headless.set_stars(*stars);
+                times.push(headless.time_frame(&camera, settings)?);
+            }
         }
-        let (w, wo, i) = (median(&mut with), median(&mut without), median(&mut inst));
-        let stars_ms = (w + i - wo).max(0.0);
+        let [frame, sky, bare] = times.map(|mut t| median(&mut t));
+        let i = median(&mut inst);
+        let stars_ms = (sky - bare + i).max(0.0);
         rows.push(SkyRow {
-            stars_ms,
-            star_share: stars_ms / (w + i),
             pose,
             stars_drawn: drawn,
             instances_ms: i,
-            with_stars_ms: w,
-            without_stars_ms: wo,
+            frame_ms: frame,
+            sky_with_stars_ms: sky,
+            sky_without_stars_ms: bare,
+            stars_ms,
+            star_share: stars_ms / (frame + i),
         });
     }
     let mut shares: Vec<f64> = rows.iter().map(|r| r.star_share).collect();

@@ -30,6 +30,8 @@ pub struct Headless<'u> {
     size: [u32; 2],
     /// How stars are drawn; `None` leaves them out (`--no-stars`).
     stars: Option<StarLight>,
+    /// Whether resident volumes are drawn (`bench sky` times the sky alone).
+    volumes: bool,
 }
 
 /// What the GPU draws from one pose: the raymarch draws, the deep-sky sprites, the stars.
@@ -70,7 +72,14 @@ impl<'u> Headless<'u> {
             target: OffscreenTarget::new(ctx, size),
             size,
             stars: Some(StarLight::default()),
+            volumes: true,
         }
+    }
+
+    /// Draws the resident volumes, or leaves them out (`bench sky` times the other passes
+    /// alone; residency still runs).
+    pub fn set_volumes(&mut self, volumes: bool) {
+        self.volumes = volumes;
     }
 
     /// Draws stars as `light` says, or leaves them out (`None`).
@@ -146,14 +155,17 @@ impl<'u> Headless<'u> {
     /// What the GPU draws from `camera` now.
     fn scene(&self, camera: &Camera, settings: impl Fn(usize) -> RenderSettings) -> Scene<'_> {
         let size = self.size;
-        let draws = self
-            .universe
-            .frame_draws(&self.residency, camera, size, settings, Lod::Full);
+        let draws = if self.volumes {
+            self.universe
+                .frame_draws(&self.residency, camera, size, settings, Lod::Full)
+        } else {
+            Vec::new()
+        };
         let in_view = self.universe.in_view(camera, size);
         let faintest_mag = self.stars.unwrap_or_default().faintest_mag.get();
-        let sprites = self
-            .universe
-            .frame_sprites(&self.residency, camera, size, &in_view, faintest_mag);
+        let sprites =
+            self.universe
+                .frame_sprites(&self.residency, camera, size, &in_view, faintest_mag);
         let stars = self
             .stars
             .map(|light| self.universe.frame_stars(camera, size, light))

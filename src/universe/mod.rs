@@ -16,9 +16,7 @@ use anyhow::Context as _;
 use glam::DVec3;
 
 use crate::catalog::mesh_check::{self, MeshKind};
-use crate::catalog::{
-    Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType, UNKNOWN_ABS_MAG,
-};
+use crate::catalog::{Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType, UNKNOWN_ABS_MAG};
 use crate::gpu::points::{PointInstance, PointKind, sprite};
 use crate::gpu::{Draw, GpuContext};
 use crate::octree::{Frustum, Octree};
@@ -328,7 +326,12 @@ const GLOBULAR_AVERAGE_ABS_MAG: f32 = -6.86;
 /// `2.3·(faintest − 4.75) / 8.5` for that magnitude limit (8.5 its faintest magnitude at 45°).
 /// Closer than 10 pc, `m = M + 4·tanh(d/10 pc − 1)` (Celestia's "enhance"), so the Milky Way
 /// seen from inside still shows. The result is the sprite's peak factor, clamped to [0, 1].
-pub fn dso_brightness(average_abs_mag: f32, abs_mag: f32, distance_ly: f64, faintest_mag: f32) -> f32 {
+pub fn dso_brightness(
+    average_abs_mag: f32,
+    abs_mag: f32,
+    distance_ly: f64,
+    faintest_mag: f32,
+) -> f32 {
     const TEN_PC_LY: f64 = 32.6167;
     let app_mag = if distance_ly >= TEN_PC_LY {
         abs_mag + 5.0 * (distance_ly / TEN_PC_LY).log10() as f32
