@@ -529,6 +529,7 @@ impl Running {
                 self.surface.size(),
                 self.surface.window.scale_factor(),
                 in_view,
+                settings.faintest().get(),
             ),
             message: self.message.as_ref().map(|(m, _)| m.clone()),
             adapter: self.ctx.adapter_info.name.clone(),
@@ -844,16 +845,19 @@ fn own_intensity(settings: &Settings, universe: &Universe, id: usize) -> f32 {
     settings.intensity_for(name, universe.catalog_intensity(id))
 }
 
-/// Labels for the objects that look largest from here (up to 24), in points.
+/// Labels for the labelled objects ([`Universe::labelled`]) that look largest from here (up
+/// to 24), in points.
 fn labels(
     universe: &Universe,
     camera: &Camera,
     size: [u32; 2],
     scale: f64,
     in_view: &[u32],
+    faintest_mag: f32,
 ) -> Vec<([f32; 2], String)> {
     let mut scored: Vec<(f64, usize)> = in_view
         .iter()
+        .filter(|&&i| universe.labelled(i as usize, camera.position_ly, faintest_mag))
         .filter_map(|&i| {
             let o = universe.catalog.get(i as usize)?;
             let d = o.position_ly.distance(camera.position_ly).max(1e-9);

@@ -315,6 +315,35 @@ impl Universe {
     }
 }
 
+impl Universe {
+    /// Whether object `id` gets a label seen from `camera_ly`: what is drawn (a galaxy or a
+    /// globular bright enough for a sprite, any nebula), and an open cluster, which has no
+    /// sprite, only while it would shine brighter than magnitude 1 with Celestia's
+    /// effective absolute magnitude for cluster labels (−6, `dsorenderer.cpp`), i.e.
+    /// within about 820 ly. Celestia's thousands of distant clusters would otherwise bury
+    /// the view in names.
+    pub fn labelled(&self, id: usize, camera_ly: DVec3, faintest_mag: f32) -> bool {
+        let Some(o) = self.catalog.get(id) else {
+            return false;
+        };
+        let d = (o.position_ly - camera_ly).length();
+        let average = match o.object_type() {
+            ObjectType::Nebula => return o.visible,
+            ObjectType::OpenCluster => {
+                return o.visible && dso_app_mag(OPEN_CLUSTER_LABEL_ABS_MAG, d) < 1.0;
+            }
+            ObjectType::Galaxy => GALAXY_AVERAGE_ABS_MAG,
+            ObjectType::Globular => GLOBULAR_AVERAGE_ABS_MAG,
+        };
+        o.visible
+            && (o.abs_mag <= UNKNOWN_ABS_MAG
+                || dso_brightness(average, o.abs_mag, d, faintest_mag) > 0.0)
+    }
+}
+
+/// Celestia's effective absolute magnitude of an open cluster for its label.
+const OPEN_CLUSTER_LABEL_ABS_MAG: f32 = -6.0;
+
 /// Celestia's averages over its catalogs (`dsorenderer.cpp`): 10,937 galaxies, 150
 /// globulars.
 const GALAXY_AVERAGE_ABS_MAG: f32 = -19.04;
@@ -332,12 +361,7 @@ pub fn dso_brightness(
     distance_ly: f64,
     faintest_mag: f32,
 ) -> f32 {
-    const TEN_PC_LY: f64 = 32.6167;
-    let app_mag = if distance_ly >= TEN_PC_LY {
-        abs_mag + 5.0 * (distance_ly / TEN_PC_LY).log10() as f32
-    } else {
-        abs_mag + 4.0 * (distance_ly / TEN_PC_LY - 1.0).tanh() as f32
-    };
+    let app_mag = dso_app_mag(abs_mag, distance_ly);
     let r = abs_mag / average_abs_mag;
     let b = r - (r - 0.2) * (abs_mag - app_mag) / (abs_mag - faintest_mag);
     let correction = 2.3 * (faintest_mag - 4.75) / 8.5;
@@ -450,9 +474,29 @@ pub fn placement_of(o: &DeepSkyObject) -> NebulaPlacement {
     }
 }
 
+/// A deep-sky object's apparent magnitude as Celestia takes it: the distance modulus from
+/// 10 pc on, `M + 4·tanh(d/10 pc − 1)` closer.
+fn dso_app_mag(abs_mag: f32, distance_ly: f64) -> f32 {
+    const TEN_PC_LY: f64 = 32.6167;
+    if distance_ly >= TEN_PC_LY {
+        abs_mag + 5.0 * (distance_ly / TEN_PC_LY).log10() as f32
+    } else {
+        abs_mag + 4.0 * (distance_ly / TEN_PC_LY - 1.0).tanh() as f32
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::dso_brightness;
+    use super::{dso_app_mag, dso_brightness};
+
+    /// A cluster label shows while −6 + 5·log10(d / 10 pc) < 1: d < 32.6167·10^1.4 ly.
+    #[test]
+    fn open_cluster_labels_stop_near_820_ly() {
+        let edge = 32.6167 * 10f64.powf(1.4);
+        assert!((edge - 819.3).abs() < 0.1, "{edge}");
+        assert!(dso_app_mag(-6.0, edge * 0.99) < 1.0);
+        assert!(dso_app_mag(-6.0, edge * 1.01) > 1.0);
+    }
 
     const TEN_PC: f64 = 32.6167;
 
