@@ -9,6 +9,7 @@ pub(crate) mod binding;
 pub mod context;
 pub mod layer;
 pub mod points;
+mod quads;
 pub mod stars;
 pub mod target;
 pub mod volume_renderer;

@@ -4,8 +4,7 @@
 
 use glam::DVec3;
 
-use super::binding::{bind_group, uniform_buffer, uniform_entry};
-use super::{PipelineSpec, Pipelines};
+use super::quads::QuadPass;
 use crate::view::Camera;
 
 /// Sprites never shrink below this radius in pixels, so distant objects stay visible.
@@ -82,13 +81,10 @@ pub fn sprite(
     })
 }
 
-/// Owns the sprite pipeline (built on first use) and a growable instance buffer.
+/// The sprite pass: its pipeline (built on first use), uniforms and instance buffer.
 #[derive(Debug)]
 pub struct PointRenderer {
-    pipelines: Pipelines<wgpu::TextureFormat>,
-    uniforms: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
-    instances: std::sync::Mutex<Option<(wgpu::Buffer, u64)>>,
+    pass: QuadPass,
 }
 
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/points.wgsl");
@@ -106,42 +102,14 @@ const INSTANCE_LAYOUT: [Option<wgpu::VertexBufferLayout<'static>>; 1] =
 
 impl PointRenderer {
     pub fn new(device: &wgpu::Device) -> Self {
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("PointRenderer::shader"),
-            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
-        });
-        let pipelines = Pipelines::new(
-            device,
-            "PointRenderer",
-            shader,
-            &[uniform_entry::<PointsUniforms>(
-                0,
-                wgpu::ShaderStages::VERTEX,
-            )],
-        );
-        let uniforms = uniform_buffer::<PointsUniforms>(device, "PointRenderer::uniforms");
-        let bind_group = bind_group(
-            device,
-            "PointRenderer::bind_group",
-            &pipelines.bind_group_layout,
-            &[uniforms.as_entire_binding()],
-        );
         Self {
-            pipelines,
-            uniforms,
-            bind_group,
-            instances: Default::default(),
+            pass: QuadPass::new::<PointsUniforms>(
+                device,
+                ["PointRenderer", "PointRenderer::pipeline"],
+                SHADER_SOURCE,
+                &INSTANCE_LAYOUT,
+            ),
         }
-    }
-
-    fn pipeline(&self, device: &wgpu::Device, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
-        self.pipelines.get(device, format, || PipelineSpec {
-            label: "PointRenderer::pipeline",
-            format,
-            primitive: wgpu::PrimitiveState::default(),
-            buffers: &INSTANCE_LAYOUT,
-            constants: Vec::new(),
-        })
     }
 
     /// Uploads this frame's sprites; returns how many to draw.
@@ -162,23 +130,7 @@ impl PointRenderer {
             clip_from_view: clip_from_view.as_mat4().to_cols_array_2d(),
             viewport: [size[0] as f32, size[1] as f32, 0.0, 0.0],
         };
-        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
-        let bytes: &[u8] = bytemuck::cast_slice(sprites);
-        let mut slot = self.instances.lock().expect("instance buffer lock");
-        let needed = bytes.len() as u64;
-        if slot.as_ref().is_none_or(|(_, cap)| *cap < needed) {
-            let cap = needed.next_power_of_two();
-            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("PointRenderer::instances"),
-                size: cap,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            *slot = Some((buffer, cap));
-        }
-        let (buffer, _) = slot.as_ref().expect("just created");
-        queue.write_buffer(buffer, 0, bytes);
-        sprites.len() as u32
+        self.pass.prepare(device, queue, &u, sprites)
     }
 
     pub fn draw(
@@ -188,20 +140,10 @@ impl PointRenderer {
         format: wgpu::TextureFormat,
         count: u32,
     ) {
-        if count == 0 {
-            return;
-        }
-        let slot = self.instances.lock().expect("instance buffer lock");
-        let Some((buffer, _)) = slot.as_ref() else {
-            return;
-        };
-        pass.set_pipeline(&self.pipeline(device, format));
-        pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.set_vertex_buffer(0, buffer.slice(..));
-        pass.draw(0..6, 0..count);
+        self.pass.draw(device, pass, format, count);
     }
 
     pub fn pipelines_built(&self) -> usize {
-        self.pipelines.built()
+        self.pass.pipelines_built()
     }
 }

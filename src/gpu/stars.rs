@@ -4,8 +4,7 @@
 //! [`crate::view::starlight`] ([`StarView`](crate::view::starlight::StarView)); this file
 //! owns the pipeline and uploads a frame's instances in one buffer write.
 
-use super::binding::{bind_group, uniform_buffer, uniform_entry};
-use super::{PipelineSpec, Pipelines};
+use super::quads::QuadPass;
 use crate::view::Projection;
 use crate::view::starlight::{StarInstance, StarsUniforms};
 
@@ -22,54 +21,22 @@ const INSTANCE_LAYOUT: [Option<wgpu::VertexBufferLayout<'static>>; 1] =
         attributes: &INSTANCE_ATTRIBUTES,
     })];
 
-/// Owns the star pipeline (built on first use), its uniforms and a growable instance
-/// buffer.
+/// The star pass: its pipeline (built on first use), uniforms and instance buffer.
 #[derive(Debug)]
 pub struct StarRenderer {
-    pipelines: Pipelines<wgpu::TextureFormat>,
-    uniforms: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
-    instances: std::sync::Mutex<Option<(wgpu::Buffer, u64)>>,
+    pass: QuadPass,
 }
 
 impl StarRenderer {
     pub fn new(device: &wgpu::Device) -> Self {
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("StarRenderer::shader"),
-            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
-        });
-        let pipelines = Pipelines::new(
-            device,
-            "StarRenderer",
-            shader,
-            &[uniform_entry::<StarsUniforms>(
-                0,
-                wgpu::ShaderStages::VERTEX,
-            )],
-        );
-        let uniforms = uniform_buffer::<StarsUniforms>(device, "StarRenderer::uniforms");
-        let bind_group = bind_group(
-            device,
-            "StarRenderer::bind_group",
-            &pipelines.bind_group_layout,
-            &[uniforms.as_entire_binding()],
-        );
         Self {
-            pipelines,
-            uniforms,
-            bind_group,
-            instances: Default::default(),
+            pass: QuadPass::new::<StarsUniforms>(
+                device,
+                ["StarRenderer", "StarRenderer::pipeline"],
+                SHADER_SOURCE,
+                &INSTANCE_LAYOUT,
+            ),
         }
-    }
-
-    fn pipeline(&self, device: &wgpu::Device, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
-        self.pipelines.get(device, format, || PipelineSpec {
-            label: "StarRenderer::pipeline",
-            format,
-            primitive: wgpu::PrimitiveState::default(),
-            buffers: &INSTANCE_LAYOUT,
-            constants: Vec::new(),
-        })
     }
 
     /// Uploads this frame's stars seen through `projection` (the instances' directions are
@@ -85,24 +52,8 @@ impl StarRenderer {
         if stars.is_empty() {
             return 0;
         }
-        let u = StarsUniforms::new(projection);
-        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
-        let bytes: &[u8] = bytemuck::cast_slice(stars);
-        let mut slot = self.instances.lock().expect("instance buffer lock");
-        let needed = bytes.len() as u64;
-        if slot.as_ref().is_none_or(|(_, cap)| *cap < needed) {
-            let cap = needed.next_power_of_two();
-            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("StarRenderer::instances"),
-                size: cap,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            *slot = Some((buffer, cap));
-        }
-        let (buffer, _) = slot.as_ref().expect("just created");
-        queue.write_buffer(buffer, 0, bytes);
-        stars.len() as u32
+        self.pass
+            .prepare(device, queue, &StarsUniforms::new(projection), stars)
     }
 
     /// Draws the `count` stars [`Self::prepare`] uploaded.
@@ -113,20 +64,10 @@ impl StarRenderer {
         format: wgpu::TextureFormat,
         count: u32,
     ) {
-        if count == 0 {
-            return;
-        }
-        let slot = self.instances.lock().expect("instance buffer lock");
-        let Some((buffer, _)) = slot.as_ref() else {
-            return;
-        };
-        pass.set_pipeline(&self.pipeline(device, format));
-        pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.set_vertex_buffer(0, buffer.slice(..));
-        pass.draw(0..6, 0..count);
+        self.pass.draw(device, pass, format, count);
     }
 
     pub fn pipelines_built(&self) -> usize {
-        self.pipelines.built()
+        self.pass.pipelines_built()
     }
 }

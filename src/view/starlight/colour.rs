@@ -1,4 +1,5 @@
-//! A star's colour from its temperature, and its temperature from its spectral type.
+//! A star's colour from its temperature (the temperature of a spectral type is
+//! `crate::catalog::stars::SpectralType::temperature_k`, Celestia's tables).
 //!
 //! The colour is that of a blackbody, computed the way Celestia's `starcolors.cpp` builds
 //! its `Blackbody_D65` table (and Mitchell Charity's "What color is a blackbody?" table
@@ -15,8 +16,7 @@
 //!   show, as in Charity's and old Celestia's tables.
 //!
 //! The table has Celestia's shape (0 to 40 000 K every 100 K, built once on first use) and
-//! is read with linear interpolation. Temperatures by spectral type are Celestia's
-//! `star.cpp` tables (from Lang, *Astrophysical Data: Planets and Stars*).
+//! is read with linear interpolation.
 
 use std::sync::OnceLock;
 
@@ -162,208 +162,6 @@ fn srgb_encode(linear: f64) -> f64 {
     }
 }
 
-/// The spectral classes whose temperatures Celestia tabulates. `R`, `N` and `C` carbon
-/// stars and `S` stars take the `K` or `M` temperatures as in Celestia; `WhiteDwarf` is
-/// any `D…` class, whose subclass is 50 400 K / T.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum SpectralClass {
-    O,
-    B,
-    A,
-    F,
-    G,
-    K,
-    M,
-    /// Carbon stars (`R`, `N`, `C`).
-    Carbon,
-    S,
-    /// Wolf–Rayet, nitrogen sequence (and a bare `W`).
-    Wn,
-    /// Wolf–Rayet, carbon sequence.
-    Wc,
-    L,
-    T,
-    Y,
-    WhiteDwarf,
-    /// No class given (Celestia uses the `A` temperatures).
-    Unknown,
-}
-
-impl SpectralClass {
-    /// The class of a spectral type's leading letters (`"G"`, `"WC"`, `"DA"`, …); `None`
-    /// for letters that name no class.
-    pub fn from_letters(s: &str) -> Option<Self> {
-        let mut chars = s.chars();
-        let first = chars.next()?.to_ascii_uppercase();
-        let second = chars.next().map(|c| c.to_ascii_uppercase());
-        Some(match (first, second) {
-            ('W', Some('C')) => Self::Wc,
-            ('W', _) => Self::Wn,
-            ('D', _) => Self::WhiteDwarf,
-            ('O', _) => Self::O,
-            ('B', _) => Self::B,
-            ('A', _) => Self::A,
-            ('F', _) => Self::F,
-            ('G', _) => Self::G,
-            ('K', _) => Self::K,
-            ('M', _) => Self::M,
-            ('R' | 'N' | 'C', _) => Self::Carbon,
-            ('S', _) => Self::S,
-            ('L', _) => Self::L,
-            ('T', _) => Self::T,
-            ('Y', _) => Self::Y,
-            ('?', _) => Self::Unknown,
-            _ => return None,
-        })
-    }
-}
-
-/// Luminosity classes as Celestia groups them for temperatures.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum LuminosityGroup {
-    /// V and VI, and an unknown class.
-    #[default]
-    Dwarf,
-    /// III and IV.
-    Giant,
-    /// Ia0, Ia, Ib and II.
-    Supergiant,
-}
-
-// Rows: dwarf, giant, supergiant; columns: subclass 0–9 (Celestia's star.cpp, after Lang).
-const TEMP_O: [[f32; 10]; 3] = [
-    [
-        52500., 52500., 52500., 52500., 48000., 44500., 41000., 38000., 35800., 33000.,
-    ],
-    [
-        50000., 50000., 50000., 50000., 45500., 42500., 39500., 37000., 34700., 32000.,
-    ],
-    [
-        47300., 47300., 47300., 47300., 44100., 42500., 39500., 37000., 34700., 32000.,
-    ],
-];
-const TEMP_B: [[f32; 10]; 3] = [
-    [
-        30000., 25400., 22000., 18700., 17000., 15400., 14000., 13000., 11900., 10500.,
-    ],
-    [
-        29000., 24000., 20300., 17100., 16000., 15000., 14100., 13200., 12400., 11000.,
-    ],
-    [
-        26000., 20800., 18500., 16200., 15100., 13600., 13000., 12200., 11200., 10300.,
-    ],
-];
-const TEMP_A: [[f32; 10]; 3] = [
-    [
-        9520., 9230., 8970., 8720., 8460., 8200., 8020., 7850., 7580., 7390.,
-    ],
-    [
-        10100., 9480., 9000., 8600., 8300., 8100., 7850., 7650., 7450., 7250.,
-    ],
-    [
-        9730., 9230., 9080., 8770., 8610., 8510., 8310., 8150., 7950., 7800.,
-    ],
-];
-const TEMP_F: [[f32; 10]; 3] = [
-    [
-        7200., 7050., 6890., 6740., 6590., 6440., 6360., 6280., 6200., 6110.,
-    ],
-    [
-        7150., 7000., 6870., 6720., 6570., 6470., 6350., 6250., 6150., 6080.,
-    ],
-    [
-        7700., 7500., 7350., 7150., 7000., 6900., 6500., 6300., 6100., 5800.,
-    ],
-];
-const TEMP_G: [[f32; 10]; 3] = [
-    [
-        6030., 5940., 5860., 5830., 5800., 5770., 5700., 5630., 5570., 5410.,
-    ],
-    [
-        5850., 5650., 5450., 5350., 5250., 5150., 5050., 5070., 4900., 4820.,
-    ],
-    [
-        5550., 5350., 5200., 5050., 4950., 4850., 4750., 4660., 4600., 4500.,
-    ],
-];
-const TEMP_K: [[f32; 10]; 3] = [
-    [
-        5250., 5080., 4900., 4730., 4590., 4350., 4200., 4060., 3990., 3920.,
-    ],
-    [
-        4750., 4600., 4420., 4200., 4000., 3950., 3900., 3850., 3830., 3810.,
-    ],
-    [
-        4420., 4330., 4250., 4080., 3950., 3850., 3760., 3700., 3680., 3660.,
-    ],
-];
-const TEMP_M: [[f32; 10]; 3] = [
-    [
-        3850., 3720., 3580., 3470., 3370., 3240., 3050., 2940., 2640., 2000.,
-    ],
-    [
-        3800., 3720., 3620., 3530., 3430., 3330., 3240., 3240., 3240., 3240.,
-    ],
-    [
-        3650., 3550., 3450., 3200., 2980., 2800., 2600., 2600., 2600., 2600.,
-    ],
-];
-const TEMP_WN: [f32; 10] = [
-    50000., 50000., 50000., 50000., 47000., 43000., 39000., 32000., 29000., 29000.,
-];
-const TEMP_WC: [f32; 10] = [
-    60000., 60000., 60000., 60000., 60000., 60000., 60000., 54000., 46000., 38000.,
-];
-const TEMP_L: [f32; 10] = [
-    1960., 1930., 1900., 1850., 1800., 1740., 1680., 1620., 1560., 1500.,
-];
-const TEMP_T: [f32; 10] = [
-    1425., 1350., 1275., 1200., 1140., 1080., 1020., 900., 750., 500.,
-];
-// Celestia extrapolates Y from L and T; its last two entries (3 K) are clearly
-// placeholders, so the table stops at 50 K.
-const TEMP_Y: [f32; 10] = [400., 350., 300., 250., 200., 150., 100., 50., 50., 50.];
-
-/// The effective temperature of a star of `class`, `subclass` (0–9; `None` when the type
-/// gives none) and luminosity `group`, from Celestia's tables. A missing subclass is 5, or
-/// 9 for `O` and Wolf–Rayet stars and 0 for `Y` (Celestia's choice); a subclass above 9
-/// counts as 9. A white dwarf's subclass is 50 400 K / T (`DA2` ≈ 25 200 K); without one
-/// it is taken as 5 (10 080 K).
-pub fn spectral_temperature_k(
-    class: SpectralClass,
-    subclass: Option<u8>,
-    group: LuminosityGroup,
-) -> f32 {
-    let default_subclass = match class {
-        SpectralClass::O | SpectralClass::Wn | SpectralClass::Wc => 9,
-        SpectralClass::Y => 0,
-        _ => 5,
-    };
-    let sub = usize::from(subclass.unwrap_or(default_subclass).min(9));
-    let row = match group {
-        LuminosityGroup::Dwarf => 0,
-        LuminosityGroup::Giant => 1,
-        LuminosityGroup::Supergiant => 2,
-    };
-    match class {
-        SpectralClass::O => TEMP_O[row][sub],
-        SpectralClass::B => TEMP_B[row][sub],
-        SpectralClass::A | SpectralClass::Unknown => TEMP_A[row][sub],
-        SpectralClass::F => TEMP_F[row][sub],
-        SpectralClass::G => TEMP_G[row][sub],
-        SpectralClass::K => TEMP_K[row][sub],
-        SpectralClass::M | SpectralClass::S | SpectralClass::Carbon => TEMP_M[row][sub],
-        SpectralClass::Wn => TEMP_WN[sub],
-        SpectralClass::Wc => TEMP_WC[sub],
-        SpectralClass::L => TEMP_L[sub],
-        SpectralClass::T => TEMP_T[sub],
-        SpectralClass::Y => TEMP_Y[sub],
-        // Celestia's white dwarf table is 50 400 K / subclass, with 100 000 K for 0.
-        SpectralClass::WhiteDwarf if sub == 0 => 100_000.0,
-        SpectralClass::WhiteDwarf => 50_400.0 / sub as f32,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -466,34 +264,6 @@ mod tests {
         let white = mul(&xyz_to_linear_srgb(), D65_XYZ);
         for c in white {
             assert!((c - 1.0).abs() < 1e-9, "{white:?}");
-        }
-    }
-
-    #[test]
-    fn spectral_types_have_celestias_temperatures() {
-        use LuminosityGroup::{Dwarf, Giant, Supergiant};
-        use SpectralClass as S;
-        assert_eq!(spectral_temperature_k(S::G, Some(2), Dwarf), 5860.0);
-        assert_eq!(spectral_temperature_k(S::M, Some(2), Supergiant), 3450.0);
-        assert_eq!(spectral_temperature_k(S::K, None, Giant), 3950.0);
-        assert_eq!(spectral_temperature_k(S::O, None, Dwarf), 33000.0);
-        assert_eq!(
-            spectral_temperature_k(S::WhiteDwarf, Some(2), Dwarf),
-            25200.0
-        );
-        assert_eq!(spectral_temperature_k(S::Y, Some(12), Dwarf), 50.0);
-        assert_eq!(spectral_temperature_k(S::Unknown, None, Dwarf), 8200.0);
-        assert_eq!(SpectralClass::from_letters("WC8"), Some(S::Wc));
-        assert_eq!(SpectralClass::from_letters("W"), Some(S::Wn));
-        assert_eq!(SpectralClass::from_letters("DA"), Some(S::WhiteDwarf));
-        assert_eq!(SpectralClass::from_letters("C"), Some(S::Carbon));
-        assert_eq!(SpectralClass::from_letters("x"), None);
-        assert_eq!(SpectralClass::from_letters(""), None);
-        // Hotter classes come first along O B A F G K M.
-        let seq = [S::O, S::B, S::A, S::F, S::G, S::K, S::M, S::L, S::T, S::Y];
-        for w in seq.windows(2) {
-            let t = |c| spectral_temperature_k(c, Some(5), Dwarf);
-            assert!(t(w[0]) > t(w[1]), "{:?} before {:?}", w[0], w[1]);
         }
     }
 }

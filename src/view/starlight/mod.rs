@@ -27,7 +27,7 @@ use glam::{DMat3, DVec3};
 
 use super::{Camera, Projection};
 
-pub use colour::{LuminosityGroup, SpectralClass, spectral_temperature_k, star_color};
+pub use colour::star_color;
 
 /// Ten parsecs in light-years: the distance at which apparent equals absolute magnitude.
 pub const TEN_PARSECS_LY: f64 = 32.6156;
