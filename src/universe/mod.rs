@@ -352,7 +352,8 @@ const GLOBULAR_AVERAGE_ABS_MAG: f32 = -6.86;
 /// How bright a deep-sky object's sprite is, as Celestia's `DSORenderer` has it: with
 /// `r = M / M_average`, linear in the apparent magnitude `m` from `r` at `m = M` to 0.2 at
 /// the faintest visible magnitude, 0 below, times Celestia's correction
-/// `2.3·(faintest − 4.75) / 8.5` for that magnitude limit (8.5 its faintest magnitude at 45°).
+/// `2.3·(faintest − 4.75) / 8.5` for that magnitude limit (8.5 its faintest magnitude at 45°;
+/// 0 below a limit of 4.75).
 /// Closer than 10 pc, `m = M + 4·tanh(d/10 pc − 1)` (Celestia's "enhance"), so the Milky Way
 /// seen from inside still shows. The result is the sprite's peak factor, clamped to [0, 1].
 pub fn dso_brightness(
@@ -364,8 +365,10 @@ pub fn dso_brightness(
     let app_mag = dso_app_mag(abs_mag, distance_ly);
     let r = abs_mag / average_abs_mag;
     let b = r - (r - 0.2) * (abs_mag - app_mag) / (abs_mag - faintest_mag);
+    // Below magnitude 4.75 the correction turns negative: no sprite then (a negative line
+    // times a negative correction would light every galaxy too faint to see).
     let correction = 2.3 * (faintest_mag - 4.75) / 8.5;
-    (b * correction).clamp(0.0, 1.0)
+    (b.max(0.0) * correction.max(0.0)).min(1.0)
 }
 
 impl Universe {
@@ -517,6 +520,10 @@ mod tests {
         // A typical catalog galaxy (m ≈ 13) is below the line: no sprite.
         let d = TEN_PC * 10f64.powf((13.0 + 19.04) / 5.0);
         assert_eq!(dso_brightness(-19.04, -19.04, d, 6.5), 0.0);
+        // A limit below 4.75 (Celestia's correction turns negative) shows none, however
+        // far beyond the limit a galaxy is (both factors negative must not make it lit).
+        assert_eq!(dso_brightness(-19.04, -19.04, d, 1.0), 0.0);
+        assert_eq!(dso_brightness(-19.04, -19.04, TEN_PC, 4.0), 0.0);
         // Twice as luminous as the average (r = 2) at 10 pc, limit 15: clamped to 1.
         assert_eq!(dso_brightness(-19.04, -38.08, TEN_PC, 15.0), 1.0);
         // Inside 10 pc (the Milky Way from the Sun): M + 4·tanh(d/10 pc − 1), finite.
