@@ -599,11 +599,12 @@ pub fn synthetic_items(count: usize, seed: u64) -> Vec<OctreeItem> {
         .collect()
 }
 
-/// Sebastiano Vigna's SplitMix64: tiny, fast, and good enough for synthetic data.
-struct SplitMix64(u64);
+/// Sebastiano Vigna's SplitMix64: tiny, fast, and good enough for synthetic data (the
+/// deep-sky and the star octrees' benchmarks and tests).
+pub(crate) struct SplitMix64(pub(crate) u64);
 
 impl SplitMix64 {
-    fn next(&mut self) -> u64 {
+    pub(crate) fn next(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -612,17 +613,17 @@ impl SplitMix64 {
     }
 
     /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
+    pub(crate) fn unit(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
 
     /// Uniform in [-1, 1).
-    fn signed(&mut self) -> f64 {
+    pub(crate) fn signed(&mut self) -> f64 {
         self.unit() * 2.0 - 1.0
     }
 
     /// Standard normal (Box–Muller).
-    fn gauss(&mut self) -> f64 {
+    pub(crate) fn gauss(&mut self) -> f64 {
         let u = 1.0 - self.unit();
         (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.unit()).cos()
     }

@@ -25,7 +25,7 @@
 use glam::DVec3;
 
 use crate::catalog::stars::{Star, app_mag};
-use crate::octree::Frustum;
+use crate::octree::{Frustum, SplitMix64};
 
 /// Stars per leaf.
 pub const LEAF_SIZE: usize = 32;
@@ -272,29 +272,6 @@ pub fn synthetic_stars(count: usize, seed: u64) -> Vec<(DVec3, f64)> {
             (pos, 16.0 - 24.0 * u * u)
         })
         .collect()
-}
-
-/// A small fast PRNG (Steele, Lea & Flood's SplitMix64) so tests need no dependency.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// In [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// In [−1, 1).
-    fn signed(&mut self) -> f64 {
-        2.0 * self.unit() - 1.0
-    }
 }
 
 #[cfg(test)]

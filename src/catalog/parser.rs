@@ -339,11 +339,23 @@ impl<'a> Parser<'a, '_> {
     /// `Name "String" {` (or `"String" {`, an untyped header); None (and the lexer at the
     /// end) when there is none.
     fn resync(&mut self, from: Pos) -> Option<()> {
+        self.resync_to(from, header_at)
+    }
+
+    /// Moves the lexer to the first line from `from` (or `from` itself) where `header`
+    /// finds an entry's start; None (and the lexer at the end) when there is none. The
+    /// line walk of every catalog grammar's recovery (`.dsc` here, `.stc` in
+    /// `stars::stc`), CRLF, LF and lone CR alike.
+    pub(crate) fn resync_to(
+        &mut self,
+        from: Pos,
+        header: impl Fn(&[u8], Pos) -> Option<Pos>,
+    ) -> Option<()> {
         let bytes = self.lex.bytes();
         let mut cand = from;
         loop {
-            if let Some(header) = header_at(bytes, cand) {
-                self.lex.seek(header);
+            if let Some(at) = header(bytes, cand) {
+                self.lex.seek(at);
                 return Some(());
             }
             let rest = &bytes[cand.offset.min(bytes.len())..];

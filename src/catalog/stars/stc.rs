@@ -248,31 +248,7 @@ fn fail(p: &mut Parser<'_, '_>, at: Pos, message: String, line_of: Pos) -> Optio
 /// disposition, an optional kind, an optional number, an optional string on one line, then
 /// `{` (comments may come between). None at the end of the file.
 fn resync(p: &mut Parser<'_, '_>, from: Pos) -> Option<()> {
-    let bytes = p.lex.bytes();
-    let mut cand = from;
-    loop {
-        if let Some(at) = header_at(bytes, cand) {
-            p.lex.seek(at);
-            return Some(());
-        }
-        let rest = &bytes[cand.offset.min(bytes.len())..];
-        let Some(i) = rest.iter().position(|&b| b == b'\n' || b == b'\r') else {
-            p.lex.seek(Pos {
-                offset: bytes.len(),
-                ..cand
-            });
-            return None;
-        };
-        let mut end = cand.offset + i;
-        if bytes[end] == b'\r' && bytes.get(end + 1) == Some(&b'\n') {
-            end += 1;
-        }
-        cand = Pos {
-            offset: end + 1,
-            line: cand.line + 1,
-            line_start: end + 1,
-        };
-    }
+    p.resync_to(from, header_at)
 }
 
 /// Whether an entry header starts at `at` (after spaces): its position if so.
