@@ -1,14 +1,19 @@
 //! Issue 22: the sky as `nebulon shot` draws it from the bundled star catalogs, checked
 //! against Hipparcos itself: from the Sun towards Orion its bright stars stand where their
 //! catalogued RA/Dec put them and nothing bright stands anywhere else; from a point 50 ly
-//! away they move as their parallaxes say. The expected pixels come from `hip2.dat` read
-//! here, SPEC §2's frame and SPEC §6's pixel-centre rule, written out again in this file.
+//! away they move as their parallaxes say. The expected pixels come from `hip2.dat` read by
+//! the tests' own reader with SPEC §2's frame (`common::hipparcos`) and SPEC §6's
+//! pixel-centre rule, written out again in this file.
+
+mod common;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::DVec3;
+
+use common::hipparcos::{self, HipStar};
 
 const SIZE: [u32; 2] = [320, 240];
 const FOV_DEG: f64 = 40.0;
@@ -23,51 +28,6 @@ const ORION: [(u32, &str); 7] = [
     (27366, "Saiph"),
     (25930, "Mintaka"),
 ];
-
-#[derive(Clone, Copy, Debug)]
-struct HipStar {
-    ra_rad: f64,
-    dec_rad: f64,
-    plx_mas: f64,
-    hp_mag: f64,
-}
-
-/// Every star of `hip2.dat` by HIP number (its whitespace-separated columns: HIP, Sn, So,
-/// Nc, RArad, DErad, Plx, …, Hpmag is the 20th).
-fn hipparcos() -> HashMap<u32, HipStar> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/stars/hip2.dat");
-    let text = std::fs::read_to_string(&path).expect("../shared/data/stars/hip2.dat");
-    text.lines()
-        .filter_map(|line| {
-            let f: Vec<&str> = line.split_whitespace().collect();
-            let num = |i: usize| f.get(i)?.parse::<f64>().ok();
-            Some((
-                f.first()?.parse().ok()?,
-                HipStar {
-                    ra_rad: num(4)?,
-                    dec_rad: num(5)?,
-                    plx_mas: num(6)?,
-                    hp_mag: num(19)?,
-                },
-            ))
-        })
-        .collect()
-}
-
-/// SPEC §2: RA/Dec (radians) and distance (ly) → the universe frame.
-fn universe(ra: f64, dec: f64, d: f64) -> DVec3 {
-    let eps = 23.439_291_1_f64.to_radians();
-    DVec3::new(
-        d * dec.cos() * ra.cos(),
-        d * (eps.cos() * dec.sin() - eps.sin() * dec.cos() * ra.sin()),
-        -d * (eps.sin() * dec.sin() + eps.cos() * dec.cos() * ra.sin()),
-    )
-}
-
-fn position_ly(s: &HipStar) -> DVec3 {
-    // 1 pc = 3.26156 ly; d = 1000 / parallax[mas] pc.
-    universe(s.ra_rad, s.dec_rad, 3.261_56 * 1000.0 / s.plx_mas)
-}
 
 /// A look-at camera (forward to the target, right = forward × up) and SPEC §6's ray
 /// through a pixel centre, inverted: the continuous pixel coordinates (column, row) of
@@ -222,7 +182,7 @@ fn brightest_near(img: &image::RgbaImage, (x, y): (f64, f64)) -> ((f64, f64), f6
 fn check_sky(img: &image::RgbaImage, cam: &Pinhole, hip: &HashMap<u32, HipStar>, what: &str) {
     for (n, name) in ORION {
         let s = hip.get(&n).expect("an Orion star in hip2.dat");
-        let want = cam.pixel(position_ly(s)).expect("in front");
+        let want = cam.pixel(s.position_ly()).expect("in front");
         // A saturated core is a plateau: the brightness-weighted centre of the pixels
         // within 90 % of the local maximum.
         let (_, top) = brightest_near(img, want);
@@ -252,7 +212,7 @@ fn check_sky(img: &image::RgbaImage, cam: &Pinhole, hip: &HashMap<u32, HipStar>,
     let known: Vec<(f64, f64)> = hip
         .values()
         .filter(|s| s.hp_mag < 5.5 && s.plx_mas > 0.0)
-        .filter_map(|s| cam.pixel(position_ly(s)))
+        .filter_map(|s| cam.pixel(s.position_ly()))
         .collect();
     let peaks = peaks(img, 100.0);
     assert!(peaks.len() >= ORION.len(), "{what}: {} peaks", peaks.len());
@@ -267,9 +227,9 @@ fn check_sky(img: &image::RgbaImage, cam: &Pinhole, hip: &HashMap<u32, HipStar>,
 
 #[test]
 fn issue_22_orion_from_the_sun_and_from_50_ly_away_matches_hipparcos() {
-    let hip = hipparcos();
+    let hip = hipparcos::stars();
     // Between the belt and Betelgeuse, so the whole constellation is in the 40° view.
-    let belt = position_ly(&hip[&26311]);
+    let belt = hip[&26311].position_ly();
     let target = belt.normalize() * 100.0;
     let sun = Pinhole::new(DVec3::ZERO, target);
     let from_sun = shot(DVec3::ZERO, target, "orion-sun.png");
@@ -282,7 +242,7 @@ fn issue_22_orion_from_the_sun_and_from_50_ly_away_matches_hipparcos() {
     check_sky(&from_afar, &moved, &hip, "from 50 ly away");
     // The parallax is visible: Bellatrix (250 ly) moves by many pixels, against the
     // 1.5 px the checks above allow.
-    let bellatrix = position_ly(&hip[&25336]);
+    let bellatrix = hip[&25336].position_ly();
     let (a, b) = (
         sun.pixel(bellatrix).expect("seen"),
         moved.pixel(bellatrix).expect("seen"),

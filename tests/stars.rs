@@ -2,10 +2,13 @@
 //! catalog, the star octree against a scan, and `catalog check | find` on stars.
 //!
 //! Expected values come from elsewhere than the code under test: Hipparcos parallaxes and
-//! positions read here from `hip2.dat`'s fixed columns (the library splits on spaces),
-//! SPEC §2's formula written out again, literature V magnitudes (the Yale Bright Star
+//! positions read from `hip2.dat`'s fixed columns by the tests' own reader
+//! (`common::hipparcos`; the library splits on spaces), SPEC §2's formula written out again
+//! there, literature V magnitudes (the Yale Bright Star
 //! Catalogue, 5th revised edition, Hoffleit & Warren 1991), and counts from scanning the
 //! files' lines.
+
+mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,6 +19,8 @@ use nebulon::catalog::stars::{StarKind, TEN_PARSECS_LY, app_mag, hipparcos};
 use nebulon::catalog::{Catalog, CatalogRef, LoadReport};
 use nebulon::octree::Frustum;
 use nebulon::star_octree::{StarOctree, StarQuery, scan};
+
+use common::hipparcos as reference;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -77,16 +82,6 @@ fn load_stc(text: &str) -> (Catalog, LoadReport) {
     let mut c = Catalog::new();
     let r = c.load_stc_bytes(text.as_bytes(), Path::new("t.stc"));
     (c, r)
-}
-
-/// SPEC §2 with α, δ in radians.
-fn spec_direction(alpha: f64, delta: f64) -> DVec3 {
-    let e = 23.439_291_1f64.to_radians();
-    DVec3::new(
-        delta.cos() * alpha.cos(),
-        e.cos() * delta.sin() - e.sin() * delta.cos() * alpha.sin(),
-        -(e.sin() * delta.sin() + e.cos() * delta.cos() * alpha.sin()),
-    )
 }
 
 #[test]
@@ -216,24 +211,9 @@ const BRIGHT: [(&str, u32, f64); 18] = [
     ("Fomalhaut", 113368, 1.16),
 ];
 
-/// HIP → (RA rad, Dec rad, parallax mas), read by byte columns (SOURCE.md's table).
-fn hip2_columns(wanted: &[u32]) -> std::collections::HashMap<u32, (f64, f64, f64)> {
-    let text = std::fs::read_to_string(shared("stars/hip2.dat")).expect("hip2");
-    let mut out = std::collections::HashMap::new();
-    for line in text.lines() {
-        let hip: u32 = line[0..6].trim().parse().expect("HIP");
-        if wanted.contains(&hip) {
-            let f = |a: usize, b: usize| line[a - 1..b].trim().parse::<f64>().expect("number");
-            out.insert(hip, (f(16, 28), f(30, 42), f(44, 50)));
-        }
-    }
-    out
-}
-
 #[test]
 fn bright_stars_agree_with_hipparcos_and_the_literature() {
-    let hips: Vec<u32> = BRIGHT.iter().map(|b| b.1).collect();
-    let hip2 = hip2_columns(&hips);
+    let hip2 = reference::stars();
     let dir = catalogs();
     for (name, hip, v) in BRIGHT {
         let (code, out, err) = nebulon(&[
@@ -259,8 +239,8 @@ fn bright_stars_agree_with_hipparcos_and_the_literature() {
             .map(|x| x.as_f64().expect("number"))
             .collect();
         let p = DVec3::new(p[0], p[1], p[2]);
-        let (ra, dec, plx) = hip2[&hip];
-        let d_hip = 1000.0 / plx * 3.261_563_777;
+        let s = hip2[&hip];
+        let d_hip = 1000.0 / s.plx_mas * reference::LY_PER_PC;
         let d = doc["distance_ly"].as_f64().expect("distance");
         assert!((d - p.length()).abs() < 1e-6 * d);
         assert!(
@@ -269,7 +249,7 @@ fn bright_stars_agree_with_hipparcos_and_the_literature() {
         );
         let angle = p
             .normalize()
-            .angle_between(spec_direction(ra, dec))
+            .angle_between(reference::spec_direction(s.ra_rad, s.dec_rad))
             .to_degrees();
         assert!(angle < 0.01, "{name}: {angle}° off Hipparcos");
         let m = doc["app_mag"].as_f64().expect("app_mag");
@@ -464,7 +444,7 @@ fn a_generated_stc_with_1200_stars_loads_every_one() {
     assert_eq!(db.len(), 1200);
     for (name, ra, dec, d_ly, abs) in want {
         let s = &db.stars()[db.find(&name).unwrap_or_else(|| panic!("{name}"))];
-        let expect = spec_direction(ra.to_radians(), dec.to_radians()) * d_ly;
+        let expect = reference::spec_direction(ra.to_radians(), dec.to_radians()) * d_ly;
         assert!((s.pos_ly - expect).length() < 1e-9 * d_ly, "{name}");
         assert!(
             (f64::from(s.abs_mag) - abs).abs() < 1e-5,

@@ -311,13 +311,8 @@ impl VolumeFile {
         if self.map.is_none() {
             return self.with_slices(z0, z1, out, |_| ());
         }
-        let mut bytes = std::mem::take(out);
-        let r = self.with_slices(z0, z1, &mut Vec::new(), |src| {
-            bytes.clear();
-            bytes.extend_from_slice(src);
-        });
-        *out = bytes;
-        r
+        out.clear();
+        self.with_slices(z0, z1, &mut Vec::new(), |src| out.extend_from_slice(src))
     }
 
     /// The byte range of z-slices `z0..z1` (clamped to the volume) in the file.

@@ -5,6 +5,7 @@
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
 pub mod fits;
+pub mod hipparcos;
 pub mod x11;
 
 use std::path::{Path, PathBuf};
