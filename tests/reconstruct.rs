@@ -464,8 +464,7 @@ fn issue_12_bad_input_is_exit_1_with_a_message() {
         (&black, vec![], "nothing in the photograph"),
         (&flat, vec![], "nothing in the photograph"),
         (&one, vec![], "1x1 pixels"),
-        (&ok, vec!["--size", "0"], "--size 0"),
-        (&ok, vec!["--size", "100000"], "--size 100000"),
+        // An out-of-range --size is a usage error (exit 2): tests/cli_messages.rs.
         (&ok, vec!["--inclination", "120"], "--inclination 120"),
         (&ok, vec!["--axis", "north"], "--axis"),
     ];

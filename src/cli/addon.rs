@@ -18,6 +18,7 @@ use nebulon::catalog::addon::{self, DISTANCE_RANGE_LY, FIELD_RANGE_ARCSEC};
 use nebulon::imagery::{self, SkyFrame, Stretch};
 
 use super::reconstruct::{Progress, image_json};
+use super::values::VoxelSize;
 
 #[derive(Subcommand, Debug)]
 pub(super) enum AddonCommand {
@@ -55,8 +56,8 @@ pub(super) struct PhotoArgs {
     #[arg(long, value_enum, default_value_t = Stretch::Linear)]
     stretch: Stretch,
     /// Voxels on the longest axis of the volume made now into the cache.
-    #[arg(long, default_value_t = nebulon::volume::DEFAULT_DEMO_SIZE)]
-    size: u32,
+    #[arg(long, default_value_t = VoxelSize::DEMO, allow_negative_numbers = true)]
+    size: VoxelSize,
     #[arg(long)]
     out: PathBuf,
     #[arg(long)]
@@ -238,9 +239,10 @@ fn build(
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or("photo");
-    let cache = nebulon::volume::reconstruction_cache_entry(mesh_stem, mesh_bytes, args.size);
+    let cache = nebulon::volume::reconstruction_cache_entry(mesh_stem, mesh_bytes, args.size.get());
     let progress = Progress::new(&format!("reconstructing {}", args.image.display()));
-    let r = nebulon::volume::reconstruct_into(&mesh, args.size, &cache, &|s| progress.stage(s));
+    let r =
+        nebulon::volume::reconstruct_into(&mesh, args.size.get(), &cache, &|s| progress.stage(s));
     progress.finish();
     // The message names the copy in the temporary folder; the user knows the original.
     let r = r.map_err(|e| {

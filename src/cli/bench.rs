@@ -18,6 +18,7 @@ use nebulon::view::{Intensity, Method, RenderSettings, Step};
 use nebulon::volume::format::Access;
 
 use super::render::{PoseArgs, load_tour};
+use super::values::{Count, FovDeg, Fps, VoxelSize};
 use super::{gpu, parse_size};
 
 #[derive(Subcommand, Debug)]
@@ -29,8 +30,8 @@ pub enum BenchCommand {
     /// with positioned reads, interleaved.
     Load {
         /// Voxels on the longest axis of the Cat's Eye preset that is loaded.
-        #[arg(long, default_value_t = 512)]
-        size: u32,
+        #[arg(long, default_value = "512", allow_negative_numbers = true)]
+        size: VoxelSize,
         /// Only positioned reads, no memory map.
         #[arg(long)]
         no_mmap: bool,
@@ -54,10 +55,10 @@ pub enum BenchCommand {
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: [u32; 2],
         /// Frames per pose and variant (the median is reported).
-        #[arg(long, default_value_t = 5)]
-        frames: usize,
-        #[arg(long)]
-        demo_size: Option<u32>,
+        #[arg(long, default_value = "5", allow_negative_numbers = true)]
+        frames: Count,
+        #[arg(long, allow_negative_numbers = true)]
+        demo_size: Option<VoxelSize>,
         #[arg(long)]
         json: bool,
     },
@@ -66,8 +67,8 @@ pub enum BenchCommand {
     /// A 512×512 photograph into a 256³ volume (`vol reconstruct`), timed.
     Reconstruct {
         /// Runs (the median is reported).
-        #[arg(long, default_value_t = 5)]
-        frames: usize,
+        #[arg(long, default_value = "5", allow_negative_numbers = true)]
+        frames: Count,
         #[arg(long)]
         json: bool,
     },
@@ -80,8 +81,8 @@ pub struct RenderArgs {
     #[arg(long, default_value = "640x360", value_parser = parse_size)]
     size: [u32; 2],
     /// Frames per measurement (the median is reported).
-    #[arg(long, default_value_t = 5)]
-    frames: usize,
+    #[arg(long, default_value = "5", allow_negative_numbers = true)]
+    frames: Count,
     /// Time this volume instead of the demo scenes (camera flags as for `shot`).
     #[arg(long, conflicts_with = "tour")]
     vol: Option<PathBuf>,
@@ -92,26 +93,32 @@ pub struct RenderArgs {
     pose: PoseArgs,
     #[arg(long, default_value = "riemann")]
     method: Method,
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     step: Option<Step>,
-    #[arg(long, default_value = "1")]
+    #[arg(long, default_value = "1", allow_negative_numbers = true)]
     intensity: Intensity,
     /// Voxels on the longest axis of the demo volumes (default: 256 for the demo scenes,
     /// the demo universe's own size for --tour).
-    #[arg(long)]
-    volume_size: Option<u32>,
+    #[arg(long, allow_negative_numbers = true)]
+    volume_size: Option<VoxelSize>,
     /// Time every frame of this tour (per-frame percentiles) on the bundled demo volumes.
     #[arg(long)]
     tour: Option<PathBuf>,
     /// With --tour: frames per second of tour time.
-    #[arg(long, default_value_t = 10.0)]
-    fps: f64,
+    #[arg(long, default_value = "10", allow_negative_numbers = true)]
+    fps: Fps,
     /// With --tour: every frame through the window's frame budget (waits play on a clock
     /// of the measured frame times; reports how the rests refine).
     #[arg(long, requires = "tour")]
     adaptive: bool,
     /// With --adaptive: the frame budget in ms.
-    #[arg(long, requires = "adaptive", default_value_t = nebulon::view::budget::DEFAULT_BUDGET_MS)]
+    #[arg(
+        long,
+        requires = "adaptive",
+        default_value_t = nebulon::view::budget::DEFAULT_BUDGET_MS,
+        value_parser = super::render::parse_budget_ms,
+        allow_negative_numbers = true
+    )]
     budget_ms: f64,
 }
 
@@ -122,17 +129,17 @@ pub struct AccuracyArgs {
     #[arg(long, default_value = "128x72", value_parser = parse_size)]
     size: [u32; 2],
     /// Frames per GPU timing (the median is reported); the CPU times half as many.
-    #[arg(long, default_value_t = 5)]
-    frames: usize,
+    #[arg(long, default_value = "5", allow_negative_numbers = true)]
+    frames: Count,
     /// Also write the error-vs-time plot to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = nebulon::view::DEFAULT_FOV_Y_DEG)]
-    fov: f64,
+    /// Vertical field of view in degrees, in (0, 180).
+    #[arg(long, default_value_t = FovDeg::DEFAULT, allow_negative_numbers = true)]
+    fov: FovDeg,
     /// Voxels on the longest axis of the study's presets.
-    #[arg(long, default_value_t = 64)]
-    volume_size: u32,
+    #[arg(long, default_value = "64", allow_negative_numbers = true)]
+    volume_size: VoxelSize,
 }
 
 fn print_json(json: bool, report: &impl Serialize) -> anyhow::Result<()> {
@@ -155,8 +162,8 @@ pub fn run(command: BenchCommand) -> anyhow::Result<ExitCode> {
             demo_size,
             json,
         } => {
-            let universe = Universe::load(&[], demo_size)?;
-            let report = bench::sky::run(&gpu()?, &universe, size, frames)?;
+            let universe = Universe::load(&[], demo_size.map(VoxelSize::get))?;
+            let report = bench::sky::run(&gpu()?, &universe, size, frames.get())?;
             report.print_table();
             print_json(json, &report)?;
         }
@@ -179,7 +186,7 @@ pub fn run(command: BenchCommand) -> anyhow::Result<ExitCode> {
             } else {
                 &[Access::Map, Access::Read]
             };
-            let report = bench::load::run(&gpu()?, size, accesses)?;
+            let report = bench::load::run(&gpu()?, size.get(), accesses)?;
             report.print_table();
             print_json(json, &report)?;
         }
@@ -199,7 +206,7 @@ pub fn run(command: BenchCommand) -> anyhow::Result<ExitCode> {
             print_json(args.json, &report)?;
         }
         BenchCommand::Reconstruct { frames, json } => {
-            let report = super::reconstruct::bench(frames)?;
+            let report = super::reconstruct::bench(frames.get())?;
             print_json(json, &report)?;
         }
         BenchCommand::Accuracy(args) => {
@@ -225,9 +232,16 @@ fn render(args: &RenderArgs) -> anyhow::Result<bench::render::RenderBenchReport>
     };
     let ctx = gpu()?;
     let renderer = FrameRenderer::new(&ctx);
-    let fov = args.pose.fov_rad()?;
+    let fov = args.pose.fov_rad();
     let run = |scenes: &[BenchScene<'_>]| {
-        bench::render::run(&ctx, &renderer, scenes, args.size, &settings, args.frames)
+        bench::render::run(
+            &ctx,
+            &renderer,
+            scenes,
+            args.size,
+            &settings,
+            args.frames.get(),
+        )
     };
     if let Some(path) = &args.vol {
         let (file, volume) = bench::upload_file(&ctx, &renderer, path)?;
@@ -240,25 +254,22 @@ fn render(args: &RenderArgs) -> anyhow::Result<bench::render::RenderBenchReport>
             name: path.display().to_string(),
             volume: &volume,
             placement: args.pose.vol_placement(),
-            camera: args.pose.vol_camera()?,
+            camera: args.pose.vol_camera(),
             cpu: cpu.as_ref(),
         }]);
     }
-    let voxels = args.volume_size.unwrap_or(256);
+    let voxels = args.volume_size.map_or(256, VoxelSize::get);
     let universe = Universe::load(&[], Some(voxels))?;
     let volumes = demo_volumes(&ctx, &renderer, &universe, voxels)?;
     run(&demo_scenes(&volumes, fov))
 }
 
 /// The demo universe and `--tour` compiled against it from the demo's start, with the
-/// tour's name; `--fps` checked.
+/// tour's name.
 fn tour_bench_setup(args: &RenderArgs) -> anyhow::Result<(Universe, Tour, Timeline, String)> {
     let path = args.tour.as_ref().expect("called with --tour");
-    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
-        return Err(anyhow!("--fps {} must be in (0, 1000]", args.fps));
-    }
-    let universe = Universe::load(&[], args.volume_size)?;
-    let start = universe.start_camera(DEMO_START, args.pose.fov_rad()?);
+    let universe = Universe::load(&[], args.volume_size.map(VoxelSize::get))?;
+    let start = universe.start_camera(DEMO_START, args.pose.fov_rad());
     let (tour, timeline) =
         load_tour(&universe, path, start).ok_or_else(|| anyhow!("the tour has errors"))?;
     Ok((universe, tour, timeline, path.display().to_string()))
@@ -266,45 +277,39 @@ fn tour_bench_setup(args: &RenderArgs) -> anyhow::Result<(Universe, Tour, Timeli
 
 fn render_tour(args: &RenderArgs) -> anyhow::Result<bench::tour::TourBenchReport> {
     let (universe, _, timeline, name) = tour_bench_setup(args)?;
-    bench::tour::run(&gpu()?, &universe, &name, &timeline, args.size, args.fps)
+    bench::tour::run(
+        &gpu()?,
+        &universe,
+        &name,
+        &timeline,
+        args.size,
+        args.fps.get(),
+    )
 }
 
 fn render_tour_adaptive(args: &RenderArgs) -> anyhow::Result<bench::tour::AdaptiveTourReport> {
-    let (lo, hi) = nebulon::view::budget::BUDGET_RANGE_MS;
-    if !(args.budget_ms >= lo && args.budget_ms <= hi) {
-        return Err(anyhow!(
-            "--budget-ms {} must be in [{lo}, {hi}]",
-            args.budget_ms
-        ));
-    }
     let (universe, tour, timeline, name) = tour_bench_setup(args)?;
     bench::tour::run_adaptive(
         &gpu()?,
         &universe,
         (&name, &tour, &timeline),
         args.size,
-        args.fps,
+        args.fps.get(),
         args.budget_ms,
     )
 }
 
 fn accuracy(args: &AccuracyArgs) -> anyhow::Result<bench::accuracy::AccuracyReport> {
-    if !(args.fov > 0.0 && args.fov < 180.0) {
-        return Err(anyhow!(
-            "--fov {} must be between 0 and 180 degrees",
-            args.fov
-        ));
-    }
     let ctx = gpu()?;
     let renderer = FrameRenderer::new(&ctx);
-    let volumes = bench::accuracy::study_volumes(&ctx, &renderer, args.volume_size)?;
-    let cases = bench::accuracy::study_cases(&volumes, args.fov.to_radians());
+    let volumes = bench::accuracy::study_volumes(&ctx, &renderer, args.volume_size.get())?;
+    let cases = bench::accuracy::study_cases(&volumes, args.fov.radians());
     bench::accuracy::run(
         &ctx,
         &renderer,
         &cases,
         args.size,
-        args.frames,
-        args.frames.div_ceil(2),
+        args.frames.get(),
+        args.frames.get().div_ceil(2),
     )
 }

@@ -4,13 +4,15 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context as _, anyhow, bail};
+use anyhow::{Context as _, anyhow};
 use clap::Subcommand;
 use serde_json::json;
 
 use nebulon::catalog::{Catalog, CatalogFile, CatalogRef, ObjectKind, Severity};
 use nebulon::universe::Universe;
 use nebulon::volume::{Preset, VolumeFile, generate};
+
+use super::values::VoxelSize;
 
 #[derive(Subcommand, Debug)]
 pub(super) enum CatalogCommand {
@@ -52,8 +54,8 @@ pub(super) enum VolCommand {
         #[arg(long)]
         preset: String,
         /// Voxels on the longest axis.
-        #[arg(long)]
-        size: u32,
+        #[arg(long, allow_negative_numbers = true)]
+        size: VoxelSize,
         #[arg(long)]
         out: PathBuf,
     },
@@ -61,8 +63,8 @@ pub(super) enum VolCommand {
     FromCmod {
         model: PathBuf,
         /// At most this many voxels on the longest axis (fewer when the sprites need fewer).
-        #[arg(long, default_value_t = nebulon::volume::DEFAULT_DEMO_SIZE)]
-        size: u32,
+        #[arg(long, default_value_t = VoxelSize::DEMO, allow_negative_numbers = true)]
+        size: VoxelSize,
         #[arg(long)]
         out: PathBuf,
         #[arg(long)]
@@ -209,6 +211,7 @@ fn star_find(catalog: &Catalog, index: usize, json: bool) -> anyhow::Result<Exit
     let distance_ly = s.pos_ly.length();
     let app = nebulon::catalog::stars::app_mag(f64::from(abs), distance_ly);
     let spectral = (!s.is_barycenter()).then(|| s.spectral_type.to_string());
+    let members_lit = abs < nebulon::catalog::stars::BARYCENTER_ABS_MAG;
     let members: Vec<String> = if s.is_barycenter() {
         db.members(index)
             .iter()
@@ -223,14 +226,19 @@ fn star_find(catalog: &Catalog, index: usize, json: bool) -> anyhow::Result<Exit
             "aliases": names.iter().skip(1).collect::<Vec<_>>(),
             "type": s.kind.to_string(),
             "hip": s.hip(),
-            "catalog_number": s.catalog_number,
+            // A number Celestia counts down for a star with only a name is no designation.
+            "catalog_number": nebulon::catalog::stars::catalog_designation(s.catalog_number)
+                .map(|_| s.catalog_number),
             "position_ly": s.pos_ly.to_array(),
             "distance_ly": distance_ly,
-            "app_mag": app,
-            "abs_mag": abs,
+            // The Sun seen from itself has none (−∞).
+            "app_mag": app.is_finite().then_some(app),
+            // A barycenter with no star in it has no light (not its "invisible" 30).
+            "abs_mag": (!s.is_barycenter() || members_lit).then_some(abs),
             "spectral_type": spectral,
             "temperature_k": (!s.is_barycenter()).then(|| s.temperature_k()),
-            "barycenter": s.barycenter,
+            // By name: a barycenter's catalog number is usually one counted down for it.
+            "barycenter": s.barycenter.and_then(|n| db.index_of(n)).map(|i| db.display_name(i)),
             "members": members,
             "source": format!("{}:{}", s.source.path.display(), s.source.line),
         });
@@ -315,13 +323,10 @@ fn vol_info(file: &std::path::Path, json: bool) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn vol_gen(preset: &str, size: u32, out: &std::path::Path) -> anyhow::Result<ExitCode> {
+fn vol_gen(preset: &str, size: VoxelSize, out: &std::path::Path) -> anyhow::Result<ExitCode> {
     let preset: Preset = preset.parse().map_err(|e| anyhow!("{e}"))?;
-    if !(1..=4096).contains(&size) {
-        bail!("--size {size} must be 1..4096");
-    }
     let t = std::time::Instant::now();
-    let dims = generate::generate_to_file(preset, size, out, true)
+    let dims = generate::generate_to_file(preset, size.get(), out, true)
         .with_context(|| format!("writing {}", out.display()))?;
     eprintln!(
         "wrote {} ({}x{}x{}) in {:.2} s",
@@ -336,15 +341,12 @@ fn vol_gen(preset: &str, size: u32, out: &std::path::Path) -> anyhow::Result<Exi
 
 fn vol_from_cmod(
     model: &std::path::Path,
-    size: u32,
+    size: VoxelSize,
     out: &std::path::Path,
     json: bool,
 ) -> anyhow::Result<ExitCode> {
-    if !(1..=4096).contains(&size) {
-        bail!("--size {size} must be 1..4096");
-    }
     let t = std::time::Instant::now();
-    let c = nebulon::volume::cmod::splat::convert_file(model, size, out)?;
+    let c = nebulon::volume::cmod::splat::convert_file(model, size.get(), out)?;
     for w in &c.warnings {
         log::warn!("{w}");
     }

@@ -9,6 +9,7 @@ mod bench;
 mod data;
 mod reconstruct;
 mod render;
+mod values;
 
 use std::process::ExitCode;
 

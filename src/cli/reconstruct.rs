@@ -17,6 +17,8 @@ use nebulon::raymarch::reproject;
 use nebulon::volume::VolumeFile;
 use nebulon::volume::reconstruct::{self, Options};
 
+use super::values::VoxelSize;
+
 #[derive(Args, Debug)]
 pub struct ReconstructArgs {
     /// The photograph: PNG, JPEG, TIFF (8 or 16 bit) or FITS (the format is read from the
@@ -25,11 +27,11 @@ pub struct ReconstructArgs {
     #[arg(long)]
     out: PathBuf,
     /// Voxels on the longest axis.
-    #[arg(long, default_value_t = 128)]
-    size: u32,
+    #[arg(long, default_value_t = VoxelSize::DEMO, allow_negative_numbers = true)]
+    size: VoxelSize,
     /// The symmetry axis's position angle in the image (degrees from up towards left), or
     /// `auto` to find the best mirror line.
-    #[arg(long, default_value = "auto")]
+    #[arg(long, default_value = "auto", allow_negative_numbers = true)]
     axis: String,
     /// The axis's tilt out of the sky plane, in degrees.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
@@ -115,7 +117,7 @@ pub fn run(args: ReconstructArgs) -> anyhow::Result<ExitCode> {
     let photo = image.prepared(args.stretch);
     let progress = Progress::new(&format!("reconstructing {}", args.image.display()));
     let opts = Options {
-        size: args.size,
+        size: args.size.get(),
         axis_deg,
         inclination_deg: args.inclination,
     };

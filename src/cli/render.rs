@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context as _, anyhow, bail};
+use anyhow::{Context as _, anyhow};
 use clap::Args;
 use glam::{DQuat, DVec3};
 
@@ -23,6 +23,7 @@ use nebulon::view::{
 };
 use nebulon::volume::VolumeFile;
 
+use super::values::{Count, FovDeg, Fps, Positive, VoxelSize};
 use super::{gpu, parse_size, parse_vec3, save_png};
 
 #[derive(Args, Debug, Default)]
@@ -34,14 +35,14 @@ pub(super) struct FlyArgs {
     #[arg(long)]
     goto: Option<String>,
     /// Size (longest axis) of generated demo volumes.
-    #[arg(long)]
-    demo_size: Option<u32>,
+    #[arg(long, allow_negative_numbers = true)]
+    demo_size: Option<VoxelSize>,
     /// Run a tour in the window (Space pauses, Esc aborts).
     #[arg(long)]
     tour: Option<PathBuf>,
     /// The frame budget in ms (default: the saved one, 33): while the view changes, the
     /// volumes render at a lower resolution to hold it, then refine.
-    #[arg(long, value_parser = parse_budget_ms)]
+    #[arg(long, value_parser = parse_budget_ms, allow_negative_numbers = true)]
     budget_ms: Option<f64>,
     /// Generate the demo volumes again instead of using the cached ones.
     #[arg(long)]
@@ -64,18 +65,18 @@ pub(super) struct TourArgs {
     /// The folder for frame-00000.png, frame-00001.png, …
     #[arg(long)]
     out: PathBuf,
-    #[arg(long, default_value_t = 30.0)]
-    fps: f64,
+    #[arg(long, default_value = "30", allow_negative_numbers = true)]
+    fps: Fps,
     #[arg(long, default_value = "640x360", value_parser = parse_size)]
     size: [u32; 2],
     #[arg(long = "catalog")]
     catalogs: Vec<PathBuf>,
-    #[arg(long)]
-    demo_size: Option<u32>,
+    #[arg(long, allow_negative_numbers = true)]
+    demo_size: Option<VoxelSize>,
     /// Render only every n-th frame (a quick preview; the frame numbers stay those of the
     /// full movie).
-    #[arg(long, default_value_t = 1)]
-    every: usize,
+    #[arg(long, default_value = "1", allow_negative_numbers = true)]
+    every: Count,
     #[command(flatten)]
     stars: StarArgs,
 }
@@ -87,7 +88,12 @@ pub(super) struct StarArgs {
     #[arg(long)]
     no_stars: bool,
     /// The faintest apparent magnitude drawn, in [1, 15] (the window's `[` and `]`).
-    #[arg(long, default_value_t = FaintestMag::DEFAULT, value_parser = parse_faintest_mag)]
+    #[arg(
+        long,
+        default_value_t = FaintestMag::DEFAULT,
+        value_parser = parse_faintest_mag,
+        allow_negative_numbers = true
+    )]
     faintest_mag: f32,
 }
 
@@ -114,50 +120,46 @@ fn parse_faintest_mag(s: &str) -> Result<f32, String> {
 /// An explicit camera, shared by `shot` and `bench render`.
 #[derive(Args, Debug)]
 pub(super) struct PoseArgs {
-    /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = DEFAULT_FOV_Y_DEG)]
-    fov: f64,
-    /// Radius of a --vol box (its longest half-edge).
-    #[arg(long, default_value_t = 1.0)]
-    radius: f64,
-    /// Camera position (for --vol in the box's units, default 0,0,3R; else in ly).
-    #[arg(long, value_parser = parse_vec3)]
+    /// Vertical field of view in degrees, in (0, 180).
+    #[arg(long, default_value_t = FovDeg::DEFAULT, allow_negative_numbers = true)]
+    fov: FovDeg,
+    /// Radius of a --vol box (its longest half-edge), above 0.
+    #[arg(long, default_value = "1", allow_negative_numbers = true)]
+    radius: Positive,
+    /// Camera position (for --vol in the box's units, default 0,0,3R; else in ly: with
+    /// --goto the default is the object's view, without it the Sun).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     camera: Option<DVec3>,
-    #[arg(long, value_parser = parse_vec3)]
+    /// Where the camera looks (default: the --vol box's centre or the --goto object;
+    /// without --goto and --vol, it is the pose of a free camera in the universe).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     target: Option<DVec3>,
-    #[arg(long, value_parser = parse_vec3)]
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     up: Option<DVec3>,
 }
 
 impl PoseArgs {
-    /// The vertical field of view in radians, if it is a usable one.
-    pub(super) fn fov_rad(&self) -> anyhow::Result<f64> {
-        if !(self.fov > 0.0 && self.fov < 180.0) {
-            bail!("--fov {} must be between 0 and 180 degrees", self.fov);
-        }
-        Ok(self.fov.to_radians())
+    /// The vertical field of view in radians.
+    pub(super) fn fov_rad(&self) -> f64 {
+        self.fov.radians()
     }
 
     /// The camera of a --vol scene: the volume at the origin, default eye on +z at 3 radii.
-    pub(super) fn vol_camera(&self) -> anyhow::Result<Camera> {
-        let r = self.radius;
-        if !(r.is_finite() && r > 0.0) {
-            bail!("--radius {r} must be a positive number");
-        }
-        let fov = self.fov_rad()?;
-        Ok(Camera::look_at(
+    pub(super) fn vol_camera(&self) -> Camera {
+        let r = self.radius.get();
+        Camera::look_at(
             self.camera.unwrap_or(DVec3::new(0.0, 0.0, 3.0 * r)),
             self.target.unwrap_or(DVec3::ZERO),
             self.up.unwrap_or(DVec3::Y),
-            fov,
-        ))
+            self.fov_rad(),
+        )
     }
 
     pub(super) fn vol_placement(&self) -> NebulaPlacement {
         NebulaPlacement {
             center_ly: DVec3::ZERO,
             orientation: DQuat::IDENTITY,
-            radius_ly: self.radius,
+            radius_ly: self.radius.get(),
         }
     }
 }
@@ -173,11 +175,11 @@ pub(super) struct ShotArgs {
     #[command(flatten)]
     stars: StarArgs,
     /// Raymarch step in path units, in [1e-4, 1e-2] (default: one sample per voxel).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     step: Option<Step>,
     /// Emission intensity in [1e-3, 1e3] (default: each nebula's catalog `Intensity`, 1
     /// for --vol).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     intensity: Option<Intensity>,
     #[arg(long, default_value = "riemann")]
     method: Method,
@@ -197,28 +199,32 @@ pub(super) struct ShotArgs {
     vol: Option<PathBuf>,
     #[arg(long = "catalog")]
     catalogs: Vec<PathBuf>,
-    #[arg(long, required_unless_present = "vol")]
+    /// The object to look at; without it (and without --vol), --target (and --camera, the
+    /// Sun by default) give a free camera in the universe.
+    #[arg(long, required_unless_present_any = ["vol", "target"])]
     goto: Option<String>,
-    /// Camera distance from the object's centre in ly (overrides --view's distance).
-    #[arg(long)]
-    distance: Option<f64>,
+    /// Camera distance from the object's centre in ly, above 0 (overrides --view's
+    /// distance).
+    #[arg(long, allow_negative_numbers = true)]
+    distance: Option<Positive>,
     #[arg(long, default_value = "near")]
     view: View,
-    #[arg(long)]
-    demo_size: Option<u32>,
+    #[arg(long, allow_negative_numbers = true)]
+    demo_size: Option<VoxelSize>,
     /// Generate the demo volumes again instead of using the cached ones.
     #[arg(long)]
     regenerate: bool,
 }
 
 pub(super) fn fly(args: FlyArgs) -> anyhow::Result<ExitCode> {
+    let demo_size = args.demo_size.map(VoxelSize::get);
     if args.regenerate {
-        Universe::load(&args.catalogs, args.demo_size)?.forget_generated_volumes();
+        Universe::load(&args.catalogs, demo_size)?.forget_generated_volumes();
     }
     nebulon::app::run(nebulon::app::FlyOptions {
         catalogs: args.catalogs,
         goto: args.goto,
-        demo_size: args.demo_size,
+        demo_size,
         script: args.script,
         size: args.size,
         settings_path: args.settings,
@@ -242,10 +248,10 @@ fn settings_of(args: &ShotArgs) -> anyhow::Result<RenderSettings> {
 
 pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     let settings = settings_of(&args)?;
-    let fov = args.pose.fov_rad()?;
+    let fov = args.pose.fov_rad();
     if let Some(vol_path) = &args.vol {
         let file = VolumeFile::open(vol_path)?;
-        let camera = args.pose.vol_camera()?;
+        let camera = args.pose.vol_camera();
         let placement = args.pose.vol_placement();
         let view = NebulaView::new(&camera, args.size, &placement, file.dims(), &settings);
         let img = if args.cpu {
@@ -276,19 +282,20 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
 
-    let name = args
-        .goto
-        .as_deref()
-        .expect("clap requires --goto without --vol");
-    let universe = Universe::load(&args.catalogs, args.demo_size)?;
+    let universe = Universe::load(&args.catalogs, args.demo_size.map(VoxelSize::get))?;
     if args.regenerate {
         universe.forget_generated_volumes();
     }
-    let found = universe
-        .catalog
-        .lookup(name)
-        .ok_or_else(|| anyhow!("no object named {name:?} in the loaded catalogs"))?;
-    let camera = shot_camera(&universe, found, &args, fov);
+    let camera = match args.goto.as_deref() {
+        Some(name) => {
+            let found = universe
+                .catalog
+                .lookup(name)
+                .ok_or_else(|| anyhow!("no object named {name:?} in the loaded catalogs"))?;
+            shot_camera(&universe, found, &args, fov)
+        }
+        None => free_camera(&args.pose, fov),
+    };
     let ctx = gpu()?;
     let intensity = args.intensity.map(Intensity::get);
     let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size);
@@ -313,7 +320,8 @@ fn shot_camera(universe: &Universe, found: CatalogRef, args: &ShotArgs, fov: f64
         CatalogRef::DeepSky(id) => {
             let placement = universe.placement(id).expect("found index is valid");
             let dims = universe.volume_dims(id).unwrap_or([1, 1, 1]);
-            let near = nebula_camera(&placement, dims, args.view, args.distance, fov);
+            let distance = args.distance.map(Positive::get);
+            let near = nebula_camera(&placement, dims, args.view, distance, fov);
             (placement.center_ly, near)
         }
         CatalogRef::Star(i) => {
@@ -324,7 +332,7 @@ fn shot_camera(universe: &Universe, found: CatalogRef, args: &ShotArgs, fov: f64
                 .expect("found index is valid")
                 .pos_ly;
             let towards_sun = (-star).try_normalize().unwrap_or(DVec3::Z);
-            let eye = star + towards_sun * args.distance.unwrap_or(1.0);
+            let eye = star + towards_sun * args.distance.map_or(1.0, Positive::get);
             (star, Camera::look_at(eye, star, DVec3::Y, fov))
         }
     };
@@ -337,6 +345,20 @@ fn shot_camera(universe: &Universe, found: CatalogRef, args: &ShotArgs, fov: f64
         ),
         None => default_camera,
     }
+}
+
+/// The camera of `shot` without --goto or --vol: a free camera in the universe (ly), at
+/// --camera (the Sun by default), looking at --target (clap requires it then).
+fn free_camera(pose: &PoseArgs, fov: f64) -> Camera {
+    let target = pose
+        .target
+        .expect("clap requires --target without --goto or --vol");
+    Camera::look_at(
+        pose.camera.unwrap_or(DVec3::ZERO),
+        target,
+        pose.up.unwrap_or(DVec3::Y),
+        fov,
+    )
 }
 
 /// Loads and compiles a tour, printing every located problem; `None` when it has errors.
@@ -362,10 +384,8 @@ pub(super) fn load_tour(
 }
 
 pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
-    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
-        bail!("--fps {} must be in (0, 1000]", args.fps);
-    }
-    let universe = Universe::load(&args.catalogs, args.demo_size)?;
+    let fps = args.fps.get();
+    let universe = Universe::load(&args.catalogs, args.demo_size.map(VoxelSize::get))?;
     let start = universe.start_camera(
         nebulon::universe::DEMO_START,
         DEFAULT_FOV_Y_DEG.to_radians(),
@@ -378,14 +398,14 @@ pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
     let ctx = gpu()?;
     let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size);
     headless.set_stars(args.stars.light());
-    let frames = timeline.frame_count(args.fps);
+    let frames = timeline.frame_count(fps);
     let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames, {eta} left")
             .expect("valid template"),
     );
-    for i in (0..frames).step_by(args.every.max(1)) {
-        let f = timeline.at(i as f64 / args.fps);
+    for i in (0..frames).step_by(args.every.get()) {
+        let f = timeline.at(i as f64 / fps);
         let img = headless.render(
             &f.camera,
             |id| f.settings.render_settings(universe.catalog_intensity(id)),
@@ -401,7 +421,7 @@ pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
     eprintln!(
         "wrote {frames} frames ({:.1} s at {} fps) to {}; volumes loaded {} times, unloaded {}",
         timeline.duration_secs(),
-        args.fps,
+        fps,
         args.out.display(),
         c.loads_completed,
         c.unloads
@@ -409,7 +429,7 @@ pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn parse_budget_ms(s: &str) -> Result<f64, String> {
+pub(super) fn parse_budget_ms(s: &str) -> Result<f64, String> {
     let (lo, hi) = nebulon::view::budget::BUDGET_RANGE_MS;
     match s.parse::<f64>() {
         Ok(v) if (lo..=hi).contains(&v) => Ok(v),

@@ -40,6 +40,11 @@ pub fn cache_dir() -> PathBuf {
 /// starts in seconds on two cores.
 pub const DEFAULT_DEMO_SIZE: u32 = 128;
 
+/// Voxels on the longest axis of a volume Nebulon makes, whichever way (a preset, a
+/// reconstruction, a `.cmod`): one range, since the demo makes its volumes all three ways
+/// at one size. Below 8 a reconstruction has no shape; above 1024 a volume needs gigabytes.
+pub const SIZE_RANGE: std::ops::RangeInclusive<u32> = 8..=1024;
+
 /// Where the volume of a nebula comes from.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum VolumeLocation {

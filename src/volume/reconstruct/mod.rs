@@ -49,8 +49,8 @@ pub use stars::Stars;
 pub const RECONSTRUCTION_VERSION: u32 = 2;
 /// The smallest photograph side the method can work with.
 pub const MIN_SIDE: usize = 8;
-/// `--size` limits: below 8 there is no shape; above 1024 a volume needs gigabytes.
-pub const SIZE_RANGE: std::ops::RangeInclusive<u32> = 8..=1024;
+/// `--size` limits (the range every made volume shares).
+pub use super::SIZE_RANGE;
 /// Camera distance of [`ViewSpec`] in box radii: far enough that rays are parallel to z
 /// within 0.25 % over the box's depth, near enough that `f32` rounding of the ray's path
 /// parameter stays far below a voxel.
