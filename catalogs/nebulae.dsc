@@ -11,6 +11,9 @@
 # position and CentralStar at the central star the reconstruction finds.
 # `Intensity` is a Nebulon extension (Celestia ignores unknown keys): the emission
 # intensity each nebula starts with.
+# `AbsMag` is each nebula's integrated V magnitude m (the source beside it) at the catalog
+# distance d: M = m − 5·log10(d / 32.6156 ly) (SPEC §1.3). Seen from afar, where no volume is
+# loaded, a nebula is a point as bright as a star of that magnitude.
 
 # Calabash Nebula: a protoplanetary nebula, a long, lopsided bipolar outflow of gas knots.
 # Placed by: nebulon addon photo catalogs/calabash.png --name "Calabash Nebula:OH 231.8+04.2:Rotten Egg Nebula" --distance 5000 \
@@ -23,6 +26,7 @@ Nebula "Calabash Nebula:OH 231.8+04.2:Rotten Egg Nebula"
 	RA        7.70463330
 	Dec       -14.7163000
 	Distance  5000
+	AbsMag    -1.46     # V 9.47 (SIMBAD, OH 231.84+04.22 / QX Pup) at 5000 ly
 	Radius    0.8494905   # half the photograph's 70.088" field at 5000 ly
 	Axis      [-0.82229243 0.56707514 -0.04754939]   # box +z to the Sun, +y the photograph's up
 	Angle     45.673474
@@ -41,6 +45,7 @@ Nebula "Red Rectangle:HD 44179"
 	RA        6.33284776
 	Dec       -10.6373843
 	Distance  2300
+	AbsMag    -0.44     # V 8.8 (SIMBAD, HD 44179 = V777 Mon; the nebula is mostly its light) at 2300 ly
 	Radius    0.1611669   # half the photograph's 28.907" field at 2300 ly
 	Axis      [-0.98926484 0.14441574 -0.02234190]   # box +z to the Sun, +y the photograph's up
 	Angle     34.433849
@@ -57,6 +62,7 @@ Nebula "M2-9:Minkowski 2-9"
 	RA        17.0938
 	Dec       -10.1423
 	Distance  2100
+	AbsMag    5.66      # V 14.7 (SIMBAD, M 2-9) at 2100 ly
 	Radius    0.7
 	Axis      [-0.1045 0.7799 0.6171]
 	Angle     173.587
@@ -72,6 +78,7 @@ Nebula "Mz 3:Menzel 3:Ant Nebula"
 	RA        16.2871
 	Dec       -51.9861
 	Distance  8000
+	AbsMag    1.85      # V 13.8 (SIMBAD, Mz 3) at 8000 ly
 	Radius    1.0
 	InfoURL   "https://en.wikipedia.org/wiki/Ant_Nebula"
 }
@@ -85,6 +92,7 @@ Nebula "NGC 6302:Bug Nebula"
 	RA        17.2289
 	Dec       -37.1044
 	Distance  3100
+	AbsMag    -0.29     # visual 9.6 (Steinicke, Revised NGC/IC 2021) at 3100 ly
 	Radius    1.6
 	InfoURL   "https://en.wikipedia.org/wiki/NGC_6302"
 }
@@ -98,6 +106,7 @@ Nebula "Cat's Eye Nebula:NGC 6543"
 	RA        17.9759
 	Dec       66.6331
 	Distance  3300
+	AbsMag    -1.93     # visual 8.1 (Steinicke, Revised NGC/IC 2021) at 3300 ly
 	Radius    0.2
 	InfoURL   "https://en.wikipedia.org/wiki/Cat%27s_Eye_Nebula"
 }
@@ -113,6 +122,7 @@ Nebula "NGC 6826:Blinking Planetary"
 	RA        19.74672538
 	Dec       50.5251173
 	Distance  2000
+	AbsMag    -0.14     # visual 8.8 (Steinicke, Revised NGC/IC 2021) at 2000 ly
 	Radius    0.1616272   # half the photograph's 33.338" field at 2000 ly
 	Axis      [-0.16000531 -0.76438304 0.62459336]   # box +z to the Sun, +y the photograph's up
 	Angle     173.888369
@@ -131,6 +141,7 @@ Nebula "NGC 7009:Saturn Nebula"
 	RA        21.06966244
 	Dec       -11.3634210
 	Distance  3000
+	AbsMag    -1.82     # visual 8.0 (Burnham, Celestial Handbook 1978) at 3000 ly
 	Radius    1.0575678   # half the photograph's 145.426" field at 3000 ly
 	Axis      [-0.12611757 -0.98651009 0.10436571]   # box +z to the Sun, +y the photograph's up
 	Angle     136.174687

@@ -817,7 +817,7 @@ fn numbers_axis_and_defaults() {
             < 1e-12
     );
     assert_eq!(a.radius_ly, 5.0);
-    assert_eq!(a.abs_mag, 1.0);
+    assert_eq!(a.abs_mag, Some(1.0));
     assert_eq!(
         a.axis,
         DVec3::ZERO,

@@ -256,7 +256,7 @@ fn every_object_matches_the_independent_reader() {
             assert_eq!(o.radius_ly, num(e, "Radius").unwrap_or(1.0), "{at}");
             assert_eq!(
                 o.abs_mag,
-                num(e, "AbsMag").map_or(-1000.0, |v| v as f32),
+                num(e, "AbsMag").map(|v| v as f32).filter(|&m| m > -1000.0),
                 "{at}"
             );
             assert_eq!(o.angle_deg, num(e, "Angle").unwrap_or(0.0), "{at}");
@@ -415,7 +415,7 @@ fn line_endings_and_trailing_comments() {
         .iter()
         .find(|o| o.object_type() == ObjectType::Globular && o.source.line == header_line)
         .expect("object");
-    assert_eq!(g.abs_mag, -6.11);
+    assert_eq!(g.abs_mag, Some(-6.11));
 }
 
 #[test]
@@ -557,7 +557,7 @@ fn community_nebula_file() {
         abell.info_url.as_deref(),
         Some("http://simbad.u-strasbg.fr/simbad/sim-id?Ident=PN+A66+39")
     );
-    assert_eq!(abell.abs_mag, -1000.0);
+    assert_eq!(abell.abs_mag, None);
     let disk = &catalog.objects()[catalog.find("Disk Test").expect("Disk Test")];
     assert_eq!(disk.info_url, None);
     assert_eq!(

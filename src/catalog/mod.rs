@@ -564,7 +564,7 @@ mod tests {
         let a = &c.objects()[0];
         assert_eq!(a.names, vec!["A", "B"]);
         assert_eq!(a.radius_ly, 1.0);
-        assert_eq!(a.abs_mag, UNKNOWN_ABS_MAG);
+        assert_eq!(a.abs_mag, None);
         assert_eq!(a.axis, glam::DVec3::X);
         // Distance defaults to 1 ly at RA 0, Dec 0: the vernal equinox direction.
         assert!((a.position_ly - glam::DVec3::X).length() < 1e-12);

@@ -166,7 +166,8 @@ impl Serialize for SourceLocation {
     }
 }
 
-/// The absolute magnitude Celestia uses for "unknown" (`DSO_DEFAULT_ABS_MAGNITUDE`).
+/// The absolute magnitude Celestia writes for "unknown" (`DSO_DEFAULT_ABS_MAGNITUDE`): a
+/// file's `AbsMag` at or below it reads as no magnitude, as in Celestia.
 pub const UNKNOWN_ABS_MAG: f32 = -1000.0;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -178,8 +179,8 @@ pub struct DeepSkyObject {
     /// Universe frame (SPEC §2), ly. `Position` overrides RA/Dec/Distance.
     pub position_ly: DVec3,
     pub radius_ly: f64,
-    /// [`UNKNOWN_ABS_MAG`] (−1000) when not given.
-    pub abs_mag: f32,
+    /// `None` when not given (or given as Celestia's "unknown", [`UNKNOWN_ABS_MAG`]).
+    pub abs_mag: Option<f32>,
     /// Unit length, or zero if the file gave a zero axis (Eigen's `normalized()` leaves it).
     pub axis: DVec3,
     pub angle_deg: f64,
@@ -597,8 +598,9 @@ pub(crate) fn build_object(
         .number(Key::Radius, Dim::Length, "the default (1 ly)")
         .map_or(1.0, |(v, u)| length_ly(v, u));
     let abs_mag = b
-        .number(Key::AbsMag, Dim::None, "unknown (-1000)")
-        .map_or(UNKNOWN_ABS_MAG, |(v, _)| v as f32);
+        .number(Key::AbsMag, Dim::None, "no magnitude")
+        .map(|(v, _)| v as f32)
+        .filter(|&m| m > UNKNOWN_ABS_MAG);
     let axis = b
         .vector(Key::Axis, Dim::None, "the default [1 0 0]")
         .map_or(DVec3::X, |(a, _)| {
@@ -769,7 +771,7 @@ mod tests {
             kind,
             position_ly: DVec3::new(3.0, 4.0, 0.0),
             radius_ly: 2.0,
-            abs_mag: UNKNOWN_ABS_MAG,
+            abs_mag: None,
             axis,
             angle_deg,
             visible: true,

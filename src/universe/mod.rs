@@ -16,7 +16,7 @@ use anyhow::Context as _;
 use glam::DVec3;
 
 use crate::catalog::mesh_check::{self, MeshKind};
-use crate::catalog::{Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType, UNKNOWN_ABS_MAG};
+use crate::catalog::{Catalog, DeepSkyObject, LoadReport, ObjectKind, ObjectType};
 use crate::gpu::points::{PointInstance, PointKind, sprite};
 use crate::gpu::{Draw, GpuContext};
 use crate::octree::{Frustum, Octree};
@@ -25,7 +25,9 @@ use crate::raymarch::lod::pixel_matched_level;
 use crate::residency::{GpuResidency, VolumeSource};
 use crate::star_octree::{StarOctree, StarQuery};
 use crate::tour::{Timeline, Tour, TourError, TourSettings, TourWorld};
-use crate::view::starlight::{StarInstance, StarLight, StarView};
+use crate::view::starlight::{
+    FaintestMag, StarInstance, StarLight, StarView, apparent_magnitude, star_look,
+};
 use crate::view::{Camera, Intensity, Lod, NebulaPlacement, RenderSettings};
 use crate::volume::mip::level_count;
 use crate::volume::{DEFAULT_DEMO_SIZE, VolumeFile, VolumeLocation};
@@ -272,9 +274,11 @@ impl Universe {
     }
 
     /// This frame's sprites: every visible object of `in_view` that has no resident volume
-    /// (open clusters excepted: Celestia gives them only a label), as bright as Celestia
-    /// draws it for the stars' faintest visible magnitude ([`dso_brightness`]); an object
-    /// too faint to see from here gets no sprite.
+    /// (open clusters excepted: Celestia gives them only a label), a galaxy or globular as
+    /// bright as Celestia draws it for the stars' faintest visible magnitude
+    /// ([`dso_brightness`]), a nebula as the star pass draws a star of its apparent
+    /// magnitude ([`nebula_point_brightness`]); an object too faint to see from here gets
+    /// no sprite.
     pub fn frame_sprites(
         &self,
         residency: &GpuResidency,
@@ -288,27 +292,39 @@ impl Universe {
             .filter_map(|&i| {
                 let id = i as usize;
                 let o = self.catalog.get(id)?;
-                let (kind, average_abs_mag) = match o.object_type() {
-                    ObjectType::Galaxy => (PointKind::Galaxy, GALAXY_AVERAGE_ABS_MAG),
-                    ObjectType::Globular => (PointKind::Globular, GLOBULAR_AVERAGE_ABS_MAG),
-                    ObjectType::Nebula => (PointKind::Nebula, 0.0),
+                let kind = match o.object_type() {
+                    ObjectType::Galaxy => PointKind::Galaxy,
+                    ObjectType::Globular => PointKind::Globular,
+                    ObjectType::Nebula => PointKind::Nebula,
                     ObjectType::OpenCluster => return None,
                 };
                 if !o.visible || residency.volume(id).is_some() {
                     return None;
                 }
-                let brightness = if o.abs_mag > UNKNOWN_ABS_MAG && average_abs_mag < 0.0 {
-                    let d = (o.position_ly - camera.position_ly).length();
-                    dso_brightness(average_abs_mag, o.abs_mag, d, faintest_mag)
-                } else {
-                    // No magnitude (the demo nebulae, most add-ons): drawn as it always was.
-                    1.0
+                let mut s = sprite(camera, size[1], o.position_ly, o.radius_ly, kind)?;
+                let d = (o.position_ly - camera.position_ly).length();
+                let peak = match (kind, o.abs_mag) {
+                    (PointKind::Nebula, Some(m)) => {
+                        let light = StarLight {
+                            faintest_mag: FaintestMag::clamped(faintest_mag),
+                            ..StarLight::default()
+                        };
+                        // The sprite's colour has its largest channel 1, as a star's.
+                        nebula_point_brightness(m, d, s.position_radius[3], &light).min(s.colour[3])
+                    }
+                    (PointKind::Galaxy, Some(m)) => {
+                        s.colour[3] * dso_brightness(GALAXY_AVERAGE_ABS_MAG, m, d, faintest_mag)
+                    }
+                    (PointKind::Globular, Some(m)) => {
+                        s.colour[3] * dso_brightness(GLOBULAR_AVERAGE_ABS_MAG, m, d, faintest_mag)
+                    }
+                    // No magnitude (most add-ons): drawn as it always was.
+                    _ => s.colour[3],
                 };
-                if brightness <= 0.0 {
+                if peak <= 0.0 {
                     return None;
                 }
-                let mut s = sprite(camera, size[1], o.position_ly, o.radius_ly, kind)?;
-                s.colour[3] *= brightness;
+                s.colour[3] = peak;
                 Some(s)
             })
             .collect()
@@ -336,9 +352,29 @@ impl Universe {
             ObjectType::Globular => GLOBULAR_AVERAGE_ABS_MAG,
         };
         o.visible
-            && (o.abs_mag <= UNKNOWN_ABS_MAG
-                || dso_brightness(average, o.abs_mag, d, faintest_mag) > 0.0)
+            && o.abs_mag
+                .is_none_or(|m| dso_brightness(average, m, d, faintest_mag) > 0.0)
     }
+}
+
+/// The peak of a nebula's sprite seen as a point: the light the star pass draws for a star
+/// of the nebula's apparent magnitude (SPEC §1.3) from `distance_ly`, under `light`
+/// ([`star_look`]: its core's profile integrates to peak·πR²/3, its glare's to peak·πR²/10),
+/// spread over the sprite's disc of `radius_px`, whose profile is the core's. So a nebula
+/// is never brighter than a star of its magnitude, and not drawn where that star is not.
+pub fn nebula_point_brightness(
+    abs_mag: f32,
+    distance_ly: f64,
+    radius_px: f32,
+    light: &StarLight,
+) -> f32 {
+    let app_mag = apparent_magnitude(f64::from(abs_mag), distance_ly) as f32;
+    let Some(look) = star_look(app_mag, light) else {
+        return 0.0;
+    };
+    let star_light = look.core_peak * look.core_radius_px.powi(2) / 3.0
+        + look.glare_peak * look.glare_radius_px.powi(2) / 10.0;
+    3.0 * star_light / radius_px.max(f32::MIN_POSITIVE).powi(2)
 }
 
 /// Celestia's effective absolute magnitude of an open cluster for its label.
