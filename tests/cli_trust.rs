@@ -355,6 +355,24 @@ fn issue_29_no_sentinel_numbers_in_json() {
     let pistol = json(&nebulon(&["catalog", "find", "Pistol Star", "--json"]));
     assert!(pistol["catalog_number"].is_null(), "{pistol}");
     assert!(pistol["hip"].is_null(), "{pistol}");
+    // An unreadable file has no line or column, rather than a made-up 0.
+    let missing = dir.join("missing.dsc");
+    let out = nebulon(&[
+        "catalog",
+        "check",
+        missing.to_str().expect("utf-8"),
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let doc = json(&out);
+    let e = &doc["files"][0]["errors"][0];
+    assert!(e["line"].is_null() && e["col"].is_null(), "{doc}");
+    assert!(
+        e["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("missing.dsc")),
+        "{doc}"
+    );
     let sun = json(&nebulon(&["catalog", "find", "Sun", "--json"]));
     assert!(sun["app_mag"].is_null(), "{sun}");
     assert_eq!(sun["catalog_number"], 0, "{sun}");

@@ -85,7 +85,9 @@ fn catalog_check(paths: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
             Err(e) => {
                 any_error = true;
                 eprintln!("error: {e}");
-                files.push(json!({"path": path, "objects": {}, "errors": [{"line": 0, "col": 0, "message": e.to_string()}]}));
+                // The file as a whole: no line or column (null, not 0).
+                let error = json!({"line": null, "col": null, "message": e.to_string()});
+                files.push(json!({"path": path, "objects": {}, "errors": [error], "warnings": []}));
                 continue;
             }
         };
