@@ -526,7 +526,35 @@ fn dso_app_mag(abs_mag: f32, distance_ly: f64) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use super::{dso_app_mag, dso_brightness};
+    use super::{dso_app_mag, dso_brightness, nebula_point_brightness};
+    use crate::view::starlight::{FaintestMag, StarLight};
+
+    /// A nebula of V 8.8 seen as a 1.5 px point: its light is a V 8.8 star's, worked out by
+    /// hand from Celestia's linear law (faintest − m) / max(faintest − 1, 6) on a 2.5 px core.
+    #[test]
+    fn a_nebula_point_carries_a_stars_light() {
+        let light = |faintest: f32| StarLight {
+            faintest_mag: FaintestMag::clamped(faintest),
+            ..StarLight::default()
+        };
+        // M = 8.8 at 10 pc is m = 8.8.
+        let ten_pc = 32.6156;
+        // Limit 11: star peak 2.2 / 10 = 0.22, light 0.22 · 2.5² / 3; over 1.5 px.
+        let want = 3.0 * (0.22 * 6.25 / 3.0) / 2.25;
+        let got = nebula_point_brightness(8.8, ten_pc, 1.5, &light(11.0));
+        assert!((got - want).abs() < 1e-5, "{got} vs {want}");
+        // A point four times the area carries the same light at a quarter of the peak.
+        let wide = nebula_point_brightness(8.8, ten_pc, 3.0, &light(11.0));
+        assert!((wide - want / 4.0).abs() < 1e-5, "{wide}");
+        // Where the star pass draws no star of that magnitude, no point either.
+        assert_eq!(nebula_point_brightness(8.8, ten_pc, 1.5, &light(6.5)), 0.0);
+        // Ten times farther is five magnitudes fainter: 13.8 is beyond a limit of 13.
+        assert_eq!(
+            nebula_point_brightness(8.8, 10.0 * ten_pc, 1.5, &light(13.0)),
+            0.0
+        );
+        assert!(nebula_point_brightness(8.8, 10.0 * ten_pc, 1.5, &light(15.0)) > 0.0);
+    }
 
     /// A cluster label shows while −6 + 5·log10(d / 10 pc) < 1: d < 32.6167·10^1.4 ly.
     #[test]
