@@ -471,3 +471,124 @@ fn issue_14_a_preview_leaves_with_its_nebula() {
     let c = r.status().counters;
     assert_eq!((c.loads_completed, c.loads_cancelled), (0, 1), "{c:?}");
 }
+
+/// A loader that panics on every volume whose file name contains "boom", after publishing
+/// a preview of it; it loads every other one.
+fn panicking_manager() -> Residency<FakeVolume> {
+    Residency::with_previews(
+        ResidencySettings::default(),
+        |job: &LoadJob, publish: &dyn Fn(FakeVolume)| {
+            let path = job.source.location.path();
+            if path.to_string_lossy().contains("boom") {
+                publish(FakeVolume { dims: [2, 2, 2] });
+                panic!("injected panic while loading {}", path.display());
+            }
+            fake_load(job)
+        },
+    )
+}
+
+#[test]
+fn issue_29_a_load_that_panics_fails_its_nebula_and_the_others_still_load() {
+    let dir = temp_dir("panic");
+    let boom = write_vol(&dir, "boom.vol", 8);
+    let a = write_vol(&dir, "a.vol", 8);
+    let b = write_vol(&dir, "b.vol", 4);
+    // The panicking load is asked for first: the two after it wait behind it on the worker.
+    let sources = [
+        source(0, [0.0, 0.0, 0.0], &boom),
+        source(1, [1.0, 0.0, 0.0], &a),
+        source(2, [2.0, 0.0, 0.0], &b),
+    ];
+    let mut r = panicking_manager();
+    step(&mut r, DVec3::ZERO, &sources);
+    match state(&r, 0) {
+        Some(SlotState::Failed { error }) => {
+            assert!(error.contains("panicked"), "{error}");
+            assert!(error.contains("injected panic"), "{error}");
+            assert!(error.contains("boom.vol"), "{error}");
+        }
+        other => panic!("nebula 0: expected a failure, got {other:?}"),
+    }
+    // Its preview went with it; the others are resident at their own sizes.
+    assert!(r.volume(0).is_none());
+    assert_eq!(r.volume(1).map(|v| v.dims), Some([8, 8, 8]));
+    assert_eq!(r.volume(2).map(|v| v.dims), Some([4, 4, 4]));
+    // Reported once, through the path a truncated file takes (the window logs it and
+    // shows it on the HUD, a headless frame fails with it).
+    let failures = r.take_failures();
+    assert_eq!(failures.len(), 1, "{failures:?}");
+    assert_eq!((failures[0].id, failures[0].name.as_str()), (0, "nebula 0"));
+    assert!(failures[0].to_string().contains("injected panic"));
+
+    // The worker survived: after leaving and coming back, the panic fails the nebula again
+    // (reported again), and a nebula never seen before still loads.
+    step(&mut r, DVec3::new(1000.0, 0.0, 0.0), &sources);
+    assert_eq!(r.resident().count(), 0);
+    let c = write_vol(&dir, "c.vol", 2);
+    let more = [sources.to_vec(), vec![source(3, [3.0, 0.0, 0.0], &c)]].concat();
+    step(&mut r, DVec3::ZERO, &more);
+    assert!(matches!(state(&r, 0), Some(SlotState::Failed { .. })));
+    assert_eq!(r.take_failures().len(), 1);
+    assert_eq!(r.volume(3).map(|v| v.dims), Some([2, 2, 2]));
+    assert_eq!(r.resident().count(), 3);
+    let counters = r.status().counters;
+    assert_eq!(
+        (counters.loads_failed, counters.loads_completed),
+        (2, 5),
+        "{counters:?}"
+    );
+}
+
+/// A panic payload whose drop panics again: the one way a load can take the worker thread
+/// down with it (the second panic is outside the worker's guard). Not while the dropping
+/// thread already unwinds, which would abort the whole test binary.
+struct PanicsAgainWhenDropped;
+
+impl Drop for PanicsAgainWhenDropped {
+    fn drop(&mut self) {
+        assert!(
+            std::thread::panicking(),
+            "injected panic while dropping a panic payload"
+        );
+    }
+}
+
+#[test]
+fn issue_29_a_dead_loader_thread_fails_every_load_with_a_message() {
+    let dir = temp_dir("dead-worker");
+    let boom = write_vol(&dir, "boom.vol", 4);
+    let a = write_vol(&dir, "a.vol", 4);
+    let sources = [
+        source(0, [0.0, 0.0, 0.0], &boom),
+        source(1, [1.0, 0.0, 0.0], &a),
+    ];
+    let mut r = Residency::new(ResidencySettings::default(), |job: &LoadJob| {
+        if job.source.id == 0 {
+            std::panic::panic_any(PanicsAgainWhenDropped);
+        }
+        fake_load(job)
+    });
+    step(&mut r, DVec3::ZERO, &sources);
+    // The load that killed the thread, and the one queued behind it, both fail with a
+    // message (neither hangs in "loading", neither is silent).
+    let failures = r.take_failures();
+    let ids: HashSet<usize> = failures.iter().map(|f| f.id).collect();
+    assert_eq!(ids, HashSet::from([0, 1]), "{failures:?}");
+    for f in &failures {
+        assert!(f.error.contains("loader thread has stopped"), "{f}");
+    }
+    assert_eq!(r.status().loading_count(), 0);
+    // A nebula that comes into range later cannot be sent to the worker: it fails too,
+    // with the same message, instead of being dropped and asked for again every frame.
+    let b = write_vol(&dir, "b.vol", 4);
+    let more = [sources.to_vec(), vec![source(2, [2.0, 0.0, 0.0], &b)]].concat();
+    step(&mut r, DVec3::ZERO, &more);
+    let failures = r.take_failures();
+    assert_eq!(failures.len(), 1, "{failures:?}");
+    assert_eq!(failures[0].id, 2);
+    assert!(matches!(state(&r, 2), Some(SlotState::Failed { .. })));
+    step(&mut r, DVec3::ZERO, &more);
+    assert_eq!(r.status().counters.loads_started, 3);
+    assert!(r.take_failures().is_empty());
+}

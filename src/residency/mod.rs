@@ -11,6 +11,11 @@
 //! longer wanted is cancelled, and a volume is never loaded twice at once: a nebula has
 //! one slot, and a slot that is loading is never started again.
 //!
+//! Every failure is a message: a load that panics fails its nebula with the panic's text
+//! (the worker survives it and goes on with the others), and a worker that is gone fails
+//! each load waiting for it; both reach the caller through [`Residency::take_failures`],
+//! the same path as an unreadable file.
+//!
 //! Coarse first: a load may publish a *preview* before it finishes (the real loader's
 //! coarse mip levels, which a large volume has within a frame or two). A loading slot with
 //! a preview is drawn from it, counts it against the byte budget, and shows in
@@ -20,9 +25,10 @@
 pub mod loader;
 
 use std::collections::HashMap;
+use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
-use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, TryRecvError, channel};
 use std::thread::JoinHandle;
 
 use glam::DVec3;
@@ -276,9 +282,20 @@ impl<V: Resident> Residency<V> {
                         LoadOutcome::Cancelled
                     } else {
                         let publish = |v: V| {
+                            // The manager is gone only when it is dropped: nobody to tell.
                             let _ = res_tx.send((id, Message::Preview(v)));
                         };
-                        load(&job, &publish)
+                        // A panic in one load (a reconstruction, an image decoder, wgpu)
+                        // fails that nebula and nothing else: the worker goes on with the
+                        // next job. The loader holds no state a half-done load could break
+                        // (the GPU one only clones handles).
+                        std::panic::catch_unwind(AssertUnwindSafe(|| load(&job, &publish)))
+                            .unwrap_or_else(|payload| {
+                                LoadOutcome::Failed(format!(
+                                    "the loader panicked: {}",
+                                    panic_message(payload.as_ref())
+                                ))
+                            })
                     };
                     if res_tx.send((id, Message::Done(outcome))).is_err() {
                         break;
@@ -401,26 +418,69 @@ impl<V: Resident> Residency<V> {
             control: control.clone(),
             budget_bytes: self.settings.budget_bytes,
         };
-        if let Some(tx) = &self.jobs
-            && tx.send(job).is_ok()
-        {
-            self.slots.insert(
-                id,
-                SlotEntry {
-                    source,
-                    slot: Slot::Loading {
-                        job: control,
-                        preview: None,
-                    },
+        self.slots.insert(
+            id,
+            SlotEntry {
+                source,
+                slot: Slot::Loading {
+                    job: control,
+                    preview: None,
                 },
-            );
+            },
+        );
+        let sent = self.jobs.as_ref().is_some_and(|tx| tx.send(job).is_ok());
+        if !sent {
+            // The worker is gone (a load's panic is caught, so only a panic outside the
+            // guard gets here): the nebula fails with a message, as every later one will.
+            self.fail(id, LOADER_STOPPED.to_owned());
         }
     }
 
+    /// Takes every result the worker has sent. A worker that has hung up fails each load
+    /// still waiting for it (none of them can finish any more), once.
     fn drain_results(&mut self) {
-        while let Ok(result) = self.results.try_recv() {
-            self.handle(result);
+        loop {
+            match self.results.try_recv() {
+                Ok(result) => self.handle(result),
+                Err(TryRecvError::Empty) => return,
+                Err(TryRecvError::Disconnected) => return self.fail_waiting_loads(),
+            }
         }
+    }
+
+    /// The worker has stopped: nothing in flight will ever answer.
+    fn fail_waiting_loads(&mut self) {
+        self.jobs = None;
+        let waiting: Vec<usize> = self
+            .slots
+            .iter()
+            .filter(|(_, e)| matches!(e.slot, Slot::Loading { .. }))
+            .map(|(&id, _)| id)
+            .collect();
+        for id in waiting {
+            self.fail(id, LOADER_STOPPED.to_owned());
+        }
+    }
+
+    /// Ends the load of `id` with `error`: kept in the slot for the HUD (not retried every
+    /// frame), and waiting in `failures` for whoever handles it (the window logs it and
+    /// shows it, a headless frame fails with it), so it is reported once. A load that was
+    /// cancelled meanwhile just goes: its nebula has left.
+    fn fail(&mut self, id: usize, error: String) {
+        let Some(entry) = self.slots.get_mut(&id) else {
+            return;
+        };
+        self.counters.loads_failed += 1;
+        if !matches!(&entry.slot, Slot::Loading { job, .. } if !job.is_cancelled()) {
+            self.slots.remove(&id);
+            return;
+        }
+        self.failures.push(LoadFailure {
+            id,
+            name: entry.source.name.clone(),
+            error: error.clone(),
+        });
+        entry.slot = Slot::Failed { error };
     }
 
     fn handle(&mut self, (id, message): (usize, Message<V>)) {
@@ -470,22 +530,7 @@ impl<V: Resident> Residency<V> {
                 self.counters.loads_cancelled += 1;
                 self.slots.remove(&id);
             }
-            LoadOutcome::Failed(_) if cancelled => {
-                self.counters.loads_failed += 1;
-                self.slots.remove(&id);
-            }
-            // Not retried every frame: the slot keeps the message for the HUD, and the
-            // failure waits in `failures` for whoever handles it (the window logs it, a
-            // headless frame fails with it), so it is reported once.
-            LoadOutcome::Failed(error) => {
-                self.counters.loads_failed += 1;
-                self.failures.push(LoadFailure {
-                    id,
-                    name: entry.source.name.clone(),
-                    error: error.clone(),
-                });
-                entry.slot = Slot::Failed { error };
-            }
+            LoadOutcome::Failed(error) => self.fail(id, error),
         }
     }
 
@@ -538,8 +583,8 @@ impl<V: Resident> Residency<V> {
                 .recv_timeout(std::time::Duration::from_millis(50))
             {
                 Ok(r) => self.handle(r),
-                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
-                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return,
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => return self.fail_waiting_loads(),
             }
         }
     }
@@ -591,6 +636,19 @@ impl<V: Resident> Residency<V> {
             counters: self.counters,
         }
     }
+}
+
+/// Why a load failed when the worker thread itself is gone.
+const LOADER_STOPPED: &str =
+    "the volume loader thread has stopped; restart Nebulon to load volumes";
+
+/// The text of a panic's payload (`panic!` with a literal or a formatted message).
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("a panic without a message")
 }
 
 impl<V: Resident> Drop for Residency<V> {
