@@ -139,7 +139,7 @@ fn issue_14_a_preview_renders_like_the_cpu_reference_of_its_level() {
     let preview = &previews[0];
     let reference = mip_reference(dims, &voxels);
     let size = [96, 72];
-    let target = OffscreenTarget::new(gpu(), size);
+    let target = OffscreenTarget::new(gpu(), size).expect("a frame target");
     let camera = Camera::look_at(
         DVec3::new(1.6, 0.9, 3.4),
         DVec3::ZERO,

@@ -62,7 +62,7 @@ impl Scene {
 #[test]
 fn issue_14_a_refined_layer_equals_the_direct_frame() {
     let scene = Scene::new();
-    let target = OffscreenTarget::new(gpu(), SIZE);
+    let target = OffscreenTarget::new(gpu(), SIZE).expect("a frame target");
     let star = sprite(
         &scene.camera,
         SIZE[1],
@@ -143,7 +143,7 @@ fn issue_14_a_refined_layer_equals_the_direct_frame() {
 #[test]
 fn issue_14_a_cheap_scene_is_drawn_at_full_resolution_and_exact() {
     let scene = Scene::new();
-    let target = OffscreenTarget::new(gpu(), SIZE);
+    let target = OffscreenTarget::new(gpu(), SIZE).expect("a frame target");
     let draws = scene.draws(SIZE);
     let direct = target.render(gpu(), renderer(), &draws).expect("direct");
     let mut budgeted = BudgetedVolumes::new(33.0);

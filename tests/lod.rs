@@ -141,7 +141,7 @@ fn issue_14_each_gpu_level_renders_like_the_cpu_reference_of_that_level() {
     assert_eq!(vol.levels.len(), count as usize);
     assert_eq!(vol.bytes, volume_bytes(dims));
     let reference = mip_reference(dims, &voxels);
-    let target = OffscreenTarget::new(gpu(), SIZE);
+    let target = OffscreenTarget::new(gpu(), SIZE).expect("a frame target");
     for method in [Method::Riemann, Method::Exact] {
         let settings = RenderSettings {
             method,
@@ -181,7 +181,7 @@ fn issue_14_every_level_spans_level_0s_box() {
         ..RenderSettings::default()
     };
     let camera = cam([0.7, 0.5, 1.4]);
-    let target = OffscreenTarget::new(gpu(), SIZE);
+    let target = OffscreenTarget::new(gpu(), SIZE).expect("a frame target");
     let render = |k| {
         let view = NebulaView::at_level(&camera, SIZE, &unit_box(), vol.dims, k, &settings);
         let img = target
@@ -238,6 +238,7 @@ fn issue_14_a_volume_assembled_from_levels_in_memory_draws_its_nearest_level() {
     let camera = cam([0.9, 0.6, 2.6]);
     let view = NebulaView::at_level(&camera, SIZE, &unit_box(), dims, 2, &settings);
     let g = OffscreenTarget::new(gpu(), SIZE)
+        .expect("a frame target")
         .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
         .expect("render");
     let (kdims, kvox) = &reference[2];
@@ -264,7 +265,7 @@ fn issue_14_frame_draws_sample_level_0_at_full_and_a_small_level_far_away_when_p
             DVec3::Y,
             45f64.to_radians(),
         );
-        let mut headless = Headless::new(&universe, gpu(), SIZE);
+        let mut headless = Headless::new(&universe, gpu(), SIZE).expect("headless frames");
         headless.move_to(&camera).expect("loads");
         let draws = universe.frame_draws(
             headless.residency(),

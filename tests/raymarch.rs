@@ -311,7 +311,7 @@ fn issue_4_flying_through_a_face_is_continuous() {
         [(i * 10 + 40) as u8, (j * 8 + 30) as u8, (k * 12 + 20) as u8]
     });
     let vol = upload(dims, &voxels);
-    let target = OffscreenTarget::new(gpu(), SIZE);
+    let target = OffscreenTarget::new(gpu(), SIZE).expect("a frame target");
     // The +z face is at world z = 1: fly from 1.2 to 0.8 looking at the centre.
     let mut series = Vec::new();
     for n in 0..=40 {
@@ -356,7 +356,7 @@ fn issue_4_several_nebulae_add_up() {
         NebulaView::new(&camera, SIZE, &pa, dims, &s),
         NebulaView::new(&camera, SIZE, &pb, dims, &s),
     ];
-    let target = OffscreenTarget::new(gpu(), SIZE);
+    let target = OffscreenTarget::new(gpu(), SIZE).expect("a frame target");
     let g = target
         .render(
             gpu(),
@@ -414,6 +414,7 @@ fn issue_3_a_volume_over_the_budget_is_halved_and_renders_like_its_halved_refere
         &RenderSettings::default(),
     );
     let g = nebulon::gpu::target::OffscreenTarget::new(gpu(), SIZE)
+        .expect("a frame target")
         .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
         .expect("render");
     // The reference halves on its own: every output voxel the mean of a 2×2×2 block.

@@ -128,7 +128,7 @@ fn issue_5_no_back_face_pipeline_for_a_scene_seen_from_outside() {
     );
     let dims = [8, 8, 8];
     let vol = upload(dims, &volume_from(dims, |_, _, _| [50, 50, 50]));
-    let target = OffscreenTarget::new(gpu(), SIZE);
+    let target = OffscreenTarget::new(gpu(), SIZE).expect("a frame target");
     let camera = poses()[0].1;
     let view = NebulaView::new(&camera, SIZE, &unit_box(), dims, &RenderSettings::default());
     target

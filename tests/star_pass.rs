@@ -42,6 +42,7 @@ fn render(
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner);
     OffscreenTarget::new(gpu(), SIZE)
+        .expect("a frame target")
         .render_with_sprites(
             gpu(),
             renderer(),
@@ -229,6 +230,7 @@ fn issue_22_no_stars_builds_no_star_pipeline() {
     let fresh = FrameRenderer::new(gpu());
     let cam = camera();
     let img = OffscreenTarget::new(gpu(), [32, 24])
+        .expect("a frame target")
         .render_with_sprites(
             gpu(),
             &fresh,

@@ -33,7 +33,7 @@ fn demo_tour(name: &str, demo_size: u32) -> (Universe, nebulon::tour::Timeline) 
 fn issue_7_a_movie_frame_equals_a_shot_at_its_pose() {
     let (universe, timeline) = demo_tour("thesis-views.tour", 24);
     let fps = 4.0;
-    let mut movie = Headless::new(&universe, gpu(), SIZE);
+    let mut movie = Headless::new(&universe, gpu(), SIZE).expect("headless frames");
     let mut checked = 0;
     for i in 0..timeline.frame_count(fps) {
         let f = timeline.at(i as f64 / fps);
@@ -62,7 +62,7 @@ fn issue_7_a_movie_frame_equals_a_shot_at_its_pose() {
 #[test]
 fn issue_7_soak_the_grand_tour() {
     let (universe, timeline) = demo_tour("grand.tour", 16);
-    let mut headless = Headless::new(&universe, gpu(), SIZE);
+    let mut headless = Headless::new(&universe, gpu(), SIZE).expect("headless frames");
     let fps = 1.0;
     let mut rss = Vec::new();
     let mut max_resident = 0;

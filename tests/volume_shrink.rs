@@ -180,6 +180,7 @@ fn compare_with_reference(
     };
     let view = NebulaView::new(&camera, size, &unit_box(), vol.dims, &settings);
     let g = OffscreenTarget::new(gpu(), size)
+        .expect("a frame target")
         .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
         .expect("render");
     // The reference reduces the whole volume in memory on its own.

@@ -563,8 +563,23 @@ impl Running {
     }
 
     /// The render step: the scene through the shared renderer, egui on top, captures,
-    /// present. A frame the surface cannot give is skipped.
+    /// present. A frame the surface cannot give is skipped. A GPU error in the frame (a
+    /// wgpu validation error, or one since the last frame that no scope caught) or a lost
+    /// device is this frame's `Err`: the window closes with that message, exit status 1,
+    /// never a panic (see [`GpuContext::scoped`]).
     pub fn render(
+        &mut self,
+        universe: &Universe,
+        settings: &Settings,
+        plan: &FramePlan,
+    ) -> anyhow::Result<()> {
+        let ctx = self.ctx.clone();
+        ctx.scoped("drawing the window's frame", || {
+            self.render_unscoped(universe, settings, plan)
+        })
+    }
+
+    fn render_unscoped(
         &mut self,
         universe: &Universe,
         settings: &Settings,
@@ -681,7 +696,7 @@ impl Running {
                 (Some(rb), Capture::Window(path)) => (rb.finish(&self.ctx, format)?, path),
                 // F10, or a surface that cannot be copied from: the scene offscreen.
                 (_, Capture::Scene(path) | Capture::Window(path)) => {
-                    let target = OffscreenTarget::new(&self.ctx, size);
+                    let target = OffscreenTarget::new(&self.ctx, size)?;
                     let img =
                         target.render_with_sprites(&self.ctx, &self.renderer, &draws, sprites)?;
                     (img, path)

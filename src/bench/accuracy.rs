@@ -136,7 +136,7 @@ pub fn run(
     gpu_frames: usize,
     cpu_frames: usize,
 ) -> anyhow::Result<AccuracyReport> {
-    let target = OffscreenTarget::new(ctx, size);
+    let target = OffscreenTarget::new(ctx, size)?;
     let mut rows = Vec::new();
     for case in cases {
         let settings_for = |method, step, intensity| RenderSettings {

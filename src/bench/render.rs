@@ -153,7 +153,7 @@ pub fn run(
     settings: &RenderSettings,
     frames: usize,
 ) -> anyhow::Result<RenderBenchReport> {
-    let target = OffscreenTarget::new(ctx, size);
+    let target = OffscreenTarget::new(ctx, size)?;
     let mut rows = Vec::new();
     for scene in scenes {
         let mut times: Vec<Vec<f64>> = vec![Vec::new(); Variant::ALL.len()];

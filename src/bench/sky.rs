@@ -130,7 +130,7 @@ pub fn run(
         intensity: universe.catalog_intensity(id),
         ..RenderSettings::default()
     };
-    let mut headless = Headless::new(universe, ctx, size);
+    let mut headless = Headless::new(universe, ctx, size)?;
     let mut rows = Vec::new();
     for (pose, camera) in poses(universe, crate::view::DEFAULT_FOV_Y_DEG.to_radians()) {
         // The three frames: the whole one, the sky with stars, the sky without them.

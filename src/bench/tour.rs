@@ -61,7 +61,7 @@ pub fn run(
     size: [u32; 2],
     fps: f64,
 ) -> anyhow::Result<TourBenchReport> {
-    let mut headless = Headless::new(universe, ctx, size);
+    let mut headless = Headless::new(universe, ctx, size)?;
     let mut times = Vec::new();
     for i in 0..timeline.frame_count(fps) {
         let f = timeline.at(i as f64 / fps);
@@ -175,7 +175,7 @@ pub fn run_adaptive(
     fps: f64,
     budget_ms: f64,
 ) -> anyhow::Result<AdaptiveTourReport> {
-    let mut headless = Headless::new(universe, ctx, size);
+    let mut headless = Headless::new(universe, ctx, size)?;
     let mut budgeted = BudgetedVolumes::new(budget_ms);
     let mut times = Vec::new();
     let (mut rest_frames, mut rest_max_diff_255, mut min_scale) = (0, 0u8, 1.0f64);

@@ -61,8 +61,9 @@ fn parse_size(s: &str) -> Result<[u32; 2], String> {
         v.trim()
             .parse::<u32>()
             .ok()
-            .filter(|&n| (1..=16384).contains(&n))
-            .ok_or_else(|| format!("bad size {s:?}: each side must be 1..16384"))
+            // The GPU refuses what is beyond its own limits, naming them (OffscreenTarget).
+            .filter(|&n| (1..=1 << 20).contains(&n))
+            .ok_or_else(|| format!("bad size {s:?}: each side must be 1..1048576"))
     };
     Ok([p(w)?, p(h)?])
 }

@@ -253,6 +253,7 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
             render_rgba8(args.size, &[(view, &vol)])
         } else {
             let ctx = gpu()?;
+            let target = OffscreenTarget::new(&ctx, args.size)?;
             let renderer = FrameRenderer::new(&ctx);
             let label = vol_path.display().to_string();
             let upload = Upload {
@@ -262,7 +263,6 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
             let volume =
                 GpuVolume::upload(&ctx, &renderer.volumes, upload)?.expect("never cancelled");
             let view = NebulaView::new(&camera, args.size, &placement, volume.dims, &settings);
-            let target = OffscreenTarget::new(&ctx, args.size);
             target.render(
                 &ctx,
                 &renderer,
@@ -291,7 +291,7 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     let camera = shot_camera(&universe, found, &args, fov);
     let ctx = gpu()?;
     let intensity = args.intensity.map(Intensity::get);
-    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size);
+    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size)?;
     headless.set_stars(args.stars.light());
     let img = headless.render(
         &camera,
@@ -376,7 +376,7 @@ pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let ctx = gpu()?;
-    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size);
+    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size)?;
     headless.set_stars(args.stars.light());
     let frames = timeline.frame_count(args.fps);
     let bar = indicatif::ProgressBar::new(frames as u64);

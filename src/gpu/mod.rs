@@ -35,6 +35,18 @@ pub enum RenderError {
     },
     #[error("GPU device error: {0}")]
     Device(String),
+    /// What a wgpu error scope (or the uncaptured-error handler) caught.
+    #[error("GPU error while {during}: {message}")]
+    Gpu { during: String, message: String },
+    #[error("the GPU device was lost ({0}); nothing more can be drawn with it")]
+    DeviceLost(String),
+    /// A size refused before anything was created.
+    #[error("{what} is beyond this GPU's {limit} of {value}")]
+    BeyondLimit {
+        what: String,
+        limit: &'static str,
+        value: u64,
+    },
     #[error("GPU readback failed: {0}")]
     Readback(String),
     /// A volume file could not be read while it streamed in (e.g. it shrank).

@@ -1,9 +1,13 @@
 //! Headless frames: an offscreen `Rgba8Unorm` target, and [`Readback`], which copies any
-//! 4-byte colour texture (this target, or the window's surface) into an image.
+//! 4-byte colour texture (this target, or the window's surface) into an image. Each frame
+//! runs inside [`GpuContext::scoped`], so a GPU error in it is the frame's `Err`.
 
 use super::binding::frame_texture;
 use super::layer::{BudgetedVolumes, LayerFrame};
 use super::{Draw, FRAME_FORMAT, FrameRenderer, GpuContext, RenderError, Sprites};
+
+/// What a failed headless frame was doing (its errors say so).
+const FRAME: &str = "drawing a headless frame";
 
 /// An offscreen colour target with a readback buffer, reused across frames of one size.
 #[derive(Debug)]
@@ -15,21 +19,26 @@ pub struct OffscreenTarget {
 }
 
 impl OffscreenTarget {
-    pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Self {
+    /// A target of `size` pixels; a size beyond the device's limits is refused, naming the
+    /// limit ([`GpuContext::check_frame_size`]).
+    pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Result<Self, RenderError> {
         let [w, h] = size.map(|s| s.max(1));
-        let texture = frame_texture(
-            ctx,
-            "OffscreenTarget::texture",
-            [w, h],
-            wgpu::TextureUsages::COPY_SRC,
-        );
-        let view = texture.create_view(&Default::default());
-        Self {
-            size: [w, h],
-            texture,
-            view,
-            readback: Readback::new(ctx, [w, h]),
-        }
+        ctx.check_frame_size([w, h])?;
+        ctx.scoped("creating the offscreen frame", || {
+            let texture = frame_texture(
+                ctx,
+                "OffscreenTarget::texture",
+                [w, h],
+                wgpu::TextureUsages::COPY_SRC,
+            );
+            let view = texture.create_view(&Default::default());
+            Ok(Self {
+                size: [w, h],
+                texture,
+                view,
+                readback: Readback::new(ctx, [w, h]),
+            })
+        })
     }
 
     /// Renders `draws`, waits for the GPU and returns the frame's bytes.
@@ -50,8 +59,10 @@ impl OffscreenTarget {
         draws: &[Draw<'_>],
         sprites: Option<Sprites<'_>>,
     ) -> Result<image::RgbaImage, RenderError> {
-        let encoder = self.record(ctx, renderer, draws, sprites);
-        self.read(ctx, encoder)
+        ctx.scoped(FRAME, || {
+            let encoder = self.record(ctx, renderer, draws, sprites);
+            self.read(ctx, encoder)
+        })
     }
 
     /// A new encoder with the frame recorded into it.
@@ -89,8 +100,10 @@ impl OffscreenTarget {
         draws: &[Draw<'_>],
         sprites: Option<Sprites<'_>>,
     ) -> Result<(), RenderError> {
-        let encoder = self.record(ctx, renderer, draws, sprites);
-        ctx.submit_and_wait([encoder.finish()])
+        ctx.scoped(FRAME, || {
+            let encoder = self.record(ctx, renderer, draws, sprites);
+            ctx.submit_and_wait([encoder.finish()])
+        })
     }
 
     /// Renders a frame through the frame budget's layer (the window's path: see
@@ -103,32 +116,36 @@ impl OffscreenTarget {
         (draws, draws_at): (&[Draw<'a>], impl FnOnce([u32; 2]) -> Vec<Draw<'a>>),
         sprites: Option<Sprites<'_>>,
     ) -> Result<LayerFrame, RenderError> {
-        let mut encoder = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("OffscreenTarget::budgeted_encoder"),
-            });
-        let frame = budgeted.record(ctx, renderer, &mut encoder, self.size, draws, draws_at);
-        let layer = budgeted.composite(&frame);
-        renderer.render_layered(
-            ctx,
-            &mut encoder,
-            (&self.view, FRAME_FORMAT),
-            layer,
-            sprites,
-        );
-        ctx.submit_and_wait([encoder.finish()])?;
-        Ok(frame)
+        ctx.scoped(FRAME, || {
+            let mut encoder = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("OffscreenTarget::budgeted_encoder"),
+                });
+            let frame = budgeted.record(ctx, renderer, &mut encoder, self.size, draws, draws_at);
+            let layer = budgeted.composite(&frame);
+            renderer.render_layered(
+                ctx,
+                &mut encoder,
+                (&self.view, FRAME_FORMAT),
+                layer,
+                sprites,
+            );
+            ctx.submit_and_wait([encoder.finish()])?;
+            Ok(frame)
+        })
     }
 
     /// The target's current contents.
     pub fn read_back(&self, ctx: &GpuContext) -> Result<image::RgbaImage, RenderError> {
-        let encoder = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("OffscreenTarget::read_back"),
-            });
-        self.read(ctx, encoder)
+        ctx.scoped("reading the offscreen frame back", || {
+            let encoder = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("OffscreenTarget::read_back"),
+                });
+            self.read(ctx, encoder)
+        })
     }
 
     /// Finishes `encoder` with a copy of the target and reads it back.

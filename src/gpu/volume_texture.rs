@@ -320,8 +320,18 @@ impl GpuVolume {
     /// level 0 as needed to fit the device's 3D limit and the budget. Level 0 streams in
     /// slabs; the coarser levels stream from a [`MipBuilder`] fed level 0's slices, so the
     /// extra host memory is one slab plus one partial slice per level.
-    /// Returns `Ok(None)` when `cancel` was set before it finished.
+    /// Returns `Ok(None)` when `cancel` was set before it finished; a GPU error on the way
+    /// is the upload's `Err` ([`GpuContext::scoped`]).
     pub fn upload(
+        ctx: &GpuContext,
+        renderer: &VolumeRenderer,
+        job: Upload<'_>,
+    ) -> Result<Option<Self>, RenderError> {
+        let during = format!("uploading the volume {}", job.label);
+        ctx.scoped(&during, || Self::upload_unscoped(ctx, renderer, job))
+    }
+
+    fn upload_unscoped(
         ctx: &GpuContext,
         renderer: &VolumeRenderer,
         job: Upload<'_>,

@@ -36,6 +36,11 @@ const COARSE_PASS_BYTES: usize = 16 << 20;
 /// Residency of GPU volumes.
 pub type GpuResidency = Residency<GpuVolume>;
 
+/// Test hook: a load of the nebula with exactly this name panics on the loader thread, as
+/// a bug in a reconstruction, an image decoder or wgpu would, so that tests of the built
+/// binary can check that the panic fails that nebula with a message (issue 29).
+pub const INJECT_PANIC_ENV: &str = "NEBULON_INJECT_LOAD_PANIC";
+
 impl Resident for GpuVolume {
     fn bytes(&self) -> u64 {
         self.bytes
@@ -57,8 +62,27 @@ pub fn gpu_residency(
     })
 }
 
-/// Loads `job`'s volume, publishing its coarse levels first where it is large enough.
+/// Loads `job`'s volume, publishing its coarse levels first where it is large enough. A
+/// GPU error anywhere in the load (caught by [`GpuContext::scoped`] on the loader's
+/// thread) fails it with its message.
 pub fn load_to_gpu(
+    ctx: &GpuContext,
+    renderer: &FrameRenderer,
+    job: &LoadJob,
+    publish: Publish<'_, GpuVolume>,
+) -> LoadOutcome<GpuVolume> {
+    assert!(
+        std::env::var_os(INJECT_PANIC_ENV).is_none_or(|n| *n != *job.source.name),
+        "{INJECT_PANIC_ENV} asked this load to panic"
+    );
+    let during = format!("loading the volume of {}", job.source.name);
+    ctx.scoped(&during, || {
+        Ok::<_, RenderError>(load_unscoped(ctx, renderer, job, publish))
+    })
+    .unwrap_or_else(|e| LoadOutcome::Failed(e.to_string()))
+}
+
+fn load_unscoped(
     ctx: &GpuContext,
     renderer: &FrameRenderer,
     job: &LoadJob,

@@ -8,7 +8,7 @@ use super::Universe;
 use crate::gpu::layer::{BudgetedVolumes, LayerFrame};
 use crate::gpu::points::PointInstance;
 use crate::gpu::target::OffscreenTarget;
-use crate::gpu::{Draw, FrameRenderer, GpuContext, Sprites};
+use crate::gpu::{Draw, FrameRenderer, GpuContext, RenderError, Sprites};
 use crate::raymarch::NebulaView;
 use crate::raymarch::cpu::{CpuVolume, render_rgba8};
 use crate::residency::{GpuResidency, ResidencySettings, gpu_residency};
@@ -61,19 +61,25 @@ impl std::fmt::Debug for Headless<'_> {
 }
 
 impl<'u> Headless<'u> {
-    pub fn new(universe: &'u Universe, ctx: &GpuContext, size: [u32; 2]) -> Self {
+    /// Frames of `size` pixels; a size beyond the device's limits is refused up front.
+    pub fn new(
+        universe: &'u Universe,
+        ctx: &GpuContext,
+        size: [u32; 2],
+    ) -> Result<Self, RenderError> {
+        let target = OffscreenTarget::new(ctx, size)?;
         let renderer = Arc::new(FrameRenderer::new(ctx));
         let residency = gpu_residency(ctx, renderer.clone(), ResidencySettings::default());
-        Self {
+        Ok(Self {
             universe,
             ctx: ctx.clone(),
             renderer,
             residency,
-            target: OffscreenTarget::new(ctx, size),
+            target,
             size,
             stars: Some(StarLight::default()),
             volumes: true,
-        }
+        })
     }
 
     /// Draws the resident volumes, or leaves them out (`bench sky` times the other passes

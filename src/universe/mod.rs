@@ -414,7 +414,7 @@ impl Universe {
         settings: impl Fn(usize) -> RenderSettings,
         cpu: bool,
     ) -> anyhow::Result<image::RgbaImage> {
-        Headless::new(self, ctx, size).render(camera, settings, cpu)
+        Headless::new(self, ctx, size)?.render(camera, settings, cpu)
     }
 }
 

@@ -161,6 +161,7 @@ pub fn render_gpu(
     let vol = upload(dims, voxels);
     let view = NebulaView::new(camera, size, placement, vol.dims, settings);
     OffscreenTarget::new(gpu(), size)
+        .expect("a frame target")
         .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
         .expect("render")
 }
@@ -176,7 +177,7 @@ pub fn render_both(
 ) -> (image::RgbaImage, image::RgbaImage) {
     let vol = upload(dims, voxels);
     let view = NebulaView::new(camera, size, placement, vol.dims, settings);
-    let target = OffscreenTarget::new(gpu(), size);
+    let target = OffscreenTarget::new(gpu(), size).expect("a frame target");
     let g = target
         .render(gpu(), renderer(), &[Draw { volume: &vol, view }])
         .expect("render");
