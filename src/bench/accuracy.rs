@@ -71,14 +71,16 @@ fn to_255(img: &[Vec3]) -> Vec<f64> {
         .collect()
 }
 
-fn time_ms(frames: usize, mut f: impl FnMut()) -> f64 {
+/// The median time of `frames` runs of `frame`, in ms. A run that fails ends the timing
+/// with its error: a frame that did not draw is never counted as a fast one.
+fn time_ms<E>(frames: usize, mut frame: impl FnMut() -> Result<(), E>) -> Result<f64, E> {
     let mut t = Vec::with_capacity(frames);
     for _ in 0..frames.max(1) {
         let s = Instant::now();
-        f();
+        frame()?;
         t.push(s.elapsed().as_secs_f64() * 1e3);
     }
-    median(&mut t)
+    Ok(median(&mut t))
 }
 
 /// The error of one image against the reference: (RMSE, max), both in 1/255.
@@ -175,12 +177,13 @@ pub fn run(
             }];
             target.render_no_readback(ctx, renderer, &draws)?;
             let gpu_ms = time_ms(gpu_frames, || {
-                let _ = target.render_no_readback(ctx, renderer, &draws);
-            });
+                target.render_no_readback(ctx, renderer, &draws)
+            })?;
             let mut img = Vec::new();
             let cpu_ms = time_ms(cpu_frames, || {
                 img = render_linear(size, &[(view, cpu)]);
-            });
+                Ok::<_, std::convert::Infallible>(())
+            })?;
             let (rmse_255, max_255) = error_255(&to_255(&img), &reference);
             rows.push(AccuracyRow {
                 volume: case.volume_name.clone(),
@@ -426,4 +429,28 @@ pub fn study_cases(
         }
     }
     cases
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issue_29_a_frame_that_fails_ends_the_timing_with_its_error() {
+        // The third of five frames fails: the timing is that error, not a median of the
+        // four that drew plus one that did nothing.
+        let mut calls = 0;
+        let timed = time_ms(5, || {
+            calls += 1;
+            if calls == 3 {
+                Err(format!("frame {calls} failed"))
+            } else {
+                Ok(())
+            }
+        });
+        assert_eq!(timed, Err("frame 3 failed".to_owned()));
+        assert_eq!(calls, 3, "no frame is drawn after the failure");
+        let ok = time_ms(4, || Ok::<_, String>(()));
+        assert!(ok.is_ok_and(|ms| ms >= 0.0));
+    }
 }

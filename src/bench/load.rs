@@ -333,14 +333,16 @@ fn timed_load(
         budget_bytes: ResidencySettings::default().budget_bytes,
     };
     let t = Instant::now();
+    // The seconds to the first preview, or the error of waiting for it (a preview the GPU
+    // failed to take was never visible, and its time is not reported).
     let first_visible = std::sync::Mutex::new(None);
     let publish = |preview: GpuVolume| {
         // Visible once the GPU has the levels: wait for the uploads as a frame would.
-        let _ = ctx.submit_and_wait([]);
+        let waited = ctx.submit_and_wait([]).map(|()| t.elapsed().as_secs_f64());
         let mut f = first_visible
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        f.get_or_insert(t.elapsed().as_secs_f64());
+        f.get_or_insert(waited);
         drop(preview);
     };
     let volume = match load_to_gpu(ctx, renderer, &job, &publish) {
@@ -352,6 +354,7 @@ fn timed_load(
     let load_secs = t.elapsed().as_secs_f64();
     let first_visible = first_visible
         .into_inner()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .transpose()?;
     Ok((load_secs, first_visible, volume))
 }
