@@ -35,9 +35,18 @@
 //   each iteration of a loop adds at least one (a lattice point, a cell, a jump past an
 //   empty brick or a restart) or ends it;
 // - there is no integer division or modulo.
+// - the statistics entry point's one storage index (`fs_stats`) is clamped to the array.
 // The CPU port (src/raymarch/cpu.rs) asserts the bounds on every load it mirrors
 // (`every_load_stays_inside_the_volume_and_the_brick_grid` drives it through the edge
 // cases).
+//
+// Counters: every walk also counts what it did (`counts`: lattice points or cells
+// evaluated, those of them where the field is non-zero, voxel loads, occupancy lookups),
+// exactly as the CPU port's `RayCounts`. `fs_main` drops them (the compiler removes the
+// dead arithmetic, and the colour is the same); `fs_stats`, a second fragment entry point
+// that only `VolumeRenderer::ray_stats` builds a pipeline for, writes them with the
+// unclamped sum into a storage buffer, one record per pixel, so that tests can show what
+// skipping and early exit save on the GPU itself.
 
 struct Nebula {
     clip_from_box: mat4x4<f32>,
@@ -297,6 +306,9 @@ struct Steps {
     samples: u32,
     // False from the first lattice point past the span, past `last` or past the cap.
     live: bool,
+    // What the walk did ("Counters" above): x lattice points evaluated, y those where the
+    // field is non-zero, z voxel loads, w occupancy lookups.
+    counts: vec4<u32>,
 }
 
 // Lattice point k of the fixed-step quadrature: (its left end a, where it is sampled,
@@ -368,11 +380,22 @@ fn take_points(ray: StepRay, st: Steps, k: u32) -> Steps {
     let b111 = voxel(vec3<i32>(b.i1.x, b.i1.y, b.i1.z));
     let c111 = voxel(vec3<i32>(c.i1.x, c.i1.y, c.i1.z));
     let d111 = voxel(vec3<i32>(d.i1.x, d.i1.y, d.i1.z));
-    var sum = st.sum + trilinear(Corners(a000, a100, a010, a110, a001, a101, a011, a111), a.f) * select(0.0, p0.z, l0);
-    sum = sum + trilinear(Corners(b000, b100, b010, b110, b001, b101, b011, b111), b.f) * select(0.0, p1.z, l1);
-    sum = sum + trilinear(Corners(c000, c100, c010, c110, c001, c101, c011, c111), c.f) * select(0.0, p2.z, l2);
-    sum = sum + trilinear(Corners(d000, d100, d010, d110, d001, d101, d011, d111), d.f) * select(0.0, p3.z, l3);
-    return Steps(sum, n3, l3);
+    let fa = trilinear(Corners(a000, a100, a010, a110, a001, a101, a011, a111), a.f);
+    let fb = trilinear(Corners(b000, b100, b010, b110, b001, b101, b011, b111), b.f);
+    let fc = trilinear(Corners(c000, c100, c010, c110, c001, c101, c011, c111), c.f);
+    let fd = trilinear(Corners(d000, d100, d010, d110, d001, d101, d011, d111), d.f);
+    var sum = st.sum + fa * select(0.0, p0.z, l0);
+    sum = sum + fb * select(0.0, p1.z, l1);
+    sum = sum + fc * select(0.0, p2.z, l2);
+    sum = sum + fd * select(0.0, p3.z, l3);
+    let lit = lit_point(fa, l0) + lit_point(fb, l1) + lit_point(fc, l2) + lit_point(fd, l3);
+    let counts = st.counts + vec4<u32>(n3 - st.samples, lit, 32u, 0u);
+    return Steps(sum, n3, l3, counts);
+}
+
+// 1 for a live point where the field is non-zero (the counters' y).
+fn lit_point(f: vec3<f32>, live: bool) -> u32 {
+    return select(0u, 1u, live && any(f != vec3<f32>(0.0)));
 }
 
 // Fixed-step quadrature over [s0, s1] on the lattice s0 + kΔ (SPEC §3, thesis Listing 5.3).
@@ -387,12 +410,12 @@ fn take_points(ray: StepRay, st: Steps, k: u32) -> Steps {
 // zero, and the iteration moves on to the first one after the exit and looks again. Then it
 // takes 4 consecutive lattice points, whatever bricks they fall in: a point in an empty
 // brick reads zero and adds nothing. The lattice never changes, so neither does the sum.
-fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32) -> vec3<f32> {
+fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: f32) -> Ray {
     let step = nebula.step;
     let ray = StepRay(g0, dg, s0, s1 - s0, m1 - s0);
     let offset = select(0.0, 0.5 * step, METHOD == METHOD_MIDPOINT);
     let walk = brick_walk(dg);
-    var st = Steps(vec3<f32>(0.0), 0u, true);
+    var st = Steps(vec3<f32>(0.0), 0u, true, vec4<u32>(0u));
     // Start one lattice point early: a sample before m0 reads zero, one missed would not.
     var k = u32(clamp(floor((m0 - s0 - offset) / step) - 1.0, 0.0, 4.0e9));
     loop {
@@ -406,6 +429,7 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: 
             loop {
                 let p = lattice(k, ray.length);
                 let brick = brick_exit(g0 + (s0 + p.y) * dg, walk);
+                st.counts.w += 1u;
                 if brick.y != 0.0 || p.x >= ray.length || p.y > ray.last || st.samples >= nebula.max_samples {
                     break;
                 }
@@ -420,7 +444,7 @@ fn integrate_steps(g0: vec3<f32>, dg: vec3<f32>, s0: f32, s1: f32, m0: f32, m1: 
             break;
         }
     }
-    return st.sum;
+    return Ray(st.sum, st.counts);
 }
 
 // The 8 corners of a lattice cell, indexed from the ray's entry side (cABC: A, B, C = 1
@@ -555,6 +579,8 @@ struct Exact {
     live: bool,
     // The axis of the plane the ray left the last cell through.
     axis: u32,
+    // What the walk did, as `Steps::counts` (x: cells integrated).
+    counts: vec4<u32>,
 }
 
 // The near and far corner of a cell (its lattice offsets on each axis toward the ray's
@@ -606,6 +632,7 @@ fn step_cell(ray: ExactRay, w: Exact) -> Stepped {
         w.cells + select(0u, 1u, live),
         live,
         axis,
+        w.counts,
     );
     return Stepped(next, Piece(w.cell, w.s + half, half, take));
 }
@@ -636,12 +663,12 @@ fn integrate_piece(ray: ExactRay, p: Piece, c: Corners) -> vec3<f32> {
 // far faces corner by corner across the cells, so that their cache misses are in flight
 // together, then shifts the corners and integrates the cells in order (docs/numerics.md,
 // "Loads in flight"). A cell in an empty brick adds nothing.
-fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1: f32) -> vec3<f32> {
+fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1: f32) -> Ray {
     let dir = sign(dg);
     let ray = ExactRay(g0, dg, inv_dg, s1, dir, dir < vec3<f32>(0.0), max(dir, vec3<f32>(0.0)));
     let walk = brick_walk(dg);
     let start = floor(g0 + s0 * dg);
-    var w = Exact(start, s0, plane_ahead(ray, start), vec3<f32>(0.0), 0u, true, 0u);
+    var w = Exact(start, s0, plane_ahead(ray, start), vec3<f32>(0.0), 0u, true, 0u, vec4<u32>(0u));
     loop {
         if w.s >= s1 || w.cells >= nebula.max_samples {
             break;
@@ -658,6 +685,7 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1:
             w.cell = cell;
             w.t_max = select(w.t_max, plane_ahead(ray, cell), vec3<bool>(restart));
             w.cells += select(0u, 1u, restart);
+            w.counts.w += 1u;
         }
         let nf0 = near_far(ray, w.cell);
         let r0 = step_cell(ray, w);
@@ -685,18 +713,36 @@ fn integrate_exact(g0: vec3<f32>, dg: vec3<f32>, inv_dg: vec3<f32>, s0: f32, s1:
         w.sum += integrate_piece(ray, r1.piece, c1);
         w.sum += integrate_piece(ray, r2.piece, c2);
         w.sum += integrate_piece(ray, r3.piece, c3);
+        let taken = select(0u, 1u, r0.piece.take) + select(0u, 1u, r1.piece.take) + select(0u, 1u, r2.piece.take) + select(0u, 1u, r3.piece.take);
+        let lit = lit_cell(r0.piece, c0) + lit_cell(r1.piece, c1) + lit_cell(r2.piece, c2) + lit_cell(r3.piece, c3);
+        w.counts += vec4<u32>(taken, lit, 20u, 0u);
         if !w.live || (EARLY_EXIT && saturated(w.sum)) {
             break;
         }
     }
-    return w.sum;
+    return Ray(w.sum, w.counts);
+}
+
+// 1 for a piece that counts in a cell with a non-zero corner (the counters' y).
+fn lit_cell(p: Piece, c: Corners) -> u32 {
+    let zero = vec3<f32>(0.0);
+    let any_lit = any(c.c000 != zero) || any(c.c100 != zero) || any(c.c010 != zero) || any(c.c110 != zero)
+        || any(c.c001 != zero) || any(c.c101 != zero) || any(c.c011 != zero) || any(c.c111 != zero);
+    return select(0u, 1u, p.take && any_lit);
+}
+
+// A ray's emission and what its walk did (`Steps::counts`).
+struct Ray {
+    sum: vec3<f32>,
+    counts: vec4<u32>,
 }
 
 // C = intensity · ∫ c(u(s)) ds for the ray from `origin` along unit `dir` (box space).
-fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
+fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> Ray {
+    let none = Ray(vec3<f32>(0.0), vec4<u32>(0u));
     let span = intersect_box(origin, dir, nebula.half_extent);
     if span.y <= span.x {
-        return vec3<f32>(0.0);
+        return none;
     }
     // Lattice coordinates: g = u·N − ½ with u = b / (2h) + ½, i.e. g = b·max(N) + (N − 1)/2.
     let vpu = nebula.voxels_per_unit;
@@ -704,7 +750,7 @@ fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
     let dg = dir * vpu;
     // NaN fails both comparisons: only finite rays march ("Runtime checks" above).
     if !(all(abs(g0) < vec3<f32>(BIG)) && all(abs(dg) < vec3<f32>(BIG))) {
-        return vec3<f32>(0.0);
+        return none;
     }
     let inv_dg = select(vec3<f32>(1.0) / dg, vec3<f32>(0.0), abs(dg) < vec3<f32>(PARALLEL_EPS));
     // With skipping on, only the part of the span inside the occupied bricks' box can
@@ -714,22 +760,52 @@ fn integrate(origin: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
         let occ = intersect_range(g0, dg, occupied_box.lo, occupied_box.hi);
         m = vec2<f32>(max(span.x, occ.x), min(span.y, occ.y));
         if m.y < m.x {
-            return vec3<f32>(0.0);
+            return none;
         }
     }
-    var sum: vec3<f32>;
+    var ray: Ray;
     if METHOD == METHOD_EXACT {
-        sum = integrate_exact(g0, dg, inv_dg, m.x, m.y);
+        ray = integrate_exact(g0, dg, inv_dg, m.x, m.y);
     } else {
-        sum = integrate_steps(g0, dg, span.x, span.y, m.x, m.y);
+        ray = integrate_steps(g0, dg, span.x, span.y, m.x, m.y);
     }
-    return sum * nebula.intensity;
+    return Ray(ray.sum * nebula.intensity, ray.counts);
+}
+
+// The ray of the fragment at `frag` (box space).
+fn fragment_ray(frag: vec4<f32>) -> Ray {
+    let dir = normalize((nebula.box_from_view * vec4<f32>(view_dir(frag.xy), 0.0)).xyz);
+    return integrate(nebula.camera_box, dir);
 }
 
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let dir = normalize((nebula.box_from_view * vec4<f32>(view_dir(frag.xy), 0.0)).xyz);
-    let c = integrate(nebula.camera_box, dir);
+    let c = fragment_ray(frag).sum;
     // Emission only: nebulae add up (blend One + One) and the target clamps to [0, 1].
     return vec4<f32>(min(c, vec3<f32>(1.0)), 1.0);
+}
+
+// One pixel's record of `fs_stats`. Keep in sync with `RayStats` in
+// src/gpu/volume_renderer.rs.
+struct RayStats {
+    // The unclamped, intensity-scaled sum.
+    sum: vec3<f32>,
+    evaluated: u32,
+    nonzero: u32,
+    loads: u32,
+    bricks: u32,
+}
+
+// Only `fs_stats` uses this group; the frame's pipelines have none.
+@group(1) @binding(0) var<storage, read_write> ray_stats: array<RayStats>;
+
+// `fs_main`, and the pixel's sum and counters into `ray_stats` (row-major from the top,
+// `viewport_px.x` wide): the debug output behind `VolumeRenderer::ray_stats`.
+@fragment
+fn fs_stats(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let ray = fragment_ray(frag);
+    let px = vec2<u32>(frag.xy);
+    let index = min(px.y * u32(nebula.viewport_px.x) + px.x, arrayLength(&ray_stats) - 1u);
+    ray_stats[index] = RayStats(ray.sum, ray.counts.x, ray.counts.y, ray.counts.z, ray.counts.w);
+    return vec4<f32>(min(ray.sum, vec3<f32>(1.0)), 1.0);
 }

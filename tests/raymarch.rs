@@ -6,6 +6,7 @@ mod common;
 use glam::DVec3;
 use nebulon::gpu::Draw;
 use nebulon::gpu::target::OffscreenTarget;
+use nebulon::gpu::volume_renderer::RayStats;
 use nebulon::raymarch::NebulaView;
 use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
 use nebulon::view::{Camera, Method, NebulaPlacement, PassMode, RenderSettings};
@@ -325,6 +326,15 @@ fn issue_4_flying_through_a_face_is_continuous() {
     }
     assert!(series.iter().any(|s| s.1 == nebulon::view::Pass::Front));
     assert!(series.iter().any(|s| s.1 == nebulon::view::Pass::Back));
+    // Every frame shows the volume (a blank one would make every step zero). Its voxels
+    // are 20 to 220 and each ray crosses at least ~0.8 path units of them: the mean is
+    // tens of byte units on either side of the face.
+    for (z, pass, mean) in &series {
+        assert!(
+            *mean > 20.0,
+            "z = {z:.2} ({pass:?}): blank frame, mean {mean:.2}"
+        );
+    }
     let steps: Vec<f64> = series.windows(2).map(|w| (w[1].2 - w[0].2).abs()).collect();
     let typical = steps.iter().sum::<f64>() / steps.len() as f64;
     for (w, s) in series.windows(2).zip(&steps) {
@@ -435,4 +445,277 @@ fn issue_3_a_volume_over_the_budget_is_halved_and_renders_like_its_halved_refere
     assert_eq!(rvox[3 * (1 + 16 * (2 + 12 * 3))] as u32, (mean + 4) / 8);
     let c = render_rgba8(SIZE, &[(view, &CpuVolume::new(rdims, rvox))]);
     assert_close("halved", &g, &c);
+}
+
+/// The GPU's unclamped sums and counters per pixel (the shader's `fs_stats`).
+fn gpu_stats(
+    dims: [u32; 3],
+    voxels: &[u8],
+    camera: &Camera,
+    settings: &RenderSettings,
+) -> Vec<RayStats> {
+    let vol = upload(dims, voxels);
+    let view = NebulaView::new(camera, SIZE, &unit_box(), vol.dims, settings);
+    renderer()
+        .volumes
+        .ray_stats(gpu(), &Draw { volume: &vol, view })
+        .expect("stats pass")
+}
+
+/// ∫ Π_a max(0, 1 − |g_a(s) − c|) ds along g(s) = g0 + s·dg over [s0, s1]: the trilinear
+/// field of one lit voxel at lattice point (c, c, c). Between the breakpoints where some
+/// g_a − c ∈ {−1, 0, 1} it is a cubic in s, which two-point Gauss–Legendre integrates
+/// exactly.
+fn integral_tent(g0: DVec3, dg: DVec3, c: f64, s0: f64, s1: f64) -> f64 {
+    let mut pts = vec![s0, s1];
+    for a in 0..3 {
+        if dg[a].abs() > 1e-15 {
+            for off in [-1.0, 0.0, 1.0] {
+                let s = (c + off - g0[a]) / dg[a];
+                if s > s0 && s < s1 {
+                    pts.push(s);
+                }
+            }
+        }
+    }
+    pts.sort_by(f64::total_cmp);
+    let f = |s: f64| {
+        (0..3)
+            .map(|a| (1.0 - (g0[a] + s * dg[a] - c).abs()).max(0.0))
+            .product::<f64>()
+    };
+    pts.windows(2)
+        .map(|w| {
+            let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
+            let node = half / 3f64.sqrt();
+            half * (f(mid - node) + f(mid + node))
+        })
+        .sum()
+}
+
+/// A volume of the closed-form study: its name, dims, voxels, and per pixel ray (box space)
+/// the integral of its field per channel over the ray's span (without the intensity).
+type Analytic = (
+    &'static str,
+    [u32; 3],
+    Vec<u8>,
+    fn(DVec3, DVec3) -> [f64; 3],
+);
+
+/// The const preset's field along a ray: c·L.
+fn const_form(o: DVec3, d: DVec3) -> [f64; 3] {
+    let l = slab_span(o, d, 0.5).map_or(0.0, |(a, b)| b - a);
+    [64.0, 128.0, 192.0].map(|v| v / 255.0 * l)
+}
+
+/// The ramp preset's: 17/255 · clamp(g_a, 0, 15) per channel, g = b·16 + 7.5.
+fn ramp_form(o: DVec3, d: DVec3) -> [f64; 3] {
+    let Some((s0, s1)) = slab_span(o, d, 0.5) else {
+        return [0.0; 3];
+    };
+    std::array::from_fn(|a| {
+        17.0 / 255.0 * integral_clamped_linear(o[a] * 16.0 + 7.5, d[a] * 16.0, 0.0, 15.0, s0, s1)
+    })
+}
+
+/// The spike preset's (9³, voxel (4, 4, 4) lit): the tent, g = b·9 + 4.
+fn spike_form(o: DVec3, d: DVec3) -> [f64; 3] {
+    let Some((s0, s1)) = slab_span(o, d, 0.5) else {
+        return [0.0; 3];
+    };
+    [integral_tent(o * 9.0 + DVec3::splat(4.0), d * 9.0, 4.0, s0, s1); 3]
+}
+
+fn closed_form_volumes() -> Vec<Analytic> {
+    // The presets are the volumes the closed forms describe (their documented
+    // definitions): const, 17·(i, j, k), one lit voxel at the centre.
+    let cases: Vec<Analytic> = vec![
+        ("const", [16; 3], generate(Preset::Const, 16), const_form),
+        ("ramp", [16; 3], generate(Preset::Ramp, 16), ramp_form),
+        ("spike", [9; 3], generate(Preset::Spike, 9), spike_form),
+    ];
+    assert!(cases[0].2 == volume_from([16; 3], |_, _, _| [64, 128, 192]));
+    assert!(
+        cases[1].2
+            == volume_from([16; 3], |i, j, k| [
+                17 * i as u8,
+                17 * j as u8,
+                17 * k as u8
+            ])
+    );
+    assert!(
+        cases[2].2
+            == volume_from([9; 3], |i, j, k| if [i, j, k] == [4; 3] {
+                [255; 3]
+            } else {
+                [0; 3]
+            })
+    );
+    cases
+}
+
+/// Least-squares slope of log(error) against log(step).
+fn order(steps: &[f64], errors: &[f64]) -> f64 {
+    let xs: Vec<f64> = steps.iter().map(|s| s.ln()).collect();
+    let ys: Vec<f64> = errors.iter().map(|e| e.ln()).collect();
+    let n = xs.len() as f64;
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+/// Issue 29: `riemann`, `riemann-last` and `midpoint` on the GPU against the closed forms
+/// of the const, ramp and spike presets, with their known error orders: the unclamped
+/// sums come from the shader's statistics output (the same `integrate` that colours the
+/// pixel), so errors far below a byte are seen; the byte images are checked as well.
+/// - const: riemann-last and midpoint weight the last, partial step by its length, so they
+///   are exact (to f32); riemann over-weights it, by up to c·Δ and never under.
+/// - ramp (linear along every ray, clamped near the faces): the left-end rules riemann
+///   and riemann-last are O(Δ); midpoint is exact on linear pieces, and only the clamp's
+///   kinks leave an O(Δ²) error, far below theirs.
+/// - spike (the tent, cubic between kinks): midpoint is O(Δ²).
+#[test]
+fn issue_29_fixed_step_methods_converge_to_the_closed_forms_at_their_orders() {
+    let eye = DVec3::new(0.9, 0.6, 2.4);
+    let camera = cam(eye.to_array());
+    let intensity = 0.8;
+    // From the largest step down to where the spike's midpoint error (~6e-7) is still well
+    // above the f32 sum's rounding (~1e-7 for its sums of ~0.1; ~2e-6 for const's ~1).
+    let steps = [1e-2, 5e-3, 2.5e-3];
+    let rays: Vec<(DVec3, DVec3)> = (0..SIZE[1])
+        .flat_map(|j| (0..SIZE[0]).map(move |i| box_ray(eye, i, j)))
+        .collect();
+    for (name, dims, voxels, closed) in closed_form_volumes() {
+        let want: Vec<[f64; 3]> = rays
+            .iter()
+            .map(|&(o, d)| closed(o, d).map(|v| intensity * v))
+            .collect();
+        let peak = want.iter().flatten().copied().fold(0.0, f64::max);
+        // The pixels that see the feature (the spike's tent covers a few dozen).
+        let seen: Vec<usize> = (0..want.len())
+            .filter(|&p| want[p].iter().any(|&v| v > 1e-3 * peak))
+            .collect();
+        assert!(seen.len() > 30, "{name}: only {} pixels see it", seen.len());
+        for method in [Method::Riemann, Method::RiemannLast, Method::Midpoint] {
+            let mut mean_err = Vec::new();
+            let mut max_err = Vec::new();
+            for &step in &steps {
+                let s = RenderSettings {
+                    method,
+                    intensity: intensity as f32,
+                    step: Some(step as f32),
+                    early_exit: false,
+                    ..Default::default()
+                };
+                let stats = gpu_stats(dims, &voxels, &camera, &s);
+                let (mut sum, mut max) = (0.0f64, 0.0f64);
+                for &p in &seen {
+                    for ch in 0..3 {
+                        let e = stats[p].sum[ch] as f64 - want[p][ch];
+                        if name == "const" && method == Method::Riemann {
+                            // Over-weighted by the last step's missing part: 0 ≤ e < c·Δ.
+                            let c = intensity * [64.0, 128.0, 192.0][ch] / 255.0;
+                            assert!(
+                                e > -1e-5 && e < c * step + 1e-5,
+                                "const riemann Δ {step}: pixel {p} channel {ch} off by {e:.3e}"
+                            );
+                        }
+                        sum += e.abs();
+                        max = max.max(e.abs());
+                    }
+                }
+                mean_err.push(sum / (3 * seen.len()) as f64);
+                max_err.push(max);
+            }
+            let p = order(&steps, &mean_err);
+            eprintln!(
+                "{name} {method}: mean |error| {:.3e} at Δ = {} .. {:.3e} at Δ = {}, max {:.3e}, order {p:.2}",
+                mean_err[0], steps[0], mean_err[2], steps[2], max_err[0],
+            );
+            match (name, method) {
+                ("const", Method::RiemannLast | Method::Midpoint) => {
+                    assert!(
+                        max_err.iter().all(|&e| e < 2e-5),
+                        "{name} {method} is exact: {max_err:?}"
+                    );
+                }
+                ("const", Method::Riemann) => {
+                    // The over-weighting is there, and of the size of a step.
+                    assert!(
+                        (0..steps.len())
+                            .all(|k| mean_err[k] > 0.1 * intensity * 128.0 / 255.0 * steps[k]),
+                        "{name} riemann over-weights its last step: {mean_err:?}"
+                    );
+                }
+                ("ramp", Method::Riemann | Method::RiemannLast) => {
+                    assert!(
+                        (0.85..1.15).contains(&p),
+                        "{name} {method}: order {p:.2}, not 1: {mean_err:?}"
+                    );
+                }
+                ("ramp", Method::Midpoint) => {
+                    // Exact on the linear pieces; the O(Δ²) error of the clamp's kinks is
+                    // below f32 rounding here (measured ≤ 2.2e-6, riemann's 2e-3 .. 3e-4).
+                    assert!(
+                        mean_err.iter().all(|&e| e < 1e-5),
+                        "{name} midpoint: {mean_err:?}"
+                    );
+                }
+                ("spike", Method::Midpoint) => {
+                    assert!(
+                        (1.7..2.3).contains(&p),
+                        "{name} midpoint: order {p:.2}, not 2: {mean_err:?}"
+                    );
+                }
+                _ => {
+                    // riemann and riemann-last on the spike (zero at both ends of the ray,
+                    // so their O(Δ) term vanishes): they converge.
+                    assert!(p > 0.9, "{name} {method}: order {p:.2}: {mean_err:?}");
+                }
+            }
+        }
+        // The bytes of the frame path, against the same closed forms and the CPU port.
+        for method in [Method::Riemann, Method::RiemannLast, Method::Midpoint] {
+            let s = RenderSettings {
+                method,
+                intensity: intensity as f32,
+                early_exit: false,
+                ..Default::default()
+            };
+            let (g, c) = render_both(dims, &voxels, &camera, &s);
+            assert_close(&format!("issue_29_{name}_{method}"), &g, &c);
+            let step = f64::from(s.step_for(dims).get());
+            // riemann and riemann-last are O(Δ) on the ramp, riemann on const: up to about
+            // c·Δ off; the rest within rounding.
+            let first_order = match name {
+                "const" => method == Method::Riemann,
+                "ramp" => method != Method::Midpoint,
+                _ => false,
+            };
+            let slack = if first_order {
+                (255.0 * intensity * step).ceil() as u8 + 1
+            } else {
+                1
+            };
+            let mut worst = 0u8;
+            for (p, px) in g.pixels().enumerate() {
+                for ch in 0..3 {
+                    let b = (want[p][ch].clamp(0.0, 1.0) * 255.0).round() as u8;
+                    worst = worst.max(px[ch].abs_diff(b));
+                }
+            }
+            eprintln!(
+                "{name} {method} image: max {worst} / 255 from the closed form (bound {slack})"
+            );
+            assert!(
+                worst <= slack,
+                "{name} {method}: image off the closed form by {worst} / 255"
+            );
+            assert!(
+                mean_brightness(&g) > 0.5 || name == "spike",
+                "{name} {method}: blank"
+            );
+        }
+    }
 }

@@ -4,17 +4,28 @@
 //! unchanged. Each case renders with skipping on and off
 //! on the GPU and compares with the CPU reference; the CPU walk itself must evaluate every
 //! sample where the field is non-zero (its counts with skipping equal those without).
+//!
+//! Issue 29: the savings themselves, counted on the GPU (the shader's statistics output,
+//! `VolumeRenderer::ray_stats`): its counters equal the CPU port's ray by ray, and skipping
+//! and early exit cut the samples and loads by at least what this file predicts from its
+//! own brute-force geometry (bricks found by direct iteration over the voxels, lattice
+//! points along each ray in f64), independently of src/volume/occupancy.rs.
 
 mod common;
 
 use glam::DVec3;
+use nebulon::gpu::Draw;
+use nebulon::gpu::volume_renderer::RayStats;
 use nebulon::raymarch::NebulaView;
 use nebulon::raymarch::cpu::{CpuVolume, RayCounts, shade_pixel_counted};
 use nebulon::raymarch::gpu_data::{BIG, OccupiedUniforms};
 use nebulon::view::{Camera, Method, RenderSettings};
-use nebulon::volume::occupancy::{BRICK, Occupancy};
+use nebulon::volume::occupancy::{BRICK, OCTANTS, Occupancy};
 
-use common::{assert_close, diff, mean_brightness, render_both, render_gpu, unit_box, volume_from};
+use common::{
+    assert_close, diff, gpu, mean_brightness, render_both, render_gpu, renderer, unit_box, upload,
+    volume_from,
+};
 
 /// Odd, so that the centre pixel's ray is the camera's axis.
 const SIZE: [u32; 2] = [81, 61];
@@ -241,16 +252,24 @@ fn issue_13_leaps_across_wide_empty_space() {
         }
     });
     let occ = Occupancy::from_rgb([M; 3], &voxels);
-    // Expected from a brute-force Chebyshev distance over the lit voxels' aprons, octant by
-    // octant, written apart from this crate.
-    assert_eq!(B, 4, "the leaps expected below are for 4³ bricks");
-    let leaps: Vec<u8> = occ.leap.iter().flatten().copied().collect();
+    // Against the brute-force Chebyshev distance over the lit voxels' aprons, octant by
+    // octant, brick by brick (`brute_force_leaps`, written here apart from the crate).
+    let brute = brute_force_leaps([M; 3], &voxels);
+    assert_eq!(occ.bricks, [M / B; 3]);
+    for (i, (got, want)) in occ.leap.iter().zip(&brute).enumerate() {
+        assert_eq!(got, want, "brick {i}: leaps per octant");
+    }
+    let leaps: Vec<u8> = brute.iter().flatten().copied().collect();
+    let far = leaps.iter().filter(|&&l| (3..255).contains(&l)).count();
+    let none = leaps.iter().filter(|&&l| l == 255).count();
+    eprintln!("leaps of 3 to 254 bricks: {far}, none ahead: {none}");
+    // What the poses below rely on: most leaps cross several bricks, the longest 14.
     assert_eq!(leaps.iter().filter(|&&l| l < 255).max(), Some(&14));
-    assert_eq!(
-        leaps.iter().filter(|&&l| (3..255).contains(&l)).count(),
-        13761
+    assert!(
+        far + none > leaps.len() / 2,
+        "{far} + {none} of {}",
+        leaps.len()
     );
-    assert_eq!(leaps.iter().filter(|&&l| l == 255).count(), 17797);
     let w = |g: f64| world_in(M, g);
     let poses = [
         // Along the diagonal from past the blob's corner: rays cross the whole empty
@@ -292,4 +311,414 @@ fn issue_13_a_volume_without_emission_draws_nothing() {
         );
         assert_eq!(mean_brightness(&img), 0.0);
     }
+}
+
+/// Per brick (x fastest, ceil(dims / B) per axis), whether it holds emission as the
+/// raymarcher must see it: some voxel of the brick or of its one-voxel apron is non-zero.
+/// Brute force: every lit voxel marks the brick of each voxel within one of it.
+fn brute_force_occupied(dims: [u32; 3], voxels: &[u8]) -> ([u32; 3], Vec<bool>) {
+    let bricks = dims.map(|d| d.div_ceil(B));
+    let mut occupied = vec![false; (bricks[0] * bricks[1] * bricks[2]) as usize];
+    for z in 0..dims[2] {
+        for y in 0..dims[1] {
+            for x in 0..dims[0] {
+                let i = 3 * (x + dims[0] * (y + dims[1] * z)) as usize;
+                if voxels[i..i + 3] == [0; 3] {
+                    continue;
+                }
+                for dz in -1i64..=1 {
+                    for dy in -1i64..=1 {
+                        for dx in -1i64..=1 {
+                            let v = [x as i64 + dx, y as i64 + dy, z as i64 + dz];
+                            if (0..3).any(|a| v[a] < 0 || v[a] >= dims[a] as i64) {
+                                continue;
+                            }
+                            let b = v.map(|c| c as u32 / B);
+                            occupied[(b[0] + bricks[0] * (b[1] + bricks[1] * b[2])) as usize] =
+                                true;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    (bricks, occupied)
+}
+
+/// Per brick and octant (bit a set: toward +a), the Chebyshev distance in bricks to the
+/// nearest occupied brick ahead in that octant (b'ₐ ≥ bₐ toward +a, ≤ toward −a), 0 for an
+/// occupied brick, 255 when there is none (or it is 255 or more away). Brute force over
+/// every pair of bricks.
+fn brute_force_leaps(dims: [u32; 3], voxels: &[u8]) -> Vec<[u8; OCTANTS]> {
+    let (bricks, occupied) = brute_force_occupied(dims, voxels);
+    let at = |i: usize| {
+        let i = i as u32;
+        [
+            i % bricks[0],
+            (i / bricks[0]) % bricks[1],
+            i / (bricks[0] * bricks[1]),
+        ]
+        .map(i64::from)
+    };
+    let lit: Vec<[i64; 3]> = (0..occupied.len())
+        .filter(|&i| occupied[i])
+        .map(at)
+        .collect();
+    (0..occupied.len())
+        .map(|i| {
+            let b = at(i);
+            std::array::from_fn(|o| {
+                if occupied[i] {
+                    return 0;
+                }
+                let ahead = |c: &[i64; 3]| {
+                    (0..3).all(|a| {
+                        if o & (1 << a) != 0 {
+                            c[a] >= b[a]
+                        } else {
+                            c[a] <= b[a]
+                        }
+                    })
+                };
+                lit.iter()
+                    .filter(|c| ahead(c))
+                    .map(|c| (0..3).map(|a| (c[a] - b[a]).abs()).max().unwrap_or(0))
+                    .min()
+                    .map_or(255, |d| d.min(255) as u8)
+            })
+        })
+        .collect()
+}
+
+/// The GPU's record per pixel (the shader's `fs_stats`) of one volume from one camera.
+fn gpu_stats(
+    dims: [u32; 3],
+    voxels: &[u8],
+    camera: &Camera,
+    settings: &RenderSettings,
+) -> Vec<RayStats> {
+    let vol = upload(dims, voxels);
+    let view = NebulaView::new(camera, SIZE, &unit_box(), vol.dims, settings);
+    renderer()
+        .volumes
+        .ray_stats(gpu(), &Draw { volume: &vol, view })
+        .expect("stats pass")
+}
+
+/// The counters of a whole image.
+fn total(stats: &[RayStats]) -> RayCounts {
+    let mut t = RayCounts::default();
+    for s in stats {
+        t += RayCounts {
+            evaluated: s.evaluated.into(),
+            nonzero: s.nonzero.into(),
+            loads: s.loads.into(),
+            bricks: s.bricks.into(),
+        };
+    }
+    t
+}
+
+/// The GPU's counters and sums against the CPU port's, pixel by pixel.
+fn assert_counts_match(
+    name: &str,
+    dims: [u32; 3],
+    voxels: &[u8],
+    camera: &Camera,
+    s: &RenderSettings,
+) {
+    let stats = gpu_stats(dims, voxels, camera, s);
+    let cpu = CpuVolume::new(dims, voxels.to_vec());
+    let view = NebulaView::new(camera, SIZE, &unit_box(), dims, s);
+    let mut mismatches = Vec::new();
+    let exact_restarts = s.method == Method::Exact && s.skip_empty;
+    let mut cpu_total = RayCounts::default();
+    for j in 0..SIZE[1] {
+        for i in 0..SIZE[0] {
+            let g = stats[(j * SIZE[0] + i) as usize];
+            let (c, k) = shade_pixel_counted(&view, &cpu, [i as f32 + 0.5, j as f32 + 0.5]);
+            let gk = RayCounts {
+                evaluated: g.evaluated.into(),
+                nonzero: g.nonzero.into(),
+                loads: g.loads.into(),
+                bricks: g.bricks.into(),
+            };
+            let sum = glam::Vec3::from_array(g.sum);
+            let same = if exact_restarts {
+                // Where the exact walk restarts past empty bricks it lands on a brick face,
+                // and which cell floor() gives there depends on the last bit of
+                // g0 + s·dg, which the GPU may fuse into one fma: the walk may take one
+                // cell group more or less there. Lit cells are never in doubt, except that
+                // with early exit a group more or less changes where a saturated ray stops
+                // (its pixel is white either way).
+                let lit = if s.early_exit { 4 } else { 0 };
+                gk.nonzero.abs_diff(k.nonzero) <= lit
+                    && gk.evaluated.abs_diff(k.evaluated) <= 8
+                    && gk.loads.abs_diff(k.loads) <= 40
+                    && gk.bricks.abs_diff(k.bricks) <= 2
+            } else {
+                gk == k
+            };
+            let (sum, c) = if exact_restarts && s.early_exit {
+                (sum.min(glam::Vec3::ONE), c.min(glam::Vec3::ONE))
+            } else {
+                (sum, c)
+            };
+            if !same || (sum - c).abs().max_element() > 1e-4 * c.abs().max_element().max(1.0) {
+                mismatches.push(format!("({i},{j}): GPU {gk:?} {sum}, CPU {k:?} {c}"));
+            }
+            cpu_total += k;
+        }
+    }
+    let t = total(&stats);
+    eprintln!("{name}: GPU totals {t:?}, CPU {cpu_total:?}");
+    assert!(t.evaluated > 0 && t.loads > 0, "{name}: no ray marched");
+    let near = |a: u64, b: u64| a.abs_diff(b) as f64 <= 0.01 * b as f64;
+    assert!(
+        near(t.evaluated, cpu_total.evaluated)
+            && near(t.loads, cpu_total.loads)
+            && near(t.bricks, cpu_total.bricks),
+        "{name}: GPU {t:?} vs CPU {cpu_total:?}"
+    );
+    assert!(
+        mismatches.is_empty(),
+        "{name}: {} pixels differ, first: {:?}",
+        mismatches.len(),
+        &mismatches[..mismatches.len().min(5)]
+    );
+}
+
+#[test]
+fn issue_29_the_gpu_counts_what_the_cpu_port_counts() {
+    let checker = volume_from([N; 3], |i, j, k| {
+        let b = (i / B + j / B + k / B).is_multiple_of(2);
+        let inner = [i, j, k].iter().all(|&c| (1..B - 1).contains(&(c % B)));
+        if b && inner {
+            [(40 + i * 5) as u8, (30 + j * 6) as u8, (20 + k * 7) as u8]
+        } else {
+            [0; 3]
+        }
+    });
+    let blob = volume_from([N; 3], |i, j, k| {
+        if [i, j, k].iter().all(|c| (20..26).contains(c)) {
+            [250, 200, 150]
+        } else {
+            [0; 3]
+        }
+    });
+    let outside = cam([2.5, 1.2, 0.9], [0.0, 0.0, 0.0]);
+    let inside = cam([0.1, 0.05, 0.15], [0.5, 0.4, 0.3]);
+    for (what, voxels) in [("checkerboard", &checker), ("blob", &blob)] {
+        for (pose, camera) in [("outside", &outside), ("inside", &inside)] {
+            for method in [Method::Riemann, Method::Midpoint, Method::Exact] {
+                for (skip_empty, early_exit, intensity) in
+                    [(false, false, 3.0), (true, false, 3.0), (true, true, 40.0)]
+                {
+                    let s = RenderSettings {
+                        method,
+                        intensity,
+                        skip_empty,
+                        early_exit,
+                        ..Default::default()
+                    };
+                    let name =
+                        format!("{what} {pose} {method} skip {skip_empty} exit {early_exit}");
+                    assert_counts_match(&name, [N; 3], voxels, camera, &s);
+                }
+            }
+        }
+    }
+}
+
+/// A pixel's ray in box space, in f64, for `cam(eye, target)` (z up, 40°) on `SIZE` and
+/// the unit box (box = world / 2), as SPEC §6 defines it.
+fn box_ray(eye: [f64; 3], target: [f64; 3], i: u32, j: u32) -> (DVec3, DVec3) {
+    let (eye, target) = (DVec3::from_array(eye), DVec3::from_array(target));
+    let f = (target - eye).normalize();
+    let r = f.cross(DVec3::Z).normalize();
+    let u = r.cross(f);
+    let t = 20f64.to_radians().tan();
+    let (w, h) = (SIZE[0] as f64, SIZE[1] as f64);
+    let x = (2.0 * (i as f64 + 0.5) / w - 1.0) * t * w / h;
+    let y = (1.0 - 2.0 * (j as f64 + 0.5) / h) * t;
+    (eye / 2.0, (r * x + u * y + f).normalize())
+}
+
+/// The ray's span inside the box [−h, h] in front of its origin.
+fn span(o: DVec3, d: DVec3, h: f64) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for a in 0..3 {
+        if d[a].abs() < 1e-15 {
+            if o[a].abs() > h {
+                return None;
+            }
+            continue;
+        }
+        let (p, q) = ((-h - o[a]) / d[a], (h - o[a]) / d[a]);
+        t0 = t0.max(p.min(q));
+        t1 = t1.min(p.max(q));
+    }
+    (t1 > t0).then_some((t0, t1))
+}
+
+/// Per pixel ray of an n³ volume at step `step` (riemann: lattice points s0 + kΔ, kΔ < L):
+/// how many lattice points it has, and how many of them read inside a brick that
+/// `occupied` marks.
+fn lattice_points(
+    n: u32,
+    occupied: &([u32; 3], Vec<bool>),
+    eye: [f64; 3],
+    target: [f64; 3],
+    step: f64,
+) -> Vec<(u64, u64)> {
+    let (bricks, occ) = occupied;
+    let mut out = Vec::new();
+    for j in 0..SIZE[1] {
+        for i in 0..SIZE[0] {
+            let (o, d) = box_ray(eye, target, i, j);
+            let Some((s0, s1)) = span(o, d, 0.5) else {
+                out.push((0, 0));
+                continue;
+            };
+            let count = ((s1 - s0) / step).ceil() as u64;
+            let inside = (0..count)
+                .filter(|&k| {
+                    let s = s0 + k as f64 * step;
+                    let b: [u32; 3] = std::array::from_fn(|a| {
+                        let g = (o[a] + s * d[a]) * n as f64 + (n as f64 - 1.0) / 2.0;
+                        (g.clamp(0.0, n as f64 - 1.0) / B as f64).floor() as u32
+                    });
+                    occ[(b[0] + bricks[0] * (b[1] + bricks[1] * b[2])) as usize]
+                })
+                .count() as u64;
+            out.push((count, inside));
+        }
+    }
+    out
+}
+
+#[test]
+fn issue_29_skipping_saves_the_samples_and_loads_of_the_empty_bricks() {
+    // 64³ with one blob in a corner: 3³ of the 16³ bricks hold emission.
+    const M: u32 = 64;
+    let voxels = volume_from([M; 3], |i, j, k| {
+        if [i, j, k].iter().all(|c| (4..=9).contains(c)) {
+            [(100 + i * 9) as u8, (80 + j * 7) as u8, 150]
+        } else {
+            [0; 3]
+        }
+    });
+    let occupied = brute_force_occupied([M; 3], &voxels);
+    assert_eq!(occupied.1.iter().filter(|&&o| o).count(), 27);
+    let (eye, target) = ([2.2, 1.3, 1.0], [-0.3, -0.3, -0.3]);
+    let camera = cam(eye, target);
+    // The largest step (SPEC §3); 1/64 would be clamped to it.
+    let step = 1e-2;
+    let points = lattice_points(M, &occupied, eye, target, step);
+    let rays = points.iter().filter(|p| p.0 > 0).count() as u64;
+    let all: u64 = points.iter().map(|p| p.0).sum();
+    let inside: u64 = points.iter().map(|p| p.1).sum();
+    let meeting = points.iter().filter(|p| p.1 > 0).count() as u64;
+    let s = |skip_empty| RenderSettings {
+        method: Method::Riemann,
+        step: Some(step as f32),
+        skip_empty,
+        early_exit: false,
+        ..Default::default()
+    };
+    let off = total(&gpu_stats([M; 3], &voxels, &camera, &s(false)));
+    let on = total(&gpu_stats([M; 3], &voxels, &camera, &s(true)));
+    eprintln!(
+        "{rays} rays, {all} lattice points, {inside} in occupied bricks ({meeting} rays meet them);          GPU without skipping {off:?}, with {on:?}"
+    );
+    assert!(rays > 3000 && meeting > 100, "the volume fills the view");
+    // Without skipping every lattice point is taken (±1 per ray where f32 rounds the span
+    // differently), 32 loads per group of 4 and no lookup.
+    assert!(off.evaluated.abs_diff(all) <= rays, "{off:?} vs {all}");
+    assert!(off.loads >= 8 * off.evaluated && off.bricks == 0, "{off:?}");
+    // With it, only the points in occupied bricks (+1 per ray for f32 rounding at a brick
+    // face) and their groups' loads (at most one group of 4 more per ray that meets them).
+    let max_on = inside + meeting;
+    assert!(
+        on.evaluated <= max_on,
+        "{on:?}: more than the {max_on} points in occupied bricks"
+    );
+    assert!(on.loads <= 8 * (max_on + 4 * meeting), "{on:?}");
+    assert_eq!(
+        on.nonzero, off.nonzero,
+        "skipping leaves out a non-zero sample"
+    );
+    assert!(on.bricks > 0, "{on:?}");
+    let expected = 1.0 - max_on as f64 / (all - rays) as f64;
+    let saved = 1.0 - on.evaluated as f64 / off.evaluated as f64;
+    let saved_loads = 1.0 - on.loads as f64 / off.loads as f64;
+    eprintln!(
+        "saved {saved:.3} of the samples, {saved_loads:.3} of the loads; expected at least {expected:.3}"
+    );
+    assert!(
+        expected > 0.8,
+        "the scene is mostly empty space: {expected}"
+    );
+    assert!(
+        saved >= expected,
+        "skipping saved {saved:.3} of the samples, expected {expected:.3}"
+    );
+    assert!(
+        saved_loads >= expected - 0.02,
+        "skipping saved {saved_loads:.3} of the loads, expected {expected:.3}"
+    );
+}
+
+#[test]
+fn issue_29_early_exit_stops_each_ray_at_saturation() {
+    // All 255 at intensity 16, Δ = 1e-2: a ray's sum reaches 1 on every channel at its 7th
+    // sample (7 · 0.16 ≥ 1 > 6 · 0.16), so with early exit it stops after the group of 4
+    // holding that sample: 8 samples, or all it has if fewer.
+    let voxels = vec![255u8; (3 * N * N * N) as usize];
+    let (eye, target) = ([0.9, 0.7, 2.4], [0.0, 0.0, 0.0]);
+    let camera = cam(eye, target);
+    let step = 1e-2;
+    let (_, occupied) = brute_force_occupied([N; 3], &voxels);
+    assert!(occupied.iter().all(|&o| o));
+    let points = lattice_points(N, &brute_force_occupied([N; 3], &voxels), eye, target, step);
+    let rays = points.iter().filter(|p| p.0 > 0).count() as u64;
+    let all: u64 = points.iter().map(|p| p.0).sum();
+    let capped: u64 = points
+        .iter()
+        .filter(|p| p.0 > 0)
+        .map(|p| (p.0 + 1).min(8))
+        .sum();
+    let s = |early_exit| RenderSettings {
+        method: Method::Riemann,
+        step: Some(step as f32),
+        intensity: 16.0,
+        early_exit,
+        ..Default::default()
+    };
+    let off = total(&gpu_stats([N; 3], &voxels, &camera, &s(false)));
+    let on = total(&gpu_stats([N; 3], &voxels, &camera, &s(true)));
+    eprintln!(
+        "{rays} rays, {all} lattice points, {capped} before saturation; GPU without early exit {off:?}, with {on:?}"
+    );
+    assert!(rays > 2000, "the volume fills the view");
+    assert!(off.evaluated.abs_diff(all) <= rays, "{off:?} vs {all}");
+    assert!(on.evaluated <= capped, "{on:?}: more than {capped} samples");
+    // Two groups of 4 points per ray at most.
+    assert!(on.loads <= 2 * 32 * rays, "{on:?}");
+    let expected = 1.0 - capped as f64 / (all - rays) as f64;
+    let saved = 1.0 - on.evaluated as f64 / off.evaluated as f64;
+    let saved_loads = 1.0 - on.loads as f64 / off.loads as f64;
+    eprintln!(
+        "saved {saved:.3} of the samples, {saved_loads:.3} of the loads; expected at least {expected:.3}"
+    );
+    assert!(expected > 0.6, "{expected}");
+    assert!(
+        saved >= expected && saved_loads >= expected - 0.02,
+        "early exit saved {saved:.3} / {saved_loads:.3}, expected {expected:.3}"
+    );
+    // The image is the same: saturated pixels stay white.
+    assert_eq!(
+        render_gpu(SIZE, [N; 3], &voxels, &camera, &unit_box(), &s(true)),
+        render_gpu(SIZE, [N; 3], &voxels, &camera, &unit_box(), &s(false))
+    );
 }

@@ -3,10 +3,15 @@
 //! [`GpuVolume`] is a resident volume: its per-draw uniform buffer and its mip levels
 //! ([`GpuLevel`]), each with its textures and occupied box; a [`Draw`] is one nebula to
 //! draw this frame, from one level. The uniforms themselves are built without a device in
-//! [`crate::raymarch::gpu_data`].
+//! [`crate::raymarch::gpu_data`]. [`VolumeRenderer::ray_stats`] is the shader's debug
+//! output: each pixel's unclamped sum and what its ray's march did ([`RayStats`]), for
+//! the tests that show what skipping and early exit save.
 
-use super::binding::{texture_entry, uniform_entry};
-use super::{PipelineSpec, Pipelines};
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use super::binding::{frame_texture, texture_entry, uniform_entry};
+use super::{FRAME_FORMAT, GpuContext, PipelineSpec, Pipelines, RenderError};
 use crate::raymarch::gpu_data::{BOX_VERTICES, FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, OccupiedUniforms};
 use crate::raymarch::{NebulaUniforms, NebulaView, SHADER_SOURCE};
 use crate::view::Pass;
@@ -19,6 +24,38 @@ use crate::view::Pass;
 #[derive(Debug)]
 pub struct VolumeRenderer {
     pipelines: Pipelines<PipelineKey>,
+    stats: StatsPipelines,
+}
+
+/// One pixel's record of the shader's `fs_stats`: its unclamped, intensity-scaled sum and
+/// the counters of its ray's march, which mean what the CPU reference's
+/// [`crate::raymarch::cpu::RayCounts`] fields of the same names mean. Keep in sync with
+/// `struct RayStats` in shaders/raymarch.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct RayStats {
+    pub sum: [f32; 3],
+    /// Field evaluations (fixed step: lattice points; exact: cells integrated).
+    pub evaluated: u32,
+    /// Of those, the ones where the field (exact: any corner of the cell) is non-zero.
+    pub nonzero: u32,
+    /// Voxel loads.
+    pub loads: u32,
+    /// Occupancy lookups.
+    pub bricks: u32,
+    pub _pad: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<RayStats>() == 32);
+
+/// The pipelines of `fs_stats`, built on first use (tests only): the frame's bind group
+/// as group 0 and the per-pixel storage buffer as group 1.
+#[derive(Debug)]
+struct StatsPipelines {
+    shader: wgpu::ShaderModule,
+    bind_group_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    built: Mutex<HashMap<PipelineKey, wgpu::RenderPipeline>>,
 }
 
 /// A bool pipeline constant from one of `flags`' bits.
@@ -34,6 +71,31 @@ struct PipelineKey {
     /// `NebulaUniforms::method` and `NebulaUniforms::flags` of the draw.
     method: u32,
     flags: u32,
+}
+
+impl PipelineKey {
+    fn spec(self) -> PipelineSpec<'static> {
+        let (label, cull) = match self.pass {
+            Pass::Front => ("VolumeRenderer::front_pass", wgpu::Face::Back),
+            Pass::Back => ("VolumeRenderer::back_pass", wgpu::Face::Front),
+        };
+        PipelineSpec {
+            label,
+            format: self.format,
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: Some(cull),
+                ..Default::default()
+            },
+            buffers: &[],
+            constants: vec![
+                ("METHOD", f64::from(self.method)),
+                ("SKIP_EMPTY", flag(self.flags, FLAG_SKIP_EMPTY)),
+                ("EARLY_EXIT", flag(self.flags, FLAG_EARLY_EXIT)),
+            ],
+        }
+    }
 }
 
 impl VolumeRenderer {
@@ -53,8 +115,33 @@ impl VolumeRenderer {
             texture_entry(2, wgpu::TextureSampleType::Uint, d3),
             uniform_entry::<OccupiedUniforms>(3, wgpu::ShaderStages::FRAGMENT),
         ];
+        let pipelines = Pipelines::new(device, "VolumeRenderer", shader.clone(), &entries);
+        let stats_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("VolumeRenderer::stats_bind_group_layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: false },
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<RayStats>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("VolumeRenderer::stats_pipeline_layout"),
+            bind_group_layouts: &[Some(&pipelines.bind_group_layout), Some(&stats_layout)],
+            immediate_size: 0,
+        });
         Self {
-            pipelines: Pipelines::new(device, "VolumeRenderer", shader, &entries),
+            pipelines,
+            stats: StatsPipelines {
+                shader,
+                bind_group_layout: stats_layout,
+                layout,
+                built: Mutex::new(HashMap::new()),
+            },
         }
     }
 
@@ -69,28 +156,142 @@ impl VolumeRenderer {
     }
 
     fn pipeline(&self, device: &wgpu::Device, key: PipelineKey) -> wgpu::RenderPipeline {
-        self.pipelines.get(device, key, || {
-            let (label, cull) = match key.pass {
-                Pass::Front => ("VolumeRenderer::front_pass", wgpu::Face::Back),
-                Pass::Back => ("VolumeRenderer::back_pass", wgpu::Face::Front),
-            };
-            PipelineSpec {
-                label,
-                format: key.format,
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    front_face: wgpu::FrontFace::Ccw,
-                    cull_mode: Some(cull),
+        self.pipelines.get(device, key, || key.spec())
+    }
+
+    /// The `fs_stats` pipeline of `key`: the frame pipeline's state with the statistics
+    /// entry point and its storage group.
+    fn stats_pipeline(&self, device: &wgpu::Device, key: PipelineKey) -> wgpu::RenderPipeline {
+        let mut built = self.stats.built.lock().expect("stats pipeline cache lock");
+        built
+            .entry(key)
+            .or_insert_with(|| {
+                let spec = key.spec();
+                let options = wgpu::PipelineCompilationOptions {
+                    constants: &spec.constants,
                     ..Default::default()
-                },
-                buffers: &[],
-                constants: vec![
-                    ("METHOD", f64::from(key.method)),
-                    ("SKIP_EMPTY", flag(key.flags, FLAG_SKIP_EMPTY)),
-                    ("EARLY_EXIT", flag(key.flags, FLAG_EARLY_EXIT)),
-                ],
-            }
-        })
+                };
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some("VolumeRenderer::stats_pass"),
+                    layout: Some(&self.stats.layout),
+                    vertex: wgpu::VertexState {
+                        module: &self.stats.shader,
+                        entry_point: Some("vs_main"),
+                        compilation_options: options.clone(),
+                        buffers: &[],
+                    },
+                    primitive: spec.primitive,
+                    depth_stencil: None,
+                    multisample: wgpu::MultisampleState::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &self.stats.shader,
+                        entry_point: Some("fs_stats"),
+                        compilation_options: options,
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: key.format,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            })
+            .clone()
+    }
+
+    /// Draws `draw` alone through the shader's statistics entry point (`fs_stats`) and
+    /// returns, for each pixel of its viewport (row-major from the top), the unclamped sum
+    /// and what its ray's march did. A pixel that no fragment covers stays zero. For tests
+    /// and benchmarks: the frame path never builds this pipeline.
+    pub fn ray_stats(
+        &self,
+        ctx: &GpuContext,
+        draw: &Draw<'_>,
+    ) -> Result<Vec<RayStats>, RenderError> {
+        let device = &ctx.device;
+        let [w, h] = draw.view.uniforms.viewport_px.map(|v| (v as u32).max(1));
+        let pixels = u64::from(w) * u64::from(h);
+        let bytes = pixels * std::mem::size_of::<RayStats>() as u64;
+        let storage = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("VolumeRenderer::stats_buffer"),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("VolumeRenderer::stats_readback"),
+            size: bytes,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("VolumeRenderer::stats_bind_group"),
+            layout: &self.stats.bind_group_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: storage.as_entire_binding(),
+            }],
+        });
+        let target = frame_texture(
+            ctx,
+            "VolumeRenderer::stats_target",
+            [w, h],
+            wgpu::TextureUsages::empty(),
+        );
+        let view = target.create_view(&Default::default());
+        self.prepare(&ctx.queue, std::slice::from_ref(draw));
+        let key = PipelineKey {
+            pass: draw.view.pass,
+            format: FRAME_FORMAT,
+            method: draw.view.uniforms.method,
+            flags: draw.view.uniforms.flags,
+        };
+        let pipeline = self.stats_pipeline(device, key);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("VolumeRenderer::stats_encoder"),
+        });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("VolumeRenderer::stats_pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                ..Default::default()
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &draw.level().bind_group, &[]);
+            pass.set_bind_group(1, &group, &[]);
+            pass.draw(0..BOX_VERTICES, 0..1);
+        }
+        encoder.copy_buffer_to_buffer(&storage, 0, &readback, 0, bytes);
+        ctx.queue.submit([encoder.finish()]);
+        let err = |e: String| RenderError::Readback(e);
+        let slice = readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| err(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| err(e.to_string()))?
+            .map_err(|e| err(e.to_string()))?;
+        let stats = {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| err(format!("{e:?}")))?;
+            bytemuck::cast_slice::<u8, RayStats>(&data).to_vec()
+        };
+        readback.unmap();
+        Ok(stats)
     }
 
     /// Writes each draw's uniforms; call before the render pass that [`Self::draw`]s them.
