@@ -761,10 +761,13 @@ mod tests {
         assert_eq!(steps, 6 * 3 * 24);
     }
 
+    /// The rays also check what the loads are for: skipping (and early exit, which these
+    /// dim sums never trigger) leaves every ray's integral as it is without them, and the
+    /// rays reach the emission (a share of them sums to non-zero, and with skipping on,
+    /// lookups happen).
     #[test]
     fn every_load_stays_inside_the_volume_and_the_brick_grid() {
         let dims_cases = [[1, 1, 1], [9, 5, 13], [8, 8, 8], [17, 1, 3], [2, 16, 9]];
-        let mut rays = 0u32;
         for dims in dims_cases {
             // Emission in the first and the last voxel and one in the middle: occupied
             // bricks at both ends of the grid, empty ones between where there are any.
@@ -800,6 +803,8 @@ mod tests {
                 METHOD_MIDPOINT,
                 METHOD_EXACT,
             ] {
+                // The integrals without skipping, ray by ray, for the flags after it.
+                let mut plain = Vec::new();
                 for flags in [0, FLAG_SKIP_EMPTY, FLAG_SKIP_EMPTY | FLAG_EARLY_EXIT] {
                     let uniforms = NebulaUniforms {
                         voxels_per_unit: max_dim,
@@ -814,25 +819,44 @@ mod tests {
                         ..bytemuck::Zeroable::zeroed()
                     };
                     let u = Uniforms::new(&uniforms, &vol);
+                    let mut ray = 0;
+                    let mut lit = 0;
                     for &o in &origins {
                         for &d in &dirs {
                             // Aimed at the box's corners and centre as well as straight.
                             for aim in [d, (h - o).normalize_or(d), (-o).normalize_or(d)] {
                                 let c = u.integrate(o, aim);
                                 assert!(c.is_finite(), "{dims:?} from {o} along {aim}: {c}");
-                                rays += 1;
+                                if flags == 0 {
+                                    plain.push(c);
+                                } else {
+                                    let p = plain[ray];
+                                    assert!(
+                                        (c - p).abs().max_element()
+                                            <= 1e-5 * p.max_element().max(1.0),
+                                        "{dims:?} method {method} flags {flags} from {o} along \
+                                         {aim}: {c} with skipping, {p} without"
+                                    );
+                                }
+                                lit += usize::from(c != Vec3::ZERO);
+                                ray += 1;
                             }
                         }
                     }
-                    // Loads happened: the test walks the lattice, not only the misses.
+                    // A tenth of the rays at least meets the emission (1³: all that hit).
+                    let counts = u.counts.get();
                     assert!(
-                        u.counts.get().loads > 0,
-                        "{dims:?} method {method} flags {flags}"
+                        lit * 10 >= ray && counts.nonzero > 0,
+                        "{dims:?} method {method} flags {flags}: {lit} of {ray} rays lit, {counts:?}"
+                    );
+                    assert_eq!(
+                        counts.bricks > 0,
+                        flags & FLAG_SKIP_EMPTY != 0,
+                        "{dims:?} method {method} flags {flags}: {counts:?}"
                     );
                 }
             }
         }
-        assert!(rays > 10_000);
     }
 
     #[test]
