@@ -1,5 +1,7 @@
 //! SPEC §7: stiff and extreme cases. Each gives no NaN or Inf, no hang, and agrees with
-//! the CPU reference (max ≤ 2/255, mean ≤ 0.5/255).
+//! the CPU reference (max ≤ 2/255, mean ≤ 0.5/255). Two black images agree too: each case
+//! that should show the volume also has a least mean brightness (about a third of what it
+//! measured), and the dark ones say why they are dark.
 
 mod common;
 
@@ -32,7 +34,8 @@ fn cam(eye: [f64; 3], target: [f64; 3], up: [f64; 3]) -> Camera {
     )
 }
 
-/// Renders on both, checks agreement and that the reference is finite everywhere.
+/// Renders on both, checks agreement, that the reference is finite everywhere and that the
+/// GPU image's mean brightness is at least `min_mean` (byte units).
 fn check(
     name: &str,
     dims: [u32; 3],
@@ -40,9 +43,15 @@ fn check(
     camera: &Camera,
     placement: &NebulaPlacement,
     settings: &RenderSettings,
+    min_mean: f64,
 ) -> image::RgbaImage {
     let (g, c) = render_both(SIZE, dims, voxels, camera, placement, settings);
     assert_close(name, &g, &c);
+    let mean = mean_brightness(&g);
+    assert!(
+        mean >= min_mean,
+        "{name}: mean brightness {mean:.3}, expected at least {min_mean}: the volume is not in view"
+    );
     let view = NebulaView::new(camera, SIZE, placement, dims, settings);
     let cpu = CpuVolume::new(dims, voxels.to_vec());
     for px in render_linear(SIZE, &[(view, &cpu)]) {
@@ -51,7 +60,7 @@ fn check(
     g
 }
 
-fn both_methods(name: &str, dims: [u32; 3], voxels: &[u8], camera: &Camera) {
+fn both_methods(name: &str, dims: [u32; 3], voxels: &[u8], camera: &Camera, min_mean: f64) {
     for method in [Method::Riemann, Method::Midpoint, Method::Exact] {
         let s = RenderSettings {
             method,
@@ -64,6 +73,7 @@ fn both_methods(name: &str, dims: [u32; 3], voxels: &[u8], camera: &Camera) {
             camera,
             &unit_box(),
             &s,
+            min_mean,
         );
     }
 }
@@ -79,7 +89,7 @@ fn rays_parallel_to_each_axis() {
         ([0.0, 0.0, -3.0], [0.0, 1.0, 0.0]),
     ] {
         let c = cam(eye, [0.0; 3], up);
-        both_methods(&format!("axis-{eye:?}"), dims, &v, &c);
+        both_methods(&format!("axis-{eye:?}"), dims, &v, &c, 20.0);
     }
     // The centre ray of the +z view is exactly (0, 0, -1): its path length is exactly 1.
     let c = cam([0.0, 0.0, 3.0], [0.0; 3], [0.0, 1.0, 0.0]);
@@ -88,7 +98,7 @@ fn rays_parallel_to_each_axis() {
         method: Method::Exact,
         ..Default::default()
     };
-    let img = check("axis-full", [4, 4, 4], &full, &c, &unit_box(), &s);
+    let img = check("axis-full", [4, 4, 4], &full, &c, &unit_box(), &s, 20.0);
     assert_eq!(img.get_pixel(31, 23)[0], 128);
 }
 
@@ -102,17 +112,20 @@ fn camera_exactly_on_a_face_an_edge_and_a_corner() {
         ("corner", [1.0, 1.0, 1.0]),
     ] {
         // Looking in, and looking along the surface.
+        // Measured: in 115 to 150, along 30 to 65.
         both_methods(
             &format!("on-{name}-in"),
             dims,
             &v,
             &cam(eye, [0.0; 3], [0.0, 1.0, 0.0]),
+            40.0,
         );
         both_methods(
             &format!("on-{name}-along"),
             dims,
             &v,
             &cam(eye, [eye[0] - 1.0, eye[1], eye[2]], [0.0, 1.0, 0.0]),
+            10.0,
         );
     }
 }
@@ -121,30 +134,49 @@ fn camera_exactly_on_a_face_an_edge_and_a_corner() {
 fn grazing_rays_and_inside_near_a_face() {
     let dims = [16, 16, 16];
     let v = textured(dims);
+    // Measured: 42, 38, 142.
     both_methods(
         "grazing-top",
         dims,
         &v,
         &cam([0.0, 1.0, 3.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]),
+        12.0,
     );
     both_methods(
         "grazing-edge",
         dims,
         &v,
         &cam([1.0, 1.0, 3.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]),
+        12.0,
     );
     both_methods(
         "inside-near-face",
         dims,
         &v,
         &cam([0.2, 0.1, 0.9999], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]),
+        40.0,
     );
-    both_methods(
-        "inside-facing-face",
-        dims,
-        &v,
-        &cam([0.2, 0.1, 0.9999], [0.2, 0.1, 2.0], [0.0, 1.0, 0.0]),
-    );
+    // Facing the face 1e-4 (world) away, every ray crosses at most 5e-5 path units of the
+    // volume: dark for the methods that weight the last, partial step by its length.
+    // riemann weights its one sample by a whole step (0.01): that shows (measured 1.7).
+    let facing = cam([0.2, 0.1, 0.9999], [0.2, 0.1, 2.0], [0.0, 1.0, 0.0]);
+    for method in [Method::Riemann, Method::Midpoint, Method::Exact] {
+        let s = RenderSettings {
+            method,
+            ..Default::default()
+        };
+        let name = format!("inside-facing-face-{method}");
+        let img = check(&name, dims, &v, &facing, &unit_box(), &s, 0.0);
+        let mean = mean_brightness(&img);
+        if method == Method::Riemann {
+            assert!(
+                mean > 0.5,
+                "{name}: riemann's over-weighted step is gone ({mean:.3})"
+            );
+        } else {
+            assert!(mean < 0.05, "{name}: {mean:.3}, a 5e-5 path is dark");
+        }
+    }
 }
 
 #[test]
@@ -162,6 +194,7 @@ fn the_near_plane_crossing() {
             &c,
             &unit_box(),
             &RenderSettings::default(),
+            40.0,
         ));
     }
     for w in imgs.windows(2) {
@@ -198,8 +231,8 @@ fn far_from_the_origin_renders_exactly_like_near_it() {
     let (c1, p1) = pose(DVec3::new(100.0, 0.0, 0.0));
     let (c2, p2) = pose(DVec3::new(2e9, -1e9, 5e8));
     let s = RenderSettings::default();
-    let near = check("at-100-ly", dims, &v, &c1, &p1, &s);
-    let far = check("at-2e9-ly", dims, &v, &c2, &p2, &s);
+    let near = check("at-100-ly", dims, &v, &c1, &p1, &s, 5.0);
+    let far = check("at-2e9-ly", dims, &v, &c2, &p2, &s, 5.0);
     assert!(mean_brightness(&near) > 5.0, "the test image is not blank");
     assert_eq!(
         near, far,
@@ -220,6 +253,7 @@ fn tiny_and_huge_radius() {
             &c,
             &unit_box(),
             &RenderSettings::default(),
+            20.0,
         )
     };
     for r in [1e-6, 1e5] {
@@ -241,6 +275,7 @@ fn tiny_and_huge_radius() {
             &c,
             &placement,
             &RenderSettings::default(),
+            20.0,
         );
         let d = diff(&img, &reference);
         assert!(
@@ -263,6 +298,9 @@ fn extreme_intensities() {
                 early_exit,
                 ..Default::default()
             };
+            // 1e-3 rounds to black in bytes (measured mean 0.000): its linear values must
+            // be 1e-3 of intensity 1's instead.
+            let min_mean = if intensity == 1e3 { 60.0 } else { 0.0 };
             let img = check(
                 &format!("intensity-{intensity}-{early_exit}"),
                 dims,
@@ -270,9 +308,30 @@ fn extreme_intensities() {
                 &c,
                 &unit_box(),
                 &s,
+                min_mean,
             );
             if intensity == 1e3 {
                 assert_eq!(img.get_pixel(31, 23)[0], 255, "saturates");
+            } else {
+                let linear = |s: &RenderSettings| {
+                    let view = NebulaView::new(&c, SIZE, &unit_box(), dims, s);
+                    let cpu = CpuVolume::new(dims, v.clone());
+                    render_linear(SIZE, &[(view, &cpu)])
+                        .iter()
+                        .map(|p| f64::from(p.element_sum()))
+                        .sum::<f64>()
+                };
+                let (dim, one) = (
+                    linear(&s),
+                    linear(&RenderSettings {
+                        intensity: 1.0,
+                        ..s
+                    }),
+                );
+                assert!(
+                    one > 1000.0 && (dim / one / 1e-3 - 1.0).abs() < 1e-3,
+                    "intensity 1e-3: total {dim} against {one} at 1"
+                );
             }
         }
     }
@@ -293,7 +352,22 @@ fn smallest_step_on_a_long_ray_and_the_sample_cap() {
             early_exit: false,
             ..Default::default()
         };
-        check(&format!("long-ray-{method}"), dims, &v, &c, &unit_box(), &s);
+        // The box is one pixel seen end on: the centre ray runs along the whole row,
+        // red (i mod 251) / 255 over one path unit, about 0.5 (measured mean 0.026).
+        let img = check(
+            &format!("long-ray-{method}"),
+            dims,
+            &v,
+            &c,
+            &unit_box(),
+            &s,
+            0.0,
+        );
+        let centre = img.get_pixel(31, 23)[0];
+        assert!(
+            (110..=140).contains(&centre),
+            "{method}: the row's ray reads {centre}"
+        );
     }
     // A cap of 50 samples stops every ray early, on the GPU exactly as in the reference.
     let cube = textured([32, 32, 32]);
@@ -307,6 +381,8 @@ fn smallest_step_on_a_long_ray_and_the_sample_cap() {
             early_exit: false,
             ..Default::default()
         };
+        // Measured: capped 6.1 (riemann) and 77 (exact: 50 cells cross most of 32),
+        // uncapped 77.
         let img = check(
             &format!("capped-{method}"),
             [32, 32, 32],
@@ -314,6 +390,7 @@ fn smallest_step_on_a_long_ray_and_the_sample_cap() {
             &c,
             &unit_box(),
             &capped,
+            2.0,
         );
         let full = check(
             &format!("uncapped-{method}"),
@@ -325,6 +402,7 @@ fn smallest_step_on_a_long_ray_and_the_sample_cap() {
                 max_samples: 1 << 15,
                 ..capped
             },
+            25.0,
         );
         assert!(
             mean_brightness(&img) < mean_brightness(&full),
@@ -333,19 +411,29 @@ fn smallest_step_on_a_long_ray_and_the_sample_cap() {
     }
 }
 
+/// A volume's name, dims, voxels, and its least mean brightness from outside and inside.
+type Case = (&'static str, [u32; 3], Vec<u8>, [f64; 2]);
+
 #[test]
 fn degenerate_and_non_cubic_volumes() {
     let c = cam([0.9, 0.7, 2.4], [0.0; 3], [0.0, 1.0, 0.0]);
     let inside = cam([0.05, 0.02, 0.01], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]);
-    let cases: Vec<(&str, [u32; 3], Vec<u8>)> = vec![
-        ("1x1x1", [1, 1, 1], vec![200, 100, 50]),
-        ("256x64x16", [256, 64, 16], textured([256, 64, 16])),
-        ("all-zero", [8, 8, 8], vec![0; 8 * 8 * 8 * 3]),
-        ("all-255", [8, 8, 8], vec![255; 8 * 8 * 8 * 3]),
+    // The least mean brightness from outside and from inside (measured: 68 and 65; 1.0,
+    // the slab 1/16 thick, and 5.4; 0; 142 and 141).
+    let cases: Vec<Case> = vec![
+        ("1x1x1", [1, 1, 1], vec![200, 100, 50], [20.0, 20.0]),
+        (
+            "256x64x16",
+            [256, 64, 16],
+            textured([256, 64, 16]),
+            [0.3, 1.5],
+        ),
+        ("all-zero", [8, 8, 8], vec![0; 8 * 8 * 8 * 3], [0.0, 0.0]),
+        ("all-255", [8, 8, 8], vec![255; 8 * 8 * 8 * 3], [40.0, 40.0]),
     ];
-    for (name, dims, v) in cases {
-        both_methods(name, dims, &v, &c);
-        both_methods(&format!("{name}-inside"), dims, &v, &inside);
+    for (name, dims, v, [out, ins]) in cases {
+        both_methods(name, dims, &v, &c, out);
+        both_methods(&format!("{name}-inside"), dims, &v, &inside, ins);
     }
     // All-zero is black and all-255 through the whole box saturates.
     let s = RenderSettings::default();
