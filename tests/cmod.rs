@@ -659,6 +659,37 @@ fn diff(celestia: &[[f32; 3]], nebulon: &[glam::Vec3]) -> Diff {
     }
 }
 
+/// A linear image turned 90° clockwise about its centre on a canvas of its own size
+/// (black where the turned image does not reach).
+fn turned_90(px: &[glam::Vec3], [w, h]: [u32; 2]) -> Vec<glam::Vec3> {
+    let (cx, cy) = (w as f64 / 2.0, h as f64 / 2.0);
+    (0..w * h)
+        .map(|p| {
+            let (x, y) = ((p % w) as f64 + 0.5 - cx, (p / w) as f64 + 0.5 - cy);
+            let (sx, sy) = (cx + y, cy - x);
+            if sx < 0.0 || sy < 0.0 || sx >= w as f64 || sy >= h as f64 {
+                glam::Vec3::ZERO
+            } else {
+                px[(sy as u32 * w + sx as u32) as usize]
+            }
+        })
+        .collect()
+}
+
+/// A linear image moved right by `dx` and down by `dy` pixels.
+fn shifted_by(px: &[glam::Vec3], [w, h]: [u32; 2], dx: u32, dy: u32) -> Vec<glam::Vec3> {
+    (0..w * h)
+        .map(|p| {
+            let (x, y) = (p % w, p / w);
+            if x < dx || y < dy {
+                glam::Vec3::ZERO
+            } else {
+                px[((y - dy) * w + x - dx) as usize]
+            }
+        })
+        .collect()
+}
+
 fn save_linear(path: &Path, size: [u32; 2], px: impl Fn(usize) -> [f32; 3]) {
     let img = image::RgbImage::from_fn(size[0], size[1], |i, j| {
         let v = px((j * size[0] + i) as usize);
@@ -679,14 +710,23 @@ fn save_linear(path: &Path, size: [u32; 2], px: impl Fn(usize) -> [f32; 3]) {
 ///    cos θ smaller than its perspective projection, its flux cos² θ (−12 % at 20°; with
 ///    the depth instead, the flux gap measured 2–5 % instead of 6–10 %), and (b) the
 ///    voxel grid, which widens each sprite by about a voxel (its emission is kept). Bound:
-///    relative L1 ≤ 0.15 and flux within −3 %..+15 % (measured 0.07–0.10 and +6–10 %).
+///    relative L1 per pose the measured value with a quarter's margin (measured Abell 39
+///    0.098 near, 0.072 side; the disk 0.085, 0.068), and flux within −3 %..+15 %
+///    (measured +6–10 %).
 /// 2. Against Celestia's real `normal` blending: every sprite also dims what lies behind
 ///    it by `1 − opacity·T.a`, which an emission volume cannot do, so Celestia loses flux
 ///    where sprites pile up (measured: Abell 39 −10 %, opacity 0.09; the disk −28 %
 ///    from 19° above and −49 % edge-on, opacity 0.5, where the layers saturate to the sprite
 ///    colour while the volume's sum clamps to white). The volume is never darker than
 ///    Celestia (flux ≥ −3 %); the relative L1 bounds per pose are the measured values
-///    with margin (0.21, 0.19, 0.47, 1.10), a regression guard, not a claim of likeness.
+///    with margin (0.214, 0.187, 0.467, 1.104), a regression guard, not a claim of likeness.
+///
+/// Negative controls: Nebulon's image moved by (6, 4) px must fail every bound (measured
+/// against the additive sprites 0.25, 0.28, 0.69, 1.02; against normal blending 0.32,
+/// 0.33, 0.88, 1.88), and turned 90° about the view's centre must fail the additive bound
+/// (0.149, 0.120, 1.39, 1.96) and, for the disk, the normal one (1.69, 2.98). Abell 39 is
+/// a round shell: turned, its image against normal blending (0.229, 0.203) differs from
+/// Celestia's little more than its own does, so that control is left out for it.
 #[test]
 fn issue_15_volume_matches_celestias_look() {
     let size = [320u32, 240];
@@ -695,19 +735,27 @@ fn issue_15_volume_matches_celestias_look() {
     struct Case {
         file: &'static str,
         radius: f64,
+        /// Relative L1 bounds against the additive sprites, near and side.
+        max_l1_add: [f64; 2],
         /// Relative L1 bounds against Celestia's normal blending, near and side.
         max_l1_normal: [f64; 2],
+        /// Round: a turned image is no control against normal blending.
+        round: bool,
     }
     let cases = [
         Case {
             file: "abell39.cmod",
             radius: 2.54,
-            max_l1_normal: [0.3, 0.3],
+            max_l1_add: [0.12, 0.1],
+            max_l1_normal: [0.24, 0.21],
+            round: true,
         },
         Case {
             file: "hltau.cmod",
             radius: 0.3,
-            max_l1_normal: [0.6, 1.3],
+            max_l1_add: [0.11, 0.09],
+            max_l1_normal: [0.52, 1.2],
+            round: false,
         },
     ];
     let mut report = String::new();
@@ -753,10 +801,25 @@ fn issue_15_volume_matches_celestias_look() {
             let nebulon = render_linear(size, &[(view, &cpu)]);
             let d = diff(&celestia, &nebulon);
             let a = diff(&celestia_add, &nebulon);
+            // Negative controls: Nebulon's image turned 90° about its centre, and moved by
+            // (6, 4) px, against the same references.
+            let turned = turned_90(&nebulon, size);
+            let moved = shifted_by(&nebulon, size, 6, 4);
+            let controls = [
+                (diff(&celestia_add, &turned), diff(&celestia, &turned)),
+                (diff(&celestia_add, &moved), diff(&celestia, &moved)),
+            ];
             report += &format!(
                 "{stem} {pose}: vs additive sprites L1 {:.3}, flux {:+.3}; vs Celestia (normal) \
-                 L1 {:.3}, flux {:+.3}\n",
-                a.relative_l1, a.flux, d.relative_l1, d.flux
+                 L1 {:.3}, flux {:+.3}; turned: {:.3} / {:.3}, moved: {:.3} / {:.3}\n",
+                a.relative_l1,
+                a.flux,
+                d.relative_l1,
+                d.flux,
+                controls[0].0.relative_l1,
+                controls[0].1.relative_l1,
+                controls[1].0.relative_l1,
+                controls[1].1.relative_l1,
             );
             save_linear(
                 &out_dir.join(format!("{stem}-{pose}-celestia.png")),
@@ -768,14 +831,31 @@ fn issue_15_volume_matches_celestias_look() {
                 size,
                 |i| nebulon[i].to_array(),
             );
-            if !(a.relative_l1 <= 0.15 && (-0.03..=0.15).contains(&a.flux)) {
+            let add_bound = case.max_l1_add[p];
+            if !(a.relative_l1 <= add_bound && (-0.03..=0.15).contains(&a.flux)) {
                 failures += &format!(
-                    "{stem} {pose}: against additive sprites relative L1 {:.3} (bound 0.15), \
+                    "{stem} {pose}: against additive sprites relative L1 {:.3} (bound {add_bound}), \
                      flux {:+.3} (bounds -0.03..=0.15)\n",
                     a.relative_l1, a.flux,
                 );
             }
-            if !(d.relative_l1 <= case.max_l1_normal[p] && d.flux >= -0.03) {
+            let normal_bound = case.max_l1_normal[p];
+            for (what, (add, normal), check_normal) in [
+                ("turned", &controls[0], !case.round),
+                ("moved", &controls[1], true),
+            ] {
+                if add.relative_l1 <= add_bound
+                    || (check_normal && normal.relative_l1 <= normal_bound)
+                {
+                    failures += &format!(
+                        "{stem} {pose}: the image {what} passes a bound: L1 {:.3} against the \
+                         additive sprites (bound {add_bound}), {:.3} against normal blending \
+                         (bound {normal_bound})\n",
+                        add.relative_l1, normal.relative_l1,
+                    );
+                }
+            }
+            if !(d.relative_l1 <= normal_bound && d.flux >= -0.03) {
                 failures += &format!(
                     "{stem} {pose}: against Celestia relative L1 {:.3} (bound {}), flux {:+.3} \
                      (at least -0.03)\n",

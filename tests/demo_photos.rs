@@ -11,7 +11,7 @@ use nebulon::view::RenderSettings;
 use nebulon::view::scene::{View, nebula_camera};
 use nebulon::volume::VolumeLocation;
 
-use common::gpu;
+use common::{controls, gpu};
 
 /// Name, photograph, distance (ly) and the footprint as `catalogs/CREDITS.md` gives it:
 /// two corners (RA°, Dec°) and how to read them. For three the two corners are opposite
@@ -122,7 +122,11 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
 #[test]
 fn issue_12_the_view_from_earth_looks_like_the_photograph() {
     let universe = Universe::load(&[demo_catalog_path()], Some(64)).expect("demo catalog");
-    for (name, stem, ..) in FOOTPRINTS {
+    // The mean difference per nebula, in FOOTPRINTS' order: measured 2.72, 1.87, 4.56 and
+    // 0.75 / 255 (against the photograph moved by (3, 2) px: 4.19, 3.39, 8.05, 1.53; turned
+    // 90°: 19.3, 20.5, 14.9, 3.69), bounded with a quarter's margin.
+    let bounds = [3.4, 2.4, 5.7, 1.0];
+    for ((name, stem, ..), bound) in FOOTPRINTS.into_iter().zip(bounds) {
         let path = format!("{}/catalogs/{stem}.png", env!("CARGO_MANIFEST_DIR"));
         let photo = image::open(&path).expect("photo").to_rgba8();
         let size = [photo.width(), photo.height()];
@@ -143,17 +147,26 @@ fn issue_12_the_view_from_earth_looks_like_the_photograph() {
             )
             .expect("render");
         let d = common::diff(&img, &photo);
+        let turned = common::diff(&img, &controls::turned_90(&photo));
+        let shifted = common::diff(&img, &controls::shifted_by(&photo, 3, 2));
         eprintln!(
-            "{name}: from Earth vs the photograph: mean {:.2}/255, max {}",
-            d.mean, d.max
+            "{name}: from Earth vs the photograph: mean {:.2}/255, max {}; vs the photograph turned 90°: mean {:.2}; shifted by (3, 2) px: mean {:.2}",
+            d.mean, d.max, turned.mean, shifted.mean
         );
         // A 45° perspective view from 2.4 radii is not the photograph's parallel one (the
         // box's front is magnified 1.7× against its back), and the volume has 64 voxels a
         // side, but the picture is the same. Measured when this test was written: Calabash
         // 7.5, Red Rectangle 3.7, NGC 6826 11.2 (its halo fills the whole box's depth); in
         // issue 24's run (entries from `addon photo`): 2.7, 1.9, 4.6, NGC 7009 0.8. A nebula
-        // turned or shifted on the sky by a few degrees or pixels is far off these.
-        assert!(d.mean < 12.0, "{name}: {d:?}");
+        // turned or shifted on the sky by a few degrees or pixels is far off these: the same
+        // comparison with the photograph turned or moved must fail the bound.
+        assert!(d.mean < bound, "{name}: {d:?} (bound {bound})");
+        assert!(
+            turned.mean > bound && shifted.mean > bound,
+            "{name}: the bound {bound} passes the photograph turned ({:.2}) or moved ({:.2})",
+            turned.mean,
+            shifted.mean
+        );
     }
 }
 
@@ -171,7 +184,36 @@ fn issue_12_a_reconstructed_demo_volume_is_made_once_with_its_intensity() {
     let file = nebulon::volume::VolumeFile::open(&path).expect("a valid volume");
     assert_eq!(&file.dims()[..2], &[32, 32]);
     let k = nebulon::volume::reconstructed_intensity(&path).expect("intensity beside it");
-    assert!(k > 0.0 && k < 1e3, "{k}");
+    // The intensity makes the volume's columns the photograph's pixels (SPEC §3: a pixel
+    // is k · Σ v/255 · voxel length, one voxel 1/max(dims) long, seen face-on through
+    // the box that the photograph fills): over the whole picture, the mean pixel is k times
+    // the mean column sum. Computed here from the photograph's and the volume's bytes.
+    let photo = image::open(nebulon::bundled::catalog_dir().join("ngc6826.png"))
+        .expect("photo")
+        .to_rgba8();
+    let dims = file.dims();
+    let voxels = file.read_voxels().expect("voxels");
+    let mut k_from_bytes = [0.0f64; 3];
+    for (ch, k_ch) in k_from_bytes.iter_mut().enumerate() {
+        let photo_mean = photo.pixels().map(|p| p[ch] as f64 / 255.0).sum::<f64>()
+            / (photo.width() * photo.height()) as f64;
+        let column_mean = voxels
+            .iter()
+            .skip(ch)
+            .step_by(3)
+            .map(|&v| v as f64 / 255.0)
+            .sum::<f64>()
+            / (dims[0] * dims[1]) as f64
+            / *dims.iter().max().expect("3 dims") as f64;
+        *k_ch = photo_mean / column_mean;
+    }
+    eprintln!("intensity {k}; from the photograph's and the volume's totals {k_from_bytes:?}");
+    for k_ch in k_from_bytes {
+        assert!(
+            (k / k_ch as f32 - 1.0).abs() < 0.1,
+            "{k} vs {k_from_bytes:?}"
+        );
+    }
     // A second use finds it complete and leaves it alone.
     let made = std::fs::metadata(&path)
         .and_then(|m| m.modified())

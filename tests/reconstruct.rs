@@ -8,6 +8,9 @@ use std::process::Command;
 use nebulon::raymarch::reproject;
 use nebulon::volume::reconstruct::{self, Options, Plane, ViewSpec, axis};
 
+#[path = "common/controls.rs"]
+mod controls;
+
 const BIN: &str = env!("CARGO_BIN_EXE_nebulon");
 
 fn tmp(name: &str) -> PathBuf {
@@ -163,12 +166,24 @@ fn issue_12_round_trip_with_an_inclined_axis() {
     let l1 =
         |rec: &reconstruct::Reconstruction| compare_emission(n, &original, view.intensity, rec).0;
     let rel = l1(&r);
+    // Negative controls: the same comparison against the original turned 90° about the
+    // line of sight, or moved by 3 voxels across it.
+    let turned = volume_map(n, &original, |i, j, k| Some([j, n - 1 - i, k]));
+    let moved = volume_map(n, &original, |i, j, k| (i >= 3).then(|| [i - 3, j, k]));
+    let rel_turned = compare_emission(n, &turned, view.intensity, &r).0;
+    let rel_moved = compare_emission(n, &moved, view.intensity, &r).0;
+    eprintln!("inclined: against the original turned {rel_turned:.3}, moved {rel_moved:.3}");
     // The same photograph read with the axis in the sky plane revolves the wrong body.
     let flat = reconstruct::reconstruct(&plane_of(&photo), &opts(0.0), &|_| {}).expect("flat");
     let rel_flat = l1(&flat);
     eprintln!("inclined: relative L1 error {rel:.3}; read as side-on {rel_flat:.3}");
-    // Measured: 0.338 inclined against 0.783 when read side-on; reprojection mean 0.41/255.
-    assert!(rel < 0.45, "relative L1 error {rel}");
+    // Measured: 0.338 inclined against 0.783 when read side-on, 1.22 against the original
+    // turned and 0.95 moved; reprojection mean 0.41/255.
+    assert!(rel < 0.38, "relative L1 error {rel}");
+    assert!(
+        rel_turned > 0.38 && rel_moved > 0.38,
+        "the bound passes a turned ({rel_turned}) or moved ({rel_moved}) volume"
+    );
     assert!(rel < 0.8 * rel_flat, "{rel} vs side-on {rel_flat}");
     let back = reproject::render(&r.view, r.dims, r.voxels.clone());
     let rep = reproject::compare(&back, &photo);
@@ -349,8 +364,16 @@ fn issue_12_field_stars_are_removed_and_the_central_star_kept() {
 #[test]
 fn issue_12_every_real_photograph_reconstructs() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalogs");
-    let mut n = 0;
-    for name in ["calabash", "red-rectangle", "ngc6826", "ngc7009"] {
+    let mut results = Vec::new();
+    // The reprojection's mean error per photograph: measured 2.31, 1.04, 2.16 and 0.71 /
+    // 255 (against the photograph moved by (3, 2) px: 4.05, 2.91, 7.45, 1.52; turned 90°:
+    // 19.1, 20.0, 14.3, 3.68), bounded with a quarter's margin.
+    for (name, bound) in [
+        ("calabash", 2.9),
+        ("red-rectangle", 1.3),
+        ("ngc6826", 2.7),
+        ("ngc7009", 0.9),
+    ] {
         let path = dir.join(format!("{name}.png"));
         let out = tmp(&format!("{name}.vol"));
         let o = Command::new(BIN)
@@ -391,7 +414,7 @@ fn issue_12_every_real_photograph_reconstructs() {
         assert_eq!(doc["image"]["stretch"], "linear", "{name}");
         let mae = doc["reprojection"]["mae_255"].as_f64().expect("mae");
         eprintln!("{name}: {doc}");
-        assert!(mae <= 3.0, "{name}: {doc}");
+        assert!(mae <= bound, "{name}: {doc}");
         // The reported view reproduces it through `nebulon shot` too.
         let shot = tmp(&format!("{name}-shot.png"));
         let v = &doc["view"];
@@ -419,9 +442,21 @@ fn issue_12_every_real_photograph_reconstructs() {
             (rep.mae_255 - mae).abs() < 0.05,
             "{name}: shot {rep:?} vs reported {mae}"
         );
-        n += 1;
+        // Negative controls: the shot against the photograph turned 90° or moved by a few
+        // pixels is far from it.
+        let turned = reproject::compare(&img, &controls::turned_90(&photo)).mae_255;
+        let moved = reproject::compare(&img, &controls::shifted_by(&photo, 3, 2)).mae_255;
+        eprintln!(
+            "{name}: reprojection {mae:.3}, against the photograph turned {turned:.3}, moved {moved:.3}"
+        );
+        results.push((name, bound, turned, moved));
     }
-    assert_eq!(n, 4);
+    for (name, bound, turned, moved) in results {
+        assert!(
+            turned > bound && moved > bound,
+            "{name}: the bound {bound} passes the photograph turned ({turned}) or moved ({moved})"
+        );
+    }
 }
 
 fn run_reconstruct(input: &Path, extra: &[&str]) -> (i32, String, String) {
@@ -533,4 +568,28 @@ fn issue_12_sixteen_bit_grey_palette_and_alpha_read_alike() {
     let plane = reconstruct::photo::load(&rr).expect("decodes");
     let direct = image::open(&rr).expect("decodes").to_rgba8();
     assert_eq!(plane.to_rgba8(), direct);
+}
+
+/// The `n`³ volume whose voxel (i, j, k) is `original`'s voxel `from(i, j, k)` (zero where
+/// that is `None`).
+fn volume_map(
+    n: u32,
+    original: &[u8],
+    from: impl Fn(u32, u32, u32) -> Option<[u32; 3]>,
+) -> Vec<u8> {
+    let mut v = Vec::with_capacity(original.len());
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                match from(i, j, k) {
+                    Some([a, b, c]) => {
+                        let idx = 3 * (a + n * (b + n * c)) as usize;
+                        v.extend_from_slice(&original[idx..idx + 3]);
+                    }
+                    None => v.extend([0; 3]),
+                }
+            }
+        }
+    }
+    v
 }

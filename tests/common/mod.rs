@@ -4,6 +4,7 @@
 
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
+pub mod controls;
 pub mod fits;
 pub mod hipparcos;
 pub mod x11;
