@@ -1,10 +1,14 @@
 //! Issue 7: tours headless. Frame i of a movie equals `nebulon shot` at pose i, and a soak
 //! drives the grand tour several times: volumes stream in and out, no load ever starts
-//! twice at once, resident bytes return to zero, and memory does not grow.
+//! twice at once, resident bytes return to zero, and memory does not grow. The soak runs
+//! in a child process of its own (this test binary again, running only the soak), so that
+//! its memory is not that of the other tests in this process; a child that cannot read its
+//! memory fails the test.
 
 mod common;
 
 use std::path::Path;
+use std::process::Command;
 
 use glam::DVec3;
 use nebulon::tour::TourSettings;
@@ -59,8 +63,63 @@ fn issue_7_a_movie_frame_equals_a_shot_at_its_pose() {
     );
 }
 
+/// Set in the child process that runs the soak itself.
+const SOAK_CHILD: &str = "NEBULON_SOAK_CHILD";
+/// The line the child prints after each lap: `SOAK_RSS_ANON_KIB <lap> <KiB>`.
+const RSS_LINE: &str = "SOAK_RSS_ANON_KIB";
+
 #[test]
 fn issue_7_soak_the_grand_tour() {
+    if std::env::var_os(SOAK_CHILD).is_some() {
+        soak();
+        return;
+    }
+    let exe = std::env::current_exe().expect("the test binary's path");
+    let out = Command::new(exe)
+        .args([
+            "--exact",
+            "issue_7_soak_the_grand_tour",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(SOAK_CHILD, "1")
+        .output()
+        .expect("runs the soak in a child process");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "the soak failed:\n{stdout}\n{stderr}");
+    // The child ran the soak, and only it.
+    assert!(
+        stdout.contains("running 1 test") && stdout.contains("test result: ok. 1 passed"),
+        "{stdout}"
+    );
+    let rss: Vec<u64> = stdout
+        .lines()
+        // libtest may print the test's name on the same line before the first.
+        .filter_map(|l| l.split_once(RSS_LINE).map(|(_, rest)| rest))
+        .map(|l| {
+            let v: Vec<u64> = l
+                .split_whitespace()
+                .map(|x| x.parse().expect("a number"))
+                .collect();
+            v[1]
+        })
+        .collect();
+    eprintln!("RssAnon after each lap (KiB): {rss:?}");
+    assert_eq!(rss.len(), 4, "one reading per lap:\n{stdout}");
+    assert!(
+        rss.iter().all(|&k| k > 1024),
+        "{rss:?}: implausible RssAnon"
+    );
+    let (second, last) = (rss[1], rss[3]);
+    assert!(
+        last < second + 16 * 1024,
+        "RssAnon grew from {second} KiB after lap 2 to {last} KiB after lap 4"
+    );
+}
+
+/// The soak itself, in the child: 4 laps of the grand tour, printing RssAnon after each.
+fn soak() {
     let (universe, timeline) = demo_tour("grand.tour", 16);
     let mut headless = Headless::new(&universe, gpu(), SIZE);
     let fps = 1.0;
@@ -83,7 +142,10 @@ fn issue_7_soak_the_grand_tour() {
             0,
             "resident bytes back at zero"
         );
-        rss.push(nebulon::bench::rss_anon_kib());
+        let kib = nebulon::bench::rss_anon_kib()
+            .expect("RssAnon in /proc/self/status: the memory check needs it");
+        println!("{RSS_LINE} {} {kib}", rss.len());
+        rss.push(kib);
     }
     let c = headless.residency().status().counters;
     // Every load started ended one way or another (a nebula has one slot, so a volume is
@@ -106,10 +168,5 @@ fn issue_7_soak_the_grand_tour() {
         max_resident <= 2,
         "at most two nebulae near each other: {max_resident}"
     );
-    if let (Some(Some(second)), Some(Some(last))) = (rss.get(1), rss.last()) {
-        assert!(
-            *last < second + 16 * 1024,
-            "RssAnon grew from {second} KiB after lap 2 to {last} KiB after lap 4"
-        );
-    }
+    assert_eq!(rss.len(), 4);
 }
