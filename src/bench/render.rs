@@ -19,7 +19,7 @@ use crate::raymarch::cpu::{CpuVolume, RayCounts, shade_pixel_counted};
 use crate::universe::Universe;
 use crate::view::scene::{View, nebula_camera};
 use crate::view::{Camera, NebulaPlacement, RenderSettings};
-use crate::volume::Preset;
+use crate::volume::{Preset, VolumeLocation};
 
 /// A saving switched on or off.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -322,8 +322,13 @@ pub fn demo_volumes(
             .catalog
             .get(id)
             .expect("volume ids are catalog ids");
-        let preset = universe.volumes[&id]
-            .path()
+        // A demo nebula's preset is named by its Mesh's stem: the photograph's for a
+        // reconstruction (the volume's own path is then a cache entry), the file's else.
+        let source = match &universe.volumes[&id] {
+            VolumeLocation::Reconstructed { image, .. } => image.as_path(),
+            location => location.path(),
+        };
+        let preset = source
             .file_stem()
             .and_then(|s| s.to_str())
             .and_then(Preset::from_name)
