@@ -32,6 +32,7 @@ pub mod bench;
 pub mod bundled;
 pub mod catalog;
 pub mod flight;
+pub mod galaxy;
 pub mod gpu;
 pub mod imagery;
 pub mod octree;
