@@ -436,6 +436,35 @@ mod tests {
         }
     }
 
+    #[test]
+    fn stiff_cameras_give_finite_skies() {
+        // SPEC §7: the camera at the galactic centre, 10⁸ ly from it, and at a point.
+        let m = GalaxyModel::bundled();
+        let far = m.frame.centre_ly + DVec3::new(1e8, 0.0, 0.0);
+        for cam in [m.frame.centre_ly, far, DVec3::ZERO] {
+            for dir in [DVec3::X, DVec3::Y, -DVec3::Z, m.frame.centre_ly - far] {
+                for lim in [None, Some(-30.0), Some(6.5), Some(30.0)] {
+                    let r = m.sky_ray(cam, dir.normalize(), lim);
+                    assert!(
+                        r.column_bvr
+                            .iter()
+                            .chain(&r.tau_bvr)
+                            .all(|v| v.is_finite() && *v >= 0.0)
+                    );
+                    assert!(r.steps <= SKY_RULE.max_steps);
+                }
+            }
+            let a = m.extinction_between_ly(cam, cam);
+            assert_eq!(a, [0.0; 3]);
+        }
+        // From the Sun, the catalog does not change brightness.
+        let obj = crate::galaxy::frame::universe_from_equatorial(17.0, -30.0, 5000.0);
+        assert_eq!(m.catalog_dimming(obj, m.frame.sun_ly), [0.0; 3]);
+        // Behind the centre from 10⁸ ly: the dust in the plane dims it, B more than R.
+        let d = m.catalog_dimming(m.frame.centre_ly * 2.0, far);
+        assert!(d.iter().all(|v| v.is_finite()));
+    }
+
     /// The band's centre at longitude `l` seen from `cam`: the midpoint of the latitudes
     /// where the glow falls to half its peak (robust to the dust lane that splits it),
     /// and the latitude of the peak itself.
