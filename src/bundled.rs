@@ -24,7 +24,7 @@ pub fn files() -> &'static [(&'static str, &'static [u8])] {
 pub fn root() -> &'static Path {
     static ROOT: OnceLock<PathBuf> = OnceLock::new();
     ROOT.get_or_init(|| {
-        let dir = crate::volume::cache_dir().join(format!("bundled-{}", generated::HASH));
+        let dir = crate::cache::cache_dir().join(format!("bundled-{}", generated::HASH));
         if let Err(e) = write_out(&dir) {
             // Reading the files then fails where they are used, with their paths.
             log::error!(

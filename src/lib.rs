@@ -3,6 +3,9 @@
 //!
 //! The folders are the architecture, and dependencies run one way, from data and maths
 //! that need no device, through the GPU, to the window and the command line:
+//! - [`astro`]: SPEC §2's universe frame from equatorial coordinates, and the physical
+//!   constants with their sources;
+//! - [`cache`]: the cache folder and the keys of its entries;
 //! - [`bundled`]: the universe embedded in the binary (catalogs, photographs), written out
 //!   once into the cache;
 //! - [`view`]: the camera and its one projection, nebula placement, the tunable settings
@@ -28,8 +31,10 @@
 //! and only `app` knows the window.
 
 pub mod app;
+pub mod astro;
 pub mod bench;
 pub mod bundled;
+pub mod cache;
 pub mod catalog;
 pub mod flight;
 pub mod gpu;

@@ -149,7 +149,7 @@ pub fn format_ly(ly: f64) -> String {
 }
 
 /// 1 AU in ly (149 597 870 700 m / 9 460 730 472 580 800 m).
-pub const AU_LY: f64 = 1.581_250_740_982_9e-5;
+pub const AU_LY: f64 = crate::astro::constants::LY_PER_AU;
 
 /// A star's distance: in AU below 0.1 ly (where G leaves the camera), else as
 /// [`format_ly`].

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::gpu::volume_texture::Upload;
 use crate::gpu::{FrameRenderer, GpuContext, GpuVolume};
-use crate::volume::generate::{GENERATOR_VERSION, generate_to_file};
+use crate::volume::generate::{self, generate_to_file};
 use crate::volume::{Preset, VolumeFile};
 
 pub mod accuracy;
@@ -38,13 +38,14 @@ pub fn percentile(sorted: &[f64], p: f64) -> f64 {
         .unwrap_or(0.0)
 }
 
-/// A preset volume of `size`, generated once into the cache (`bench-v{VERSION}-{size}/`)
-/// and reused by every later benchmark run.
+/// A preset volume of `size`, generated once into the cache (the demo's entry,
+/// [`generate::cache_path`]) and reused by every later benchmark run.
 pub fn preset_volume(preset: Preset, size: u32) -> std::io::Result<PathBuf> {
-    let dir = crate::volume::cache_dir().join(format!("bench-v{}-{size}", GENERATOR_VERSION));
-    let path = dir.join(format!("{}.vol", preset.name()));
+    let path = generate::cache_path(preset, size);
     if !path.exists() {
-        std::fs::create_dir_all(&dir)?;
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
         log::info!(
             "generating {} at {size} voxels into {}",
             preset.name(),

@@ -480,7 +480,9 @@ pub fn placement_of(o: &DeepSkyObject) -> NebulaPlacement {
 /// A deep-sky object's apparent magnitude as Celestia takes it: the distance modulus from
 /// 10 pc on, `M + 4·tanh(d/10 pc − 1)` closer.
 fn dso_app_mag(abs_mag: f32, distance_ly: f64) -> f32 {
-    const TEN_PC_LY: f64 = 32.6167;
+    // Celestia's deep-sky "10 parsecs", 32.6167 ly, on purpose rather than SPEC §1.3's
+    // 32.6156: this reproduces `DSORenderer::process`, whose constant it is.
+    const TEN_PC_LY: f64 = crate::astro::constants::CELESTIA_DSO_TEN_PARSECS_LY;
     if distance_ly >= TEN_PC_LY {
         abs_mag + 5.0 * (distance_ly / TEN_PC_LY).log10() as f32
     } else {

@@ -96,7 +96,7 @@ fn earth_camera(
         .unwrap_or(half_height * placement.radius_ly / (0.5 * fov_y_rad).tan().max(1e-9));
     let across = |v: DVec3| (v - to_sun * v.dot(to_sun)).try_normalize();
     // The celestial pole in the universe frame (δ = 90°).
-    let north = crate::catalog::astro::universe_from_equatorial(0.0, 90.0, 1.0);
+    let north = crate::astro::universe_from_equatorial(0.0, 90.0, 1.0);
     let up = across(placement.orientation * DVec3::Y)
         .or_else(|| across(north))
         .unwrap_or(DVec3::Y);

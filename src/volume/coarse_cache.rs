@@ -56,7 +56,7 @@ pub fn folder_for(source: &Path) -> Option<PathBuf> {
         .take(48)
         .collect();
     Some(
-        super::cache_dir()
+        crate::cache::cache_dir()
             .join(format!("coarse-v{VERSION}"))
             .join(format!(
                 "{stem}-{}-{modified}-{:016x}",

@@ -63,9 +63,26 @@ mod noise;
 
 /// A generator preset: the eight nebulae of the thesis's chapter 6, named by the stems of
 /// their `Mesh` files, and the analytic test volumes.
-/// Bumped whenever a preset's bytes change, so caches of generated volumes (the demo's
-/// `demo-v{VERSION}-{size}/`) never serve an older shape.
+/// Bumped whenever a preset's bytes change. The cache key ([`cache_path`]) also holds the
+/// generator's source hash, so an edit that forgets the bump still never serves an older
+/// shape.
 pub const GENERATOR_VERSION: u32 = 1;
+
+/// Where the generated volume of `preset` at `size` is cached (the demo's volumes and the
+/// benchmarks'): `generated-v{VERSION}/NAME-SIZE-KEY.vol`, KEY hashing the version, the
+/// generator's source files ([`crate::cache::source_hash`]), the preset and the size.
+pub fn cache_path(preset: Preset, size: u32) -> std::path::PathBuf {
+    use crate::cache::{self, Producer};
+    let key = cache::content_hash_parts(&[
+        &GENERATOR_VERSION.to_le_bytes(),
+        &cache::source_hash(Producer::Generator).to_le_bytes(),
+        preset.name().as_bytes(),
+        &size.to_le_bytes(),
+    ]);
+    cache::cache_dir()
+        .join(format!("generated-v{GENERATOR_VERSION}"))
+        .join(format!("{}-{size}-{key:016x}.vol", preset.name()))
+}
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
 pub enum Preset {

@@ -22,19 +22,10 @@ pub mod reduce;
 
 use std::path::{Path, PathBuf};
 
+use crate::cache::{self, Producer, cache_dir};
+
 pub use format::{VolumeError, VolumeFile, VolumeStats};
 pub use generate::Preset;
-
-/// Where generated demo volumes are cached: the user's cache folder, never the source tree.
-pub fn cache_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("NEBULON_CACHE_DIR") {
-        return PathBuf::from(dir);
-    }
-    directories::ProjectDirs::from("org", "Nebulon", "nebulon").map_or_else(
-        || std::env::temp_dir().join("nebulon-cache"),
-        |d| d.cache_dir().to_path_buf(),
-    )
-}
 
 /// The default size (longest axis) of generated demo volumes: small enough that the demo
 /// starts in seconds on two cores.
@@ -84,9 +75,9 @@ pub fn reconstructed_intensity(vol: &Path) -> Option<f32> {
 }
 
 /// Where the universe caches the reconstruction of the photograph `image` at `size`:
-/// `photo-vV/STEM-HASH-SIZE.vol`, keyed by the image file's content and
-/// [`reconstruct::RECONSTRUCTION_VERSION`], so an edited image or a new reconstructor never
-/// reuses an old volume. `None` when the image cannot be read.
+/// `photo-vV/STEM-HASH-SIZE.vol`, keyed by the image file's content,
+/// [`reconstruct::RECONSTRUCTION_VERSION`] and the reconstructor's source hash, so an
+/// edited image or a changed reconstructor never reuses an old volume. `None` when the image cannot be read.
 pub fn reconstruction_cache_path(image: &Path, size: u32) -> Option<PathBuf> {
     let bytes = std::fs::read(image).ok()?;
     let stem = image
@@ -102,7 +93,10 @@ pub fn reconstruction_cache_entry(stem: &str, bytes: &[u8], size: u32) -> PathBu
         .join(format!("photo-v{}", reconstruct::RECONSTRUCTION_VERSION))
         .join(format!(
             "{stem}-{:016x}-{size}.vol",
-            cmod::splat::content_hash(bytes)
+            cache::content_hash_parts(&[
+                bytes,
+                &cache::source_hash(Producer::Reconstruction).to_le_bytes(),
+            ])
         ))
 }
 
@@ -226,9 +220,7 @@ impl VolumeLocation {
             Some(preset) if in_demo => VolumeLocation::Generated {
                 preset,
                 size: demo_size,
-                path: cache_dir()
-                    .join(format!("demo-v{}-{demo_size}", generate::GENERATOR_VERSION))
-                    .join(format!("{}.vol", preset.name())),
+                path: generate::cache_path(preset, demo_size),
             },
             _ => VolumeLocation::File(mesh.to_owned()),
         }

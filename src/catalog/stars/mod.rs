@@ -40,7 +40,7 @@ pub use spectral::{LuminosityClass, SpectralClass, SpectralType, StarType};
 use super::names::fold;
 
 /// 10 parsecs in light-years (SPEC §1.3).
-pub const TEN_PARSECS_LY: f64 = 32.6156;
+pub use crate::astro::constants::TEN_PARSECS_LY;
 /// Absolute magnitude of a barycenter: invisible (Celestia's value).
 pub const BARYCENTER_ABS_MAG: f32 = 30.0;
 /// The largest HIP number Celestia names `HIP n`.

@@ -30,7 +30,7 @@ use super::{Camera, Projection};
 pub use colour::star_color;
 
 /// Ten parsecs in light-years: the distance at which apparent equals absolute magnitude.
-pub const TEN_PARSECS_LY: f64 = 32.6156;
+pub use crate::astro::constants::TEN_PARSECS_LY;
 /// Distances below this count as this in the magnitude law: 1e-7 ly is about 950 000 km,
 /// 1.4 solar radii, so a camera any closer would be inside a Sun-like star. It keeps the
 /// magnitude finite (M = −30 gives m ≈ −72.6, which [`star_look`]'s caps draw as the

@@ -51,6 +51,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{BlendMode, CmodError, Loaded, Material, Placement, Warning};
+use crate::cache::{self, Producer};
 use crate::volume::format::{BYTES_PER_VOXEL, encode_header};
 
 /// Bumped whenever the bytes a model converts to change, so cached conversions
@@ -696,19 +697,9 @@ pub fn dims_of(model: &Path, size: u32) -> Option<[u32; 3]> {
     Some(Grid::for_model(&prep, size).dims)
 }
 
-/// FNV-1a, 64 bits: a stable content key for the cache (not a security hash).
-pub fn content_hash(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
-
 /// Where the universe caches the conversion of `model` at `size`: keyed by the model
-/// file's content and [`CONVERTER_VERSION`], so an edited model or a new converter never
-/// reuses an old volume. (An edited sprite texture is not part of the key: `--regenerate`
+/// file's content, [`CONVERTER_VERSION`] and the converter's source hash, so an edited
+/// model or a changed converter never reuses an old volume. (An edited sprite texture is not part of the key: `--regenerate`
 /// rebuilds.) `None` when the model cannot be read.
 pub fn cache_path(model: &Path, size: u32) -> Option<PathBuf> {
     let bytes = std::fs::read(model).ok()?;
@@ -716,10 +707,14 @@ pub fn cache_path(model: &Path, size: u32) -> Option<PathBuf> {
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or("model");
+    let key = cache::content_hash_parts(&[
+        &bytes,
+        &cache::source_hash(Producer::CmodConverter).to_le_bytes(),
+    ]);
     Some(
-        crate::volume::cache_dir()
+        cache::cache_dir()
             .join(format!("cmod-v{CONVERTER_VERSION}"))
-            .join(format!("{stem}-{:016x}-{size}.vol", content_hash(&bytes))),
+            .join(format!("{stem}-{key:016x}-{size}.vol")),
     )
 }
 
@@ -786,12 +781,5 @@ mod tests {
             "{} vs {mass}",
             p.mass[0]
         );
-    }
-
-    #[test]
-    fn issue_15_fnv_is_stable() {
-        // The published FNV-1a 64 test vectors.
-        assert_eq!(content_hash(b""), 0xcbf29ce484222325);
-        assert_eq!(content_hash(b"a"), 0xaf63dc4c8601ec8c);
     }
 }
