@@ -8,13 +8,14 @@ use std::path::Path;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nebulon::catalog::Catalog;
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/celestia/");
+/// Celestia's catalogs, byte for byte as `catalogs/` ships them.
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/catalogs/");
 
 fn parse(c: &mut Criterion) {
     let mut group = c.benchmark_group("catalog_parse");
     for file in ["galaxies.dsc", "openclusters.dsc", "globulars.dsc"] {
         let path = Path::new(DATA).join(file);
-        let bytes = std::fs::read(&path).expect("the shared catalogs are readable");
+        let bytes = std::fs::read(&path).expect("the bundled catalogs are readable");
         group.throughput(Throughput::Bytes(bytes.len() as u64));
         group.bench_function(file, |b| {
             b.iter(|| {

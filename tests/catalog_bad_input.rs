@@ -13,7 +13,8 @@ use nebulon::catalog::{
     Catalog, Diagnostic, GalaxyType, LoadReport, NebulaType, ObjectKind, ObjectType, Severity,
 };
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/celestia/");
+/// Celestia's catalogs, byte for byte as `catalogs/` ships them.
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/catalogs/");
 
 fn read(file: &str) -> Vec<u8> {
     std::fs::read(Path::new(DATA).join(file)).unwrap_or_else(|e| panic!("{file}: {e}"))

@@ -1,16 +1,18 @@
-//! The shipped Celestia catalogs (`shared/data/celestia/`) load exactly, with every quirk of
+//! The shipped Celestia catalogs (in `catalogs/`, byte for byte Celestia's, and the
+//! community add-on in `tests/data/celestia/community/`) load exactly, with every quirk of
 //! the reference's list. Expected values come from an independent line-based reader written
 //! here (the real files put one key per line), and positions from Celestia's own step-by-step
 //! formula rather than the closed form the library uses.
 
+mod common;
+
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use glam::DVec3;
 use nebulon::catalog::{Catalog, GalaxyType, LoadReport, ObjectKind, ObjectType};
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/celestia/");
 /// Celestia's load order: the DeepSkyCatalogs list of celestia.cfg, then extras.
 const FILES: [&str; 4] = [
     "galaxies.dsc",
@@ -19,8 +21,13 @@ const FILES: [&str; 4] = [
     "community/LukeCEL-spritestest/nebulae.dsc",
 ];
 
+/// Celestia's three catalogs from `catalogs/`, the community add-on from `tests/data/`.
 fn path(file: &str) -> PathBuf {
-    Path::new(DATA).join(file)
+    if file.starts_with("community/") {
+        common::data("celestia").join(file)
+    } else {
+        common::catalogs(file)
+    }
 }
 
 fn read(file: &str) -> String {
@@ -568,13 +575,15 @@ fn community_nebula_file() {
 
 #[test]
 fn loading_the_folder_walks_it_in_sorted_order() {
+    let dir = common::TestDir::new("celestia-tree");
+    let data = common::celestia_tree(&dir);
     let mut catalog = Catalog::new();
-    let reports = catalog.load_path(Path::new(DATA)).expect("readable");
+    let reports = catalog.load_path(&data).expect("readable");
     let names: Vec<String> = reports
         .iter()
         .map(|r| {
             r.path
-                .strip_prefix(DATA)
+                .strip_prefix(&data)
                 .expect("inside")
                 .display()
                 .to_string()
@@ -601,7 +610,7 @@ fn loading_the_folder_walks_it_in_sorted_order() {
     for r in &reports {
         let file = r
             .path
-            .strip_prefix(DATA)
+            .strip_prefix(&data)
             .expect("inside")
             .display()
             .to_string();
@@ -621,7 +630,7 @@ fn loading_the_folder_walks_it_in_sorted_order() {
         ObjectType::OpenCluster
     );
     let err = catalog
-        .load_path(&Path::new(DATA).join("missing.dsc"))
+        .load_path(&data.join("missing.dsc"))
         .expect_err("missing");
     assert!(
         err.to_string().starts_with("cannot read catalog: ")

@@ -24,6 +24,7 @@ fn rotate(v: DVec3, axis: DVec3, angle_deg: f64) -> DVec3 {
 }
 
 fn write_universe(dir: &std::path::Path, body: &str) -> Universe {
+    common::in_process_cache();
     std::fs::create_dir_all(dir).expect("dir");
     let dims = [20, 12, 8];
     let v = volume_from(dims, |i, j, k| {

@@ -3,6 +3,8 @@
 //! missing, is a located warning; objects written without a type keyword are each reported
 //! with the Celestia form; a mistake repeated on every object prints a few lines and a count.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Output, Stdio};
 
@@ -12,14 +14,15 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-fn nebulon() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_nebulon"));
+/// `nebulon` run in the test's folder `cwd`, with its cache there too.
+fn nebulon(cwd: &Path) -> Command {
+    let mut c = common::nebulon_with_cache(&cwd.join("cache"));
     c.env("RUST_LOG", "warn");
     c
 }
 
 fn run(args: &[&str], cwd: &Path) -> Output {
-    nebulon()
+    nebulon(cwd)
         .args(args)
         .current_dir(cwd)
         .output()
@@ -69,7 +72,7 @@ fn ended_quietly(status: ExitStatus) -> bool {
 fn with_closed(which: &str, args: &[&str], cwd: &Path) -> (ExitStatus, String) {
     let (reader, writer) = std::io::pipe().expect("a pipe");
     drop(reader);
-    let mut cmd = nebulon();
+    let mut cmd = nebulon(cwd);
     cmd.args(args).current_dir(cwd);
     if which == "stdout" {
         cmd.stdout(writer).stderr(Stdio::piped());

@@ -4,8 +4,9 @@
 //! Gaussian sprite; and the real community models are drawn the way Celestia draws them
 //! and compared with Nebulon's raymarched volume of the same pose.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use glam::{DQuat, DVec3};
 use nebulon::raymarch::NebulaView;
@@ -18,7 +19,11 @@ use nebulon::volume::cmod::{
     self, BlendMode, CmodError, Encoding, Format, Location, PrimitiveKind, Semantic, look,
 };
 
-const COMMUNITY: &str = "../shared/data/celestia/community/LukeCEL-spritestest";
+/// LukeCEL/spritestest (public domain), copied into tests/data with its credits.
+const COMMUNITY: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/celestia/community/LukeCEL-spritestest"
+);
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("nebulon-issue15-{name}-{}", std::process::id()));
@@ -456,7 +461,7 @@ fn issue_15_cli_bad_models_exit_1_with_the_location() {
     for (name, bytes, want) in cases {
         let path = dir.join(name);
         std::fs::write(&path, bytes).expect("write");
-        let out = Command::new(env!("CARGO_BIN_EXE_nebulon"))
+        let out = common::nebulon_with_cache(&dir.join("cache"))
             .args(["vol", "from-cmod"])
             .arg(&path)
             .arg("--out")
@@ -801,19 +806,18 @@ fn issue_15_shots_of_the_community_nebulae_show_the_models() {
     let dir = temp_dir("shots");
     let cache = dir.join("cache");
     let shot = |name: &str, out: &Path, cpu: bool| {
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_nebulon"));
-        cmd.env("NEBULON_CACHE_DIR", &cache)
-            .args([
-                "shot",
-                "--catalog",
-                COMMUNITY,
-                "--goto",
-                name,
-                "--view",
-                "near",
-            ])
-            .args(["--size", "160x120", "--out"])
-            .arg(out);
+        let mut cmd = common::nebulon_with_cache(&cache);
+        cmd.args([
+            "shot",
+            "--catalog",
+            COMMUNITY,
+            "--goto",
+            name,
+            "--view",
+            "near",
+        ])
+        .args(["--size", "160x120", "--out"])
+        .arg(out);
         if cpu {
             cmd.arg("--cpu");
         }

@@ -78,6 +78,7 @@ fn temp_file(name: &str) -> PathBuf {
 
 #[test]
 fn issue_14_coarse_levels_come_first_are_exact_and_are_taken_over_not_copied() {
+    common::in_process_cache();
     let (dims, voxels) = large_volume();
     let path = temp_file("large.vol");
     write(&path, dims, &voxels).expect("write");
@@ -131,6 +132,7 @@ fn issue_14_coarse_levels_come_first_are_exact_and_are_taken_over_not_copied() {
 
 #[test]
 fn issue_14_a_preview_renders_like_the_cpu_reference_of_its_level() {
+    common::in_process_cache();
     let (dims, voxels) = large_volume();
     let path = temp_file("render.vol");
     write(&path, dims, &voxels).expect("write");

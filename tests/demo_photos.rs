@@ -73,6 +73,7 @@ fn footprint(c1: [f64; 2], c2: [f64; 2], diagonal: bool) -> (f64, f64) {
 
 #[test]
 fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
+    common::in_process_cache();
     let universe = Universe::load(&[demo_catalog_path()], Some(48)).expect("demo catalog");
     for (name, stem, distance, c1, c2, diagonal) in FOOTPRINTS {
         let id = universe.catalog.find(name).expect(name);
@@ -121,6 +122,7 @@ fn issue_12_demo_photographs_are_reconstructed_and_placed_on_the_sky() {
 
 #[test]
 fn issue_12_the_view_from_earth_looks_like_the_photograph() {
+    common::in_process_cache();
     let universe = Universe::load(&[demo_catalog_path()], Some(64)).expect("demo catalog");
     for (name, stem, ..) in FOOTPRINTS {
         let path = format!("{}/catalogs/{stem}.png", env!("CARGO_MANIFEST_DIR"));
@@ -159,6 +161,7 @@ fn issue_12_the_view_from_earth_looks_like_the_photograph() {
 
 #[test]
 fn issue_12_a_reconstructed_demo_volume_is_made_once_with_its_intensity() {
+    common::in_process_cache();
     let dir = std::env::temp_dir().join(format!("nebulon-issue12-cache-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let path = dir.join("photo-v1-32").join("ngc6826.vol");

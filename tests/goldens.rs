@@ -17,6 +17,7 @@ const DEMO_SIZE: u32 = 48;
 
 #[test]
 fn issue_4_golden_views_of_the_eight_nebulae() {
+    common::in_process_cache();
     let universe = Universe::load(&[demo_catalog_path()], Some(DEMO_SIZE))
         .expect("the bundled demo catalog loads");
     let mut ids: Vec<usize> = universe.volumes.keys().copied().collect();

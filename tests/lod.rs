@@ -248,6 +248,7 @@ fn issue_14_a_volume_assembled_from_levels_in_memory_draws_its_nearest_level() {
 
 #[test]
 fn issue_14_frame_draws_sample_level_0_at_full_and_a_small_level_far_away_when_pixel_matched() {
+    common::in_process_cache();
     let dir = std::env::temp_dir().join(format!("nebulon-lod-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
     let (dims, voxels) = odd_volume();

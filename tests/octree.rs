@@ -321,18 +321,16 @@ fn far_away_objects_keep_their_precision() {
 }
 
 fn real_catalog() -> Catalog {
-    let dir = Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/data/celestia/"
-    ));
+    // Celestia's catalogs as `catalogs/` ships them, and the community add-on of tests/data.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut c = Catalog::new();
     for f in [
-        "galaxies.dsc",
-        "globulars.dsc",
-        "openclusters.dsc",
-        "community/LukeCEL-spritestest/nebulae.dsc",
+        "catalogs/galaxies.dsc",
+        "catalogs/globulars.dsc",
+        "catalogs/openclusters.dsc",
+        "tests/data/celestia/community/LukeCEL-spritestest/nebulae.dsc",
     ] {
-        let reports = c.load_path(&dir.join(f)).expect("readable");
+        let reports = c.load_path(&root.join(f)).expect("readable");
         assert!(reports.iter().all(|r| r.errors().next().is_none()));
     }
     c

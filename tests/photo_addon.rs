@@ -7,7 +7,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use glam::{DQuat, DVec3};
 use nebulon::catalog::astro::{J2000_OBLIQUITY_DEG, universe_from_equatorial};
@@ -20,8 +19,6 @@ use nebulon::volume::reconstruct::{self, Options};
 
 use common::gpu;
 
-const BIN: &str = env!("CARGO_BIN_EXE_nebulon");
-
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("nebulon-issue24-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
@@ -33,7 +30,9 @@ fn photo(stem: &str) -> PathBuf {
 }
 
 fn addon(image: &Path, args: &[&str], out: &Path) -> (i32, String, String) {
-    let o = Command::new(BIN)
+    let name = out.file_name().map(|n| n.to_string_lossy().into_owned());
+    let cache = out.with_file_name(format!("{}.cache", name.unwrap_or_default()));
+    let o = common::nebulon_with_cache(&cache)
         .args(["addon", "photo"])
         .arg(image)
         .args(args)
@@ -184,6 +183,7 @@ fn saturn_fits_as(rot: f64, mirror: bool) -> (PathBuf, TanWcs, image::RgbaImage)
 
 #[test]
 fn issue_24_a_fits_with_a_tan_wcs_becomes_an_addon_with_no_placement_flags() {
+    common::in_process_cache();
     let (fits, wcs, src) = saturn_fits(25.0);
     let out = tmp("saturn-addon");
     let _ = std::fs::remove_dir_all(&out);
@@ -287,6 +287,7 @@ fn issue_24_a_fits_with_a_tan_wcs_becomes_an_addon_with_no_placement_flags() {
 
 #[test]
 fn issue_24_a_mirrored_wcs_places_the_same_sky_the_same_way() {
+    common::in_process_cache();
     let place = |mirror: bool| {
         let (fits, _, _) = saturn_fits_as(-40.0, mirror);
         let out = tmp(&format!("mirror-{mirror}"));
@@ -526,6 +527,7 @@ fn issue_24_png_tiff_and_jpeg_give_the_same_volume_and_16_bit_tiff_reconstructs(
 
 #[test]
 fn issue_24_placement_by_flags_is_within_4_arcsec_and_turned_as_asked() {
+    common::in_process_cache();
     let out = tmp("flags-addon");
     let _ = std::fs::remove_dir_all(&out);
     let (ra_h, dec, rot): (f64, f64, f64) = (5.5, -20.25, 40.0);
@@ -650,6 +652,7 @@ const DEMOS: [Demo; 4] = [
 
 #[test]
 fn issue_24_the_demo_photo_nebulae_are_what_addon_photo_writes_for_them() {
+    common::in_process_cache();
     let universe = Universe::load(&[], Some(48)).expect("demo");
     for demo in DEMOS {
         let id = universe.catalog.find(demo.name).expect(demo.name);

@@ -2,13 +2,12 @@
 //! volumes whose shape is known, star removal on synthetic photographs, the real
 //! photographs in `catalogs/`, and every kind of bad input through the binary.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use nebulon::raymarch::reproject;
 use nebulon::volume::reconstruct::{self, Options, Plane, ViewSpec, axis};
-
-const BIN: &str = env!("CARGO_BIN_EXE_nebulon");
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("nebulon-issue12-{}", std::process::id()));
@@ -353,7 +352,7 @@ fn issue_12_every_real_photograph_reconstructs() {
     for name in ["calabash", "red-rectangle", "ngc6826", "ngc7009"] {
         let path = dir.join(format!("{name}.png"));
         let out = tmp(&format!("{name}.vol"));
-        let o = Command::new(BIN)
+        let o = common::nebulon_with_cache(&tmp("cache-reconstruct"))
             .args(["vol", "reconstruct"])
             .arg(&path)
             .arg("--out")
@@ -396,7 +395,7 @@ fn issue_12_every_real_photograph_reconstructs() {
         let shot = tmp(&format!("{name}-shot.png"));
         let v = &doc["view"];
         let photo = image::open(&path).expect("photo").to_rgba8();
-        let status = Command::new(BIN)
+        let status = common::nebulon_with_cache(&tmp("cache-shot"))
             .args(["shot", "--cpu", "--vol"])
             .arg(&out)
             .arg("--camera")
@@ -425,7 +424,7 @@ fn issue_12_every_real_photograph_reconstructs() {
 }
 
 fn run_reconstruct(input: &Path, extra: &[&str]) -> (i32, String, String) {
-    let o = Command::new(BIN)
+    let o = common::nebulon_with_cache(&tmp("cache-refused"))
         .args(["vol", "reconstruct"])
         .arg(input)
         .arg("--out")

@@ -11,7 +11,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 use glam::DVec3;
@@ -23,10 +22,6 @@ use nebulon::star_octree::{StarOctree, StarQuery, scan};
 use common::hipparcos as reference;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn shared(rel: &str) -> PathBuf {
-    Path::new(ROOT).join("../shared/data").join(rel)
-}
 
 fn catalogs() -> PathBuf {
     Path::new(ROOT).join("catalogs")
@@ -60,7 +55,8 @@ impl Drop for TempDir {
 }
 
 fn nebulon(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_nebulon"))
+    let cache = common::TestDir::new("stars-cache");
+    let out = common::nebulon_with_cache(cache.path())
         .args(args)
         .output()
         .expect("runs");
@@ -85,8 +81,11 @@ fn load_stc(text: &str) -> (Catalog, LoadReport) {
 }
 
 #[test]
+#[ignore = "reads the whole hip2.dat (32 MB, not in the repository) from ../shared/data/stars/; \
+            .ci/run runs it (cargo test --release -- --ignored)"]
 fn the_bundled_catalog_is_rebuilt_byte_for_byte() {
-    let (bytes, report) = hipparcos::build_file(&shared("stars/hip2.dat")).expect("builds");
+    let hip2 = Path::new(ROOT).join("../shared/data/stars/hip2.dat");
+    let (bytes, report) = hipparcos::build_file(&hip2).expect("builds");
     let shipped = std::fs::read(catalogs().join("stars.dat")).expect("shipped");
     assert!(shipped.len() <= 4 << 20, "{} bytes", shipped.len());
     assert_eq!(report.lines, 117_955);
@@ -351,7 +350,9 @@ fn sirius_is_a_barycenter_of_two_stars_on_their_orbits() {
 
 #[test]
 fn celestias_star_files_load_with_no_errors() {
-    let dir = shared("celestia/stars");
+    // Celestia's six star files (byte for byte in catalogs/) in a folder of their own.
+    let tmp = common::TestDir::new("celestia-stars");
+    let dir = common::celestia_tree(&tmp).join("stars");
     let mut c = Catalog::new();
     let reports = c.load_path(&dir).expect("readable");
     assert!(

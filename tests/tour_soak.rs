@@ -18,6 +18,7 @@ const SIZE: [u32; 2] = [64, 36];
 /// The demo universe with volumes of `demo_size`, and a bundled tour compiled against it
 /// from the demo's start pose.
 fn demo_tour(name: &str, demo_size: u32) -> (Universe, nebulon::tour::Timeline) {
+    common::in_process_cache();
     let universe = Universe::load(&[demo_catalog_path()], Some(demo_size)).expect("demo");
     let start = universe.start_camera(DEMO_START, 45f64.to_radians());
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))

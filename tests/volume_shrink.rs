@@ -8,7 +8,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -313,7 +312,7 @@ fn issue_11_shot_exits_1_when_a_volume_in_view_fails_to_load() {
         "Nebula \"Broken\" { Mesh \"bad.vol\" RA 1 Dec 2 Distance 100 Radius 1 }\n",
     )
     .expect("write");
-    let out = Command::new(env!("CARGO_BIN_EXE_nebulon"))
+    let out = common::nebulon_with_cache(&dir.join("cache"))
         .args(["shot", "--goto", "Broken", "--size", "64x48", "--catalog"])
         .arg(&catalog)
         .arg("--out")

@@ -64,6 +64,7 @@ fn pose_args(camera: &serde_json::Value) -> [String; 3] {
 
 #[test]
 fn issue_6_window_matches_shot_and_reacts_to_tuning_keys() {
+    common::in_process_cache();
     let dir = std::env::temp_dir().join(format!("nebulon-window-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");

@@ -1,6 +1,8 @@
-//! `../shared/data/stars/hip2.dat` read here on its own (byte columns from its SOURCE.md
-//! table), with SPEC §2's frame written out again: the independent reference that the
-//! star tests hold Nebulon's catalogs and images against.
+//! Hipparcos (`hip2.dat`, CDS I/311) read here on its own (byte columns from the CDS
+//! ReadMe), with SPEC §2's frame written out again: the independent reference that the
+//! star tests hold Nebulon's catalogs and images against. The file is the extract in
+//! `tests/data/stars/hip2-bright.dat`: every star brighter than Hp 5.5, each line the
+//! first 171 bytes of its `hip2.dat` line (how it was cut: `tests/data/README.md`).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -25,11 +27,11 @@ impl HipStar {
     }
 }
 
-/// Every star of `hip2.dat` by HIP number: bytes 1–6 HIP, 16–28 RA (rad), 30–42 Dec (rad),
-/// 44–50 parallax (mas), 130–136 Hp.
+/// The brightest stars of `hip2.dat` (Hp < 5.5) by HIP number: bytes 1–6 HIP, 16–28 RA
+/// (rad), 30–42 Dec (rad), 44–50 parallax (mas), 130–136 Hp.
 pub fn stars() -> HashMap<u32, HipStar> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/stars/hip2.dat");
-    let text = std::fs::read_to_string(&path).expect("../shared/data/stars/hip2.dat");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/stars/hip2-bright.dat");
+    let text = std::fs::read_to_string(&path).expect("tests/data/stars/hip2-bright.dat");
     text.lines()
         .filter_map(|line| {
             let f = |a: usize, b: usize| line.get(a - 1..b)?.trim().parse::<f64>().ok();

@@ -1,6 +1,8 @@
 //! Shared helpers for the integration tests: one headless GPU context for all GPU tests
 //! (the CPU adapter, validation on), analytic volumes built here independently of the
-//! generator, image comparison with the project-wide tolerances, and goldens.
+//! generator, image comparison with the project-wide tolerances, and goldens; the test
+//! data in the repository (`tests/data/`, `catalogs/`), and a cache folder of each test's
+//! own, so that no test reads or writes the user's `~/.cache/nebulon`.
 
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
@@ -9,7 +11,9 @@ pub mod hipparcos;
 pub mod x11;
 
 use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::{DQuat, DVec3};
 use nebulon::gpu::target::OffscreenTarget;
@@ -19,9 +23,124 @@ use nebulon::raymarch::NebulaView;
 use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
 use nebulon::view::{Camera, NebulaPlacement, RenderSettings};
 
+/// The repository's test data (`tests/data/`, see its README for sources and credits).
+pub fn data(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(rel)
+}
+
+/// The bundled catalogs (`catalogs/`), which hold Celestia's files byte for byte.
+pub fn catalogs(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("catalogs")
+        .join(rel)
+}
+
+/// Celestia's files as its data folder lays them out (`galaxies.dsc`, `globulars.dsc`,
+/// `openclusters.dsc`, `stars/` with `starnames.dat` and the `.stc` files, and the community
+/// add-on in `community/`), copied into `dir/celestia/` from `catalogs/` (the same bytes)
+/// and `tests/data/celestia/`: for tests that load the folder as a whole.
+pub fn celestia_tree(dir: &TestDir) -> PathBuf {
+    let root = dir.join("celestia");
+    let copy = |from: &Path, to: &Path| {
+        std::fs::create_dir_all(to.parent().expect("a parent")).expect("a folder");
+        std::fs::copy(from, to).unwrap_or_else(|e| panic!("{}: {e}", from.display()));
+    };
+    for file in std::fs::read_dir(catalogs(""))
+        .expect("catalogs/")
+        .flatten()
+    {
+        let name = file.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".stc") || name == "starnames.dat" {
+            copy(&file.path(), &root.join("stars").join(&name));
+        } else if ["galaxies.dsc", "globulars.dsc", "openclusters.dsc"].contains(&name.as_str()) {
+            copy(&file.path(), &root.join(&name));
+        }
+    }
+    let community = "celestia/community/LukeCEL-spritestest";
+    for rel in [
+        "nebulae.dsc",
+        "models/abell39.cmod",
+        "models/hltau.cmod",
+        "textures/medres/27px.png",
+    ] {
+        copy(
+            &data(&format!("{community}/{rel}")),
+            &dir.join(format!("{community}/{rel}")),
+        );
+    }
+    root
+}
+
+/// A fresh, empty folder of one test's own under the system's temp folder, removed when
+/// dropped: unique per process and per call, so tests running at once never share one.
+pub struct TestDir(PathBuf);
+
+impl TestDir {
+    pub fn new(tag: &str) -> Self {
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let n = N.fetch_add(1, Ordering::Relaxed);
+        let dir =
+            std::env::temp_dir().join(format!("nebulon-test-{tag}-{}-{n}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("a temp folder");
+        TestDir(dir)
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+
+    pub fn join(&self, rel: impl AsRef<Path>) -> PathBuf {
+        self.0.join(rel)
+    }
+}
+
+impl Drop for TestDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// `nebulon` as a child process whose cache folder is `cache` (a folder of the calling
+/// test's own, e.g. inside its [`TestDir`]), never the user's.
+pub fn nebulon_with_cache(cache: &Path) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_nebulon"));
+    cmd.env("NEBULON_CACHE_DIR", cache);
+    cmd
+}
+
+/// The cache folder of this test binary's in-process work (the bundled universe written
+/// out, demo volumes, coarse levels), fixed for the process through
+/// `nebulon::cache::use_for_process` (no environment is changed under other threads).
+/// Every test that caches in-process calls this first; the GPU context calls it too. It
+/// lives in cargo's `target/tmp/` and is named by the process; the folders of processes
+/// that have ended are removed here (on Linux, where `/proc` says which are alive).
+pub fn in_process_cache() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
+        for entry in std::fs::read_dir(tmp).into_iter().flatten().flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if let Some(pid) = name.strip_prefix("cache-")
+                && Path::new("/proc/self").exists()
+                && !Path::new("/proc").join(pid).exists()
+            {
+                let _ = std::fs::remove_dir_all(entry.path());
+            }
+        }
+        let dir = tmp.join(format!("cache-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("a temp folder");
+        nebulon::cache::use_for_process(&dir).expect("set before anything is cached");
+        dir
+    })
+}
+
 /// The one GPU context of this test binary: prefers llvmpipe, validation on, adapter logged.
 pub fn gpu() -> &'static GpuContext {
     static CTX: OnceLock<GpuContext> = OnceLock::new();
+    in_process_cache();
     CTX.get_or_init(|| {
         let _ = env_logger::builder().is_test(true).try_init();
         let ctx = GpuContext::new_headless_with(
