@@ -53,8 +53,7 @@ impl Plane {
     pub fn to_rgba8(&self) -> image::RgbaImage {
         let mut img = image::RgbaImage::new(self.width as u32, self.height as u32);
         for (px, v) in img.pixels_mut().zip(&self.data) {
-            let b = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
-            *px = image::Rgba([b(v[0]), b(v[1]), b(v[2]), 255]);
+            *px = crate::view::pixel::rgba8(*v);
         }
         img
     }

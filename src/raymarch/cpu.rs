@@ -685,8 +685,7 @@ pub fn render_rgba8(size: [u32; 2], draws: &[(NebulaView, &CpuVolume)]) -> image
     let linear = render_linear(size, draws);
     let mut img = image::RgbaImage::new(size[0], size[1]);
     for (px, c) in img.pixels_mut().zip(linear) {
-        let b = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
-        *px = image::Rgba([b(c.x), b(c.y), b(c.z), 255]);
+        *px = crate::view::pixel::rgba8(c.to_array());
     }
     img
 }

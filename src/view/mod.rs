@@ -7,6 +7,7 @@
 
 pub mod budget;
 pub mod camera;
+pub mod pixel;
 pub mod scene;
 pub mod settings;
 pub mod starlight;

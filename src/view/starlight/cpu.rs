@@ -50,11 +50,6 @@ pub fn light_at(star: &StarInstance, centre: Vec2, pixel: Vec2) -> [f32; 3] {
     [star.colour[0], star.colour[1], star.colour[2]].map(|c| c * light)
 }
 
-/// The Rgba8Unorm target's store: clamp to [0, 1], then round to the nearest byte.
-fn to_unorm8(v: f32) -> u8 {
-    (v.clamp(0.0, 1.0) * 255.0).round() as u8
-}
-
 /// Adds one star's quad to `img` as the blender does (One + One, then the 8-bit store).
 fn draw_star(uniforms: &StarsUniforms, star: &StarInstance, img: &mut image::RgbaImage) {
     let Some(centre) = centre_px(uniforms, star) else {
@@ -77,7 +72,7 @@ fn draw_star(uniforms: &StarsUniforms, star: &StarInstance, img: &mut image::Rgb
             let add = light_at(star, centre, pixel);
             let px = img.get_pixel_mut(i as u32, j as u32);
             for c in 0..3 {
-                px[c] = to_unorm8(f32::from(px[c]) / 255.0 + add[c]);
+                px[c] = crate::view::pixel::unorm8(f32::from(px[c]) / 255.0 + add[c]);
             }
         }
     }

@@ -123,9 +123,7 @@ pub fn render_rgba8(
     let lin = render_linear(prep, placement, camera, size);
     let [w, h] = size.map(|s| s.max(1));
     image::RgbaImage::from_fn(w, h, |i, j| {
-        let v = lin[(j * w + i) as usize];
-        let b = |x: f32| (255.0 * x.clamp(0.0, 1.0)).round() as u8;
-        image::Rgba([b(v[0]), b(v[1]), b(v[2]), 255])
+        crate::view::pixel::rgba8(lin[(j * w + i) as usize])
     })
 }
 
