@@ -76,115 +76,18 @@ pub fn remove(img: &mut Plane) -> Stars {
     let median = median_filter(&work.luma, ww, wh, radius);
     let resid: Vec<f32> = work.luma.iter().zip(&median).map(|(l, m)| l - m).collect();
     let sigma = robust_sigma(&resid).max(1.0 / 255.0);
+    let field = Field {
+        work: &work,
+        median,
+        resid,
+        sigma,
+        radius,
+    };
 
     // The nebula's centre: flux centroid of the median image (stars do not move it).
-    let centroid_w = flux_centroid(&median, ww, wh);
-
-    let mut found = Vec::new(); // (col, row, radius, peak) in working pixels
-    for r in 1..wh.saturating_sub(1) {
-        for c in 1..ww.saturating_sub(1) {
-            let i = r * ww + c;
-            let l = work.luma[i];
-            let excess = resid[i];
-            if excess < (5.0 * sigma).max(0.03) || excess < 0.3 * median[i] {
-                continue;
-            }
-            // A strict maximum, ties broken towards the first pixel in reading order, so
-            // a flat-topped (saturated) star is found once.
-            let mut is_max = true;
-            'n: for dr in -1i32..=1 {
-                for dc in -1i32..=1 {
-                    if dr == 0 && dc == 0 {
-                        continue;
-                    }
-                    let j = (r as i32 + dr) as usize * ww + (c as i32 + dc) as usize;
-                    let before = dr < 0 || (dr == 0 && dc < 0);
-                    if work.luma[j] > l || (before && work.luma[j] == l) {
-                        is_max = false;
-                        break 'n;
-                    }
-                }
-            }
-            if !is_max {
-                continue;
-            }
-            // The excess must fall to a small fraction of the peak all round within the
-            // median's window: a star is compact; a knot of the nebula is not, and a thin
-            // rim or filament keeps its excess along itself. Non-compact maxima stay
-            // candidates for the central star only (it may be large and saturated).
-            let mut star_r = None;
-            for rr in 1..=3 * radius {
-                let ring = ring_max(&resid, ww, wh, c as f32 + 0.5, r as f32 + 0.5, rr as f32);
-                if ring < 0.25 * excess {
-                    star_r = Some(rr as f32);
-                    break;
-                }
-            }
-            let compact = star_r.is_some_and(|sr| sr <= radius as f32);
-            found.push((
-                c as f32 + 0.5,
-                r as f32 + 0.5,
-                star_r.unwrap_or(3.0 * radius as f32),
-                excess + median[i],
-                compact,
-            ));
-        }
-    }
-
-    // The central star: the brightest spot (3×3 mean) near the centroid, nearness weighted
-    // so that a bright knot off centre does not win over the star at the centre. It may be
-    // large and saturated, so it is not held to the field stars' compactness.
-    let near = 0.15 * ww.min(wh) as f32;
-    let close = 0.05 * ww.min(wh) as f32;
-    let mut best: Option<(f32, usize, usize)> = None;
-    for r in 1..wh.saturating_sub(1) {
-        for c in 1..ww.saturating_sub(1) {
-            let d = ((c as f32 + 0.5 - centroid_w[0]).powi(2)
-                + (r as f32 + 0.5 - centroid_w[1]).powi(2))
-            .sqrt();
-            // A saturated core has no excess over its own median window: let it in too.
-            let saturated = work.luma[r * ww + c] >= 0.85;
-            if d >= near || (!saturated && resid[r * ww + c] < (5.0 * sigma).max(0.03)) {
-                continue;
-            }
-            let mut m = 0.0;
-            for rr in r - 1..=r + 1 {
-                for cc in c - 1..=c + 1 {
-                    m += work.luma[rr * ww + cc] / 9.0;
-                }
-            }
-            let score = m / (1.0 + (d / close).powi(2));
-            if best.is_none_or(|b| score > b.0) {
-                best = Some((score, c, r));
-            }
-        }
-    }
-    // It must still be a star: standing out of the nebula around it and falling off all
-    // round within three median windows (a bright rim or limb does not).
-    let central_w = best.and_then(|(_, c, r)| {
-        let excess = resid[r * ww + c];
-        let saturated = work.luma[r * ww + c] >= 0.85;
-        if !saturated && excess < 0.1 * median[r * ww + c] {
-            return None;
-        }
-        let (x, y) = (c as f32 + 0.5, r as f32 + 0.5);
-        // Three quarters of the ring, not all of it: diffraction spikes cross it. A
-        // saturated core (the Red Rectangle's) counts whatever surrounds it, its radius
-        // where the luminance drops below saturation.
-        let peak = work.luma[r * ww + c];
-        (1..=3 * radius)
-            .find(|&rr| ring_quantile(&resid, ww, wh, x, y, rr as f32, 0.75) < 0.25 * excess)
-            .or_else(|| {
-                (peak >= 0.85).then(|| {
-                    (1..=3 * radius)
-                        .find(|&rr| {
-                            ring_quantile(&work.luma, ww, wh, x, y, rr as f32, 0.75) < 0.7 * peak
-                        })
-                        .unwrap_or(radius)
-                })
-            })
-            .map(|rr| (x, y, rr as f32, peak))
-    });
+    let centroid_w = flux_centroid(&field.median, ww, wh);
+    let found = field.candidates();
+    let central_w = field.central_star(centroid_w);
 
     let kf = k as f32;
     let mut stars = Stars {
@@ -197,7 +100,9 @@ pub fn remove(img: &mut Plane) -> Stars {
     if let Some((cx, cy, cr, peak)) = central_w {
         if peak > 0.5 {
             let r1 = 0.45 * ww.min(wh) as f32;
-            for (angle, length) in find_spikes(&work.luma, ww, wh, [cx, cy], cr + 2.0, r1, sigma) {
+            for (angle, length) in
+                find_spikes(&work.luma, ww, wh, [cx, cy], cr + 2.0, r1, field.sigma)
+            {
                 erase_spike(
                     img,
                     [cx * kf, cy * kf],
@@ -213,26 +118,9 @@ pub fn remove(img: &mut Plane) -> Stars {
     for s in &found {
         let mut s = *s;
         if !s.4 {
-            // A bright star with diffraction spikes fails the all-round fall-off within the
-            // median's window (its spikes cross the ring). It is still a field star if it
-            // stands on dark sky (its excess is most of its peak; the nebula's bright knots
-            // sit on bright gas), three quarters of the ring fall off within the window,
-            // and everything, spikes included, within three windows: the disc painted out
-            // then reaches over the spikes. (Spikes of the central star are found as a
-            // cross instead; see the module docs.)
-            let (x, y) = (s.0, s.1);
-            let excess = s.3 - median[(y as usize) * ww + x as usize];
-            // Only outside the middle of the field, where the nebula's own bright, compact
-            // features (NGC 7009's ansae) are not.
-            let outer = ((x - centroid_w[0]).powi(2) + (y - centroid_w[1]).powi(2)).sqrt()
-                > 0.3 * ww.min(wh) as f32;
-            let core = (1..=radius)
-                .any(|rr| ring_quantile(&resid, ww, wh, x, y, rr as f32, 0.75) < 0.25 * excess);
-            let fade = (1..=3 * radius)
-                .find(|&rr| ring_max(&resid, ww, wh, x, y, rr as f32) < 0.25 * excess);
-            match fade {
-                Some(rr) if s.3 > 0.5 && excess >= 0.5 * s.3 && core && outer => s.2 = rr as f32,
-                _ => continue,
+            match field.spiked_star_radius(s, centroid_w) {
+                Some(r) => s.2 = r,
+                None => continue,
             }
         }
         // Nothing inside the central star's own disc is a field star.
@@ -246,6 +134,179 @@ pub fn remove(img: &mut Plane) -> Stars {
         stars.removed.push([c, r, sr]);
     }
     stars
+}
+
+/// The working image and what [`remove`] derives from it once: the median background,
+/// the residual over it, its robust noise and the median's window radius (working pixels).
+struct Field<'a> {
+    work: &'a Work,
+    median: Vec<f32>,
+    resid: Vec<f32>,
+    sigma: f32,
+    radius: usize,
+}
+
+/// A local maximum that may be a star: (col, row, radius, peak, compact), in working
+/// pixels.
+type Candidate = (f32, f32, f32, f32, bool);
+
+impl Field<'_> {
+    /// Every strict local maximum standing out of the noise and the nebula, with the radius
+    /// at which its excess falls off and whether that is within the median's window.
+    fn candidates(&self) -> Vec<Candidate> {
+        let (work, resid, median, sigma, radius) = (
+            self.work,
+            &self.resid[..],
+            &self.median[..],
+            self.sigma,
+            self.radius,
+        );
+        let (ww, wh) = (work.width, work.height);
+        let mut found = Vec::new(); // (col, row, radius, peak) in working pixels
+        for r in 1..wh.saturating_sub(1) {
+            for c in 1..ww.saturating_sub(1) {
+                let i = r * ww + c;
+                let l = work.luma[i];
+                let excess = resid[i];
+                if excess < (5.0 * sigma).max(0.03) || excess < 0.3 * median[i] {
+                    continue;
+                }
+                // A strict maximum, ties broken towards the first pixel in reading order, so
+                // a flat-topped (saturated) star is found once.
+                let mut is_max = true;
+                'n: for dr in -1i32..=1 {
+                    for dc in -1i32..=1 {
+                        if dr == 0 && dc == 0 {
+                            continue;
+                        }
+                        let j = (r as i32 + dr) as usize * ww + (c as i32 + dc) as usize;
+                        let before = dr < 0 || (dr == 0 && dc < 0);
+                        if work.luma[j] > l || (before && work.luma[j] == l) {
+                            is_max = false;
+                            break 'n;
+                        }
+                    }
+                }
+                if !is_max {
+                    continue;
+                }
+                // The excess must fall to a small fraction of the peak all round within the
+                // median's window: a star is compact; a knot of the nebula is not, and a thin
+                // rim or filament keeps its excess along itself. Non-compact maxima stay
+                // candidates for the central star only (it may be large and saturated).
+                let mut star_r = None;
+                for rr in 1..=3 * radius {
+                    let ring = ring_max(resid, ww, wh, c as f32 + 0.5, r as f32 + 0.5, rr as f32);
+                    if ring < 0.25 * excess {
+                        star_r = Some(rr as f32);
+                        break;
+                    }
+                }
+                let compact = star_r.is_some_and(|sr| sr <= radius as f32);
+                found.push((
+                    c as f32 + 0.5,
+                    r as f32 + 0.5,
+                    star_r.unwrap_or(3.0 * radius as f32),
+                    excess + median[i],
+                    compact,
+                ));
+            }
+        }
+        found
+    }
+
+    /// The central star near `centroid_w`, if one stands out: (col, row, radius, peak).
+    fn central_star(&self, centroid_w: [f32; 2]) -> Option<(f32, f32, f32, f32)> {
+        let (work, resid, median, sigma, radius) = (
+            self.work,
+            &self.resid[..],
+            &self.median[..],
+            self.sigma,
+            self.radius,
+        );
+        let (ww, wh) = (work.width, work.height);
+        // The central star: the brightest spot (3×3 mean) near the centroid, nearness weighted
+        // so that a bright knot off centre does not win over the star at the centre. It may be
+        // large and saturated, so it is not held to the field stars' compactness.
+        let near = 0.15 * ww.min(wh) as f32;
+        let close = 0.05 * ww.min(wh) as f32;
+        let mut best: Option<(f32, usize, usize)> = None;
+        for r in 1..wh.saturating_sub(1) {
+            for c in 1..ww.saturating_sub(1) {
+                let d = ((c as f32 + 0.5 - centroid_w[0]).powi(2)
+                    + (r as f32 + 0.5 - centroid_w[1]).powi(2))
+                .sqrt();
+                // A saturated core has no excess over its own median window: let it in too.
+                let saturated = work.luma[r * ww + c] >= 0.85;
+                if d >= near || (!saturated && resid[r * ww + c] < (5.0 * sigma).max(0.03)) {
+                    continue;
+                }
+                let mut m = 0.0;
+                for rr in r - 1..=r + 1 {
+                    for cc in c - 1..=c + 1 {
+                        m += work.luma[rr * ww + cc] / 9.0;
+                    }
+                }
+                let score = m / (1.0 + (d / close).powi(2));
+                if best.is_none_or(|b| score > b.0) {
+                    best = Some((score, c, r));
+                }
+            }
+        }
+        // It must still be a star: standing out of the nebula around it and falling off all
+        // round within three median windows (a bright rim or limb does not).
+        best.and_then(|(_, c, r)| {
+            let excess = resid[r * ww + c];
+            let saturated = work.luma[r * ww + c] >= 0.85;
+            if !saturated && excess < 0.1 * median[r * ww + c] {
+                return None;
+            }
+            let (x, y) = (c as f32 + 0.5, r as f32 + 0.5);
+            // Three quarters of the ring, not all of it: diffraction spikes cross it. A
+            // saturated core (the Red Rectangle's) counts whatever surrounds it, its radius
+            // where the luminance drops below saturation.
+            let peak = work.luma[r * ww + c];
+            (1..=3 * radius)
+                .find(|&rr| ring_quantile(resid, ww, wh, x, y, rr as f32, 0.75) < 0.25 * excess)
+                .or_else(|| {
+                    (peak >= 0.85).then(|| {
+                        (1..=3 * radius)
+                            .find(|&rr| {
+                                ring_quantile(&work.luma, ww, wh, x, y, rr as f32, 0.75)
+                                    < 0.7 * peak
+                            })
+                            .unwrap_or(radius)
+                    })
+                })
+                .map(|rr| (x, y, rr as f32, peak))
+        })
+    }
+
+    /// The radius to paint out for a candidate that is not compact, or `None` when it is
+    /// not a field star.
+    fn spiked_star_radius(&self, s: Candidate, centroid_w: [f32; 2]) -> Option<f32> {
+        let (resid, median, radius) = (&self.resid[..], &self.median[..], self.radius);
+        let (ww, wh) = (self.work.width, self.work.height);
+        // A bright star with diffraction spikes fails the all-round fall-off within the
+        // median's window (its spikes cross the ring). It is still a field star if it
+        // stands on dark sky (its excess is most of its peak; the nebula's bright knots
+        // sit on bright gas), three quarters of the ring fall off within the window,
+        // and everything, spikes included, within three windows: the disc painted out
+        // then reaches over the spikes. (Spikes of the central star are found as a
+        // cross instead; see the module docs.)
+        let (x, y) = (s.0, s.1);
+        let excess = s.3 - median[(y as usize) * ww + x as usize];
+        // Only outside the middle of the field, where the nebula's own bright, compact
+        // features (NGC 7009's ansae) are not.
+        let outer = ((x - centroid_w[0]).powi(2) + (y - centroid_w[1]).powi(2)).sqrt()
+            > 0.3 * ww.min(wh) as f32;
+        let core = (1..=radius)
+            .any(|rr| ring_quantile(resid, ww, wh, x, y, rr as f32, 0.75) < 0.25 * excess);
+        let fade =
+            (1..=3 * radius).find(|&rr| ring_max(resid, ww, wh, x, y, rr as f32) < 0.25 * excess);
+        fade.filter(|_| s.3 > 0.5 && excess >= 0.5 * s.3 && core && outer)
+            .map(|rr| rr as f32)
+    }
 }
 
 struct Work {
