@@ -109,6 +109,33 @@ mod tests {
         );
     }
 
+    /// The generator's key is FNV-1a over its source files' names and bytes, recomputed
+    /// here from the files themselves: so any edit to them changes every generated entry's
+    /// name, and a stale volume can never be found.
+    #[test]
+    fn issue_29_the_generators_source_hash_covers_its_sources() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut files = vec![
+            "src/volume/format.rs".to_owned(),
+            "src/volume/generate.rs".to_owned(),
+        ];
+        for entry in std::fs::read_dir(root.join("src/volume/generate")).expect("generate/") {
+            let name = entry
+                .expect("entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned();
+            files.push(format!("src/volume/generate/{name}"));
+        }
+        files.sort();
+        let mut h = 0xcbf2_9ce4_8422_2325;
+        for rel in &files {
+            h = fnv_1a(h, rel.as_bytes());
+            h = fnv_1a(h, &std::fs::read(root.join(rel)).expect("a source file"));
+        }
+        assert_eq!(source_hash(Producer::Generator), h, "{files:?}");
+    }
+
     #[test]
     fn every_producer_has_its_own_source_hash() {
         let all = [

@@ -13,11 +13,18 @@ use nebulon::catalog::{
     Catalog, Diagnostic, GalaxyType, LoadReport, NebulaType, ObjectKind, ObjectType, Severity,
 };
 
-/// Celestia's catalogs, byte for byte as `catalogs/` ships them.
+/// Celestia's catalogs, byte for byte as `catalogs/` ships them, and the community add-on
+/// copied into `tests/data/celestia/community/`.
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/catalogs/");
+const COMMUNITY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/celestia/");
 
 fn read(file: &str) -> Vec<u8> {
-    std::fs::read(Path::new(DATA).join(file)).unwrap_or_else(|e| panic!("{file}: {e}"))
+    let dir = if file.starts_with("community/") {
+        COMMUNITY
+    } else {
+        DATA
+    };
+    std::fs::read(Path::new(dir).join(file)).unwrap_or_else(|e| panic!("{file}: {e}"))
 }
 
 /// Parses bytes on their own; returns one identity string per object and the report.

@@ -37,6 +37,7 @@ fn code_chars(text: &str) -> Vec<Tok> {
     while i < s.len() {
         let c = s[i];
         if c == '\n' {
+            out.push(Tok { c, line });
             line += 1;
             i += 1;
         } else if c == '/' && at(i + 1) == '/' {
@@ -65,7 +66,8 @@ fn code_chars(text: &str) -> Vec<Tok> {
             }
         } else if c == 'r'
             && (at(i + 1) == '"' || at(i + 1) == '#')
-            && !at(i.wrapping_sub(1)).is_alphanumeric()
+            && (!at(i.wrapping_sub(1)).is_alphanumeric()
+                || (at(i.wrapping_sub(1)) == 'b' && !at(i.wrapping_sub(2)).is_alphanumeric()))
             && {
                 let mut j = i + 1;
                 while at(j) == '#' {
@@ -180,7 +182,7 @@ fn functions(text: &str) -> Vec<(String, usize, usize)> {
 
 #[test]
 fn issue_29_the_scanner_counts_what_it_should() {
-    let text = "fn a() {\n    // {\n    let s = \"}\";\n    let r = r#\"}\"#;\n    let c = '}';\n    let x: Vec<fn(u8)> = vec![];\n}\n\nfn b<'a>(x: &'a str) -> &'a str {\n    /* } */ x\n}\ntrait T { fn c(&self); }\nfn d() -> [u8; 2] {\n    [0; 2]\n}\n";
+    let text = "fn a() {\n    // {\n    let s = \"}\";\n    let r = r#\"}\"#;\n    let c = '}';\n    let x: Vec<fn(u8)> = vec![];\n}\n\nfn b<'a>(x: &'a str) -> &'a str {\n    /* } */ let _ = br#\"}\"#; x\n}\ntrait T { fn c(&self); }\nfn d() -> [u8; 2] {\n    [0; 2]\n}\n";
     assert_eq!(
         functions(text),
         [

@@ -36,6 +36,16 @@ pub const TEN_PARSECS_LY: f64 = 32.6156;
 /// Celestia's to the digit.
 pub const CELESTIA_DSO_TEN_PARSECS_LY: f64 = 32.6167;
 
+/// The Julian date of the epoch J2000.0 (2000 January 1, 12h TT; IAU 1976).
+pub const J2000_JD: f64 = 2_451_545.0;
+
+/// Days per Julian year (IAU): the year of light-years and of orbital periods.
+pub const DAYS_PER_JULIAN_YEAR: f64 = 365.25;
+
+/// The second radiation constant c₂ = h·c/k_B of Planck's law, in nm·K: 1.438 776 877·10⁻²
+/// m·K (CODATA 2018, exact since the 2019 SI), to seven digits.
+pub const SECOND_RADIATION_NM_K: f64 = 1.438_777e7;
+
 /// The radii behind Celestia's `rE`, `rJ` and `rS` length units, in km (Celestia's
 /// `units.h`): Earth's equatorial radius of the IAU 1976 system, Jupiter's 1-bar
 /// equatorial radius (IAU WGCCRE), the Sun's 6.96·10¹⁰ cm (Allen, Astrophysical

@@ -14,9 +14,9 @@ use glam::DVec3;
 
 use crate::catalog::astro::{KM_PER_AU, KM_PER_LY};
 
+use crate::astro::constants::DAYS_PER_JULIAN_YEAR as DAYS_PER_YEAR;
 /// Julian date of J2000.0.
-pub const J2000_JD: f64 = 2_451_545.0;
-const DAYS_PER_YEAR: f64 = 365.25;
+pub use crate::astro::constants::J2000_JD;
 
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct KeplerOrbit {

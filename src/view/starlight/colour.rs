@@ -83,7 +83,7 @@ fn cie_1931(lambda_nm: f64) -> [f64; 3] {
 /// Planck's spectral radiance up to a constant factor, λ in nm.
 fn planck(lambda_nm: f64, temperature_k: f64) -> f64 {
     // h·c / k_B in nm·K.
-    const HC_OVER_K_NM_K: f64 = 1.438_777e7;
+    const HC_OVER_K_NM_K: f64 = crate::astro::constants::SECOND_RADIATION_NM_K;
     (lambda_nm / 1000.0).powi(-5) / (HC_OVER_K_NM_K / (lambda_nm * temperature_k)).exp_m1()
 }
 
