@@ -2,16 +2,12 @@
 //! volumes whose shape is known, star removal on synthetic photographs, the real
 //! photographs in `catalogs/`, and every kind of bad input through the binary.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use nebulon::raymarch::reproject;
 use nebulon::volume::reconstruct::{self, Options, Plane, ViewSpec, axis};
-
-#[path = "common/controls.rs"]
-mod controls;
-
-const BIN: &str = env!("CARGO_BIN_EXE_nebulon");
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("nebulon-issue12-{}", std::process::id()));
@@ -376,7 +372,7 @@ fn issue_12_every_real_photograph_reconstructs() {
     ] {
         let path = dir.join(format!("{name}.png"));
         let out = tmp(&format!("{name}.vol"));
-        let o = Command::new(BIN)
+        let o = common::nebulon_with_cache(&tmp("cache-reconstruct"))
             .args(["vol", "reconstruct"])
             .arg(&path)
             .arg("--out")
@@ -419,7 +415,7 @@ fn issue_12_every_real_photograph_reconstructs() {
         let shot = tmp(&format!("{name}-shot.png"));
         let v = &doc["view"];
         let photo = image::open(&path).expect("photo").to_rgba8();
-        let status = Command::new(BIN)
+        let status = common::nebulon_with_cache(&tmp("cache-shot"))
             .args(["shot", "--cpu", "--vol"])
             .arg(&out)
             .arg("--camera")
@@ -444,8 +440,8 @@ fn issue_12_every_real_photograph_reconstructs() {
         );
         // Negative controls: the shot against the photograph turned 90° or moved by a few
         // pixels is far from it.
-        let turned = reproject::compare(&img, &controls::turned_90(&photo)).mae_255;
-        let moved = reproject::compare(&img, &controls::shifted_by(&photo, 3, 2)).mae_255;
+        let turned = reproject::compare(&img, &common::controls::turned_90(&photo)).mae_255;
+        let moved = reproject::compare(&img, &common::controls::shifted_by(&photo, 3, 2)).mae_255;
         eprintln!(
             "{name}: reprojection {mae:.3}, against the photograph turned {turned:.3}, moved {moved:.3}"
         );
@@ -460,7 +456,7 @@ fn issue_12_every_real_photograph_reconstructs() {
 }
 
 fn run_reconstruct(input: &Path, extra: &[&str]) -> (i32, String, String) {
-    let o = Command::new(BIN)
+    let o = common::nebulon_with_cache(&tmp("cache-refused"))
         .args(["vol", "reconstruct"])
         .arg(input)
         .arg("--out")
