@@ -3,6 +3,7 @@
 //!
 //! The folders are the architecture, and dependencies run one way, from data and maths
 //! that need no device, through the GPU, to the window and the command line:
+//! - [`fsutil`]: the one atomic write of files and folders (temporary name, fsync, rename);
 //! - [`bundled`]: the universe embedded in the binary (catalogs, photographs), written out
 //!   once into the cache;
 //! - [`view`]: the camera and its one projection, nebula placement, the tunable settings
@@ -32,6 +33,7 @@ pub mod bench;
 pub mod bundled;
 pub mod catalog;
 pub mod flight;
+pub mod fsutil;
 pub mod gpu;
 pub mod imagery;
 pub mod octree;

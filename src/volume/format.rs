@@ -482,38 +482,10 @@ pub fn write_atomic(path: &Path, dims: [u32; 3], voxels: &[u8]) -> std::io::Resu
     })
 }
 
-/// Writes through `fill` into a hidden temporary file beside `path`, then renames it into
-/// place, so a crash or a full disk never leaves a truncated file where a loader looks; an
-/// existing file at `path` is replaced only once the new one is complete. The temporary
-/// name is unique per process, so two writers racing for one cache entry never share a
-/// file: the last to finish wins whole. Every writer of volumes and their side files uses
-/// this.
-pub fn write_atomically(
-    path: &Path,
-    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    let file_name = path.file_name().ok_or_else(|| {
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!("output path has no file name: {}", path.display()),
-        )
-    })?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(file_name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    let result = (|| {
-        let mut file = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        fill(&mut file)?;
-        file.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        // Best effort: the error that matters is the one being returned.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
+/// Every writer of volumes and their side files writes through the project's one atomic
+/// write (`crate::fsutil`): a crash or a full disk never leaves a truncated file where a
+/// loader looks, and two writers racing for one cache entry never share a temporary file.
+pub use crate::fsutil::write_atomically;
 
 #[cfg(test)]
 mod tests {
