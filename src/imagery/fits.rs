@@ -25,6 +25,19 @@ pub enum Value {
     None,
 }
 
+impl std::fmt::Display for Value {
+    /// As the card writes it (strings quoted, logicals `T`/`F`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Str(s) => write!(f, "'{s}'"),
+            Value::Bool(b) => f.write_str(if *b { "T" } else { "F" }),
+            Value::Int(i) => write!(f, "{i}"),
+            Value::Float(x) => write!(f, "{x:e}"),
+            Value::None => f.write_str("(no value)"),
+        }
+    }
+}
+
 /// One HDU's header: its cards in order.
 #[derive(Clone, Debug, Default)]
 pub struct Header {
@@ -106,7 +119,7 @@ fn read_header(bytes: &[u8], at: usize, path: &Path) -> Result<(Header, usize), 
     let mut header = Header::default();
     let mut pos = at;
     loop {
-        if pos + BLOCK > bytes.len() {
+        if bytes.len().saturating_sub(pos) < BLOCK {
             return Err(err(format!(
                 "truncated header: the block at byte {pos} needs {BLOCK} bytes, the file has \
                  {} (no END card)",
@@ -138,8 +151,18 @@ fn read_header(bytes: &[u8], at: usize, path: &Path) -> Result<(Header, usize), 
     }
 }
 
-/// An HDU's data size in bytes (before padding), from BITPIX, NAXISn, PCOUNT and GCOUNT.
-fn data_bytes(h: &Header, path: &Path) -> Result<(i64, Vec<usize>, usize), ImageError> {
+/// An HDU's data: its BITPIX, its axes and its size in bytes (before padding).
+struct Data {
+    bitpix: i64,
+    axes: Vec<usize>,
+    size: usize,
+}
+
+/// The data of the HDU whose header is `h` and whose data start at byte `data_at` of a file
+/// of `len` bytes, from BITPIX, NAXISn, PCOUNT and GCOUNT (FITS 4.0 §4.4.1.1:
+/// `|BITPIX|/8 · GCOUNT · (PCOUNT + NAXIS1 · … · NAXISn)`). The size is computed without
+/// overflow and must fit in the file; an error names the cards and their values.
+fn data_of(h: &Header, data_at: usize, len: usize, path: &Path) -> Result<Data, ImageError> {
     let err = |reason: String| ImageError::Fits {
         reason,
         path: path.to_owned(),
@@ -157,27 +180,56 @@ fn data_bytes(h: &Header, path: &Path) -> Result<(i64, Vec<usize>, usize), Image
         return Err(err(format!("NAXIS {naxis} is outside 0..=999")));
     }
     let mut axes = Vec::new();
+    let mut cards = Vec::new();
     for i in 1..=naxis {
         let key = format!("NAXIS{i}");
         let n = h
             .int(&key)
             .ok_or_else(|| err(format!("NAXIS is {naxis} but there is no {key} card")))?;
         let n = usize::try_from(n).map_err(|_| err(format!("{key} {n} is negative")))?;
+        cards.push(format!("{key} {n}"));
         axes.push(n);
     }
-    let pcount = h.int("PCOUNT").unwrap_or(0).max(0) as usize;
-    let gcount = h.int("GCOUNT").unwrap_or(1).max(0) as usize;
+    let count = |key: &str, default: i64| -> Result<u128, ImageError> {
+        let v = h.int(key).unwrap_or(default);
+        u128::try_from(v).map_err(|_| err(format!("{key} {v} is negative")))
+    };
+    let (pcount, gcount) = (count("PCOUNT", 0)?, count("GCOUNT", 1)?);
+    let width = u128::from(bitpix.unsigned_abs() / 8);
+    // In u128 with checked steps: 999 axes of 2⁶³ each overflow even that.
     let elements = if axes.is_empty() {
         Some(0)
     } else {
-        axes.iter().try_fold(1usize, |a, &n| a.checked_mul(n))
+        axes.iter()
+            .try_fold(1u128, |a, &n| a.checked_mul(n as u128))
     };
     let size = elements
         .and_then(|e| e.checked_add(pcount))
         .and_then(|e| e.checked_mul(gcount))
-        .and_then(|e| e.checked_mul(bitpix.unsigned_abs() as usize / 8))
-        .ok_or_else(|| err(format!("the data size {axes:?} overflows")))?;
-    Ok((bitpix, axes, size))
+        .and_then(|e| e.checked_mul(width));
+    let formula = || {
+        format!(
+            "{width} bytes (BITPIX {bitpix}) × GCOUNT {gcount} × (PCOUNT {pcount} + {})",
+            if cards.is_empty() {
+                "0".to_owned()
+            } else {
+                cards.join(" × ")
+            }
+        )
+    };
+    let available = len.saturating_sub(data_at);
+    match size {
+        None => Err(err(format!("the data size {} overflows", formula()))),
+        Some(size) if size > available as u128 => Err(err(format!(
+            "truncated data: {} = {size} bytes from byte {data_at}, the file has {available}",
+            formula()
+        ))),
+        Some(size) => Ok(Data {
+            bitpix,
+            axes,
+            size: size as usize,
+        }),
+    }
 }
 
 /// Decodes a FITS file's image.
@@ -190,13 +242,14 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Image, ImageError> {
     if primary.get("SIMPLE") != Some(&Value::Bool(true)) {
         return Err(err("SIMPLE is not T: not a standard FITS file".into()));
     }
-    let (mut bitpix, mut axes, mut size) = data_bytes(&primary, path)?;
-    let primary_naxis = axes.len() as i64;
+    let mut data = data_of(&primary, data_at, bytes.len(), path)?;
+    let primary_naxis = data.axes.len() as i64;
     let mut header = primary;
     // The primary has no image: the first IMAGE extension (tables are skipped).
-    if axes.len() < 2 {
+    if data.axes.len() < 2 {
         loop {
-            let next = data_at + size.div_ceil(BLOCK) * BLOCK;
+            // The data fit in the file (`data_of`), so this cannot overflow.
+            let next = data_at + data.size.div_ceil(BLOCK) * BLOCK;
             if next >= bytes.len() {
                 return Err(ImageError::FitsNoImage {
                     naxis: primary_naxis,
@@ -204,14 +257,15 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Image, ImageError> {
                 });
             }
             let (h, at) = read_header(bytes, next, path)?;
-            let (b, a, s) = data_bytes(&h, path)?;
+            data = data_of(&h, at, bytes.len(), path)?;
             let is_image = h.str("XTENSION").is_some_and(|x| x.trim() == "IMAGE");
-            (header, data_at, bitpix, axes, size) = (h, at, b, a, s);
-            if is_image && axes.len() >= 2 {
+            (header, data_at) = (h, at);
+            if is_image && data.axes.len() >= 2 {
                 break;
             }
         }
     }
+    let Data { bitpix, axes, size } = data;
     let (width, height) = (axes[0], axes[1]);
     let planes = axes.get(2).copied().unwrap_or(1);
     if planes != 1 && planes != 3 {
@@ -225,13 +279,6 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Image, ImageError> {
             i + 1
         )));
     }
-    if data_at + size > bytes.len() {
-        return Err(err(format!(
-            "truncated data: the {width}x{height}x{planes} image (BITPIX {bitpix}) needs {size} \
-             bytes from byte {data_at}, the file has {}",
-            bytes.len().saturating_sub(data_at)
-        )));
-    }
     if width == 0 || height == 0 {
         return Err(ImageError::ZeroSize {
             width,
@@ -239,16 +286,20 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Image, ImageError> {
             path: path.to_owned(),
         });
     }
-    let data = &bytes[data_at..data_at + size];
-    let values = physical(data, bitpix, &header, width * height * planes);
-    if values.len() < width * height * planes {
+    // The values the image needs, against those the data hold (GCOUNT 0 holds none):
+    // in u128, since the axes' product fits the file only through the data size.
+    let held = (size / (bitpix.unsigned_abs() as usize / 8)) as u128;
+    let needed = (width as u128 * height as u128).saturating_mul(planes as u128);
+    if needed > held {
         return Err(err(format!(
-            "the data hold {} values, the {width}x{height}x{planes} image needs {} (GCOUNT {})",
-            values.len(),
-            width * height * planes,
+            "the data hold {held} values, the {width}x{height}x{planes} image needs {needed} \
+             (GCOUNT {})",
             header.int("GCOUNT").unwrap_or(1)
         )));
     }
+    // Now width·height·planes ≤ the data's values, which fit in memory.
+    let data = &bytes[data_at..data_at + size];
+    let values = physical(data, bitpix, &header, width * height * planes);
     let bscaled =
         header.f64("BSCALE").unwrap_or(1.0) != 1.0 || header.f64("BZERO").unwrap_or(0.0) != 0.0;
     let display = bitpix == 8 && !bscaled;
@@ -285,7 +336,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Image, ImageError> {
     } else {
         super::normalised(width, height, &rgb)
     };
-    let wcs = Wcs::from_header(&header, path)?;
+    let wcs = Wcs::from_header(&header, width, height, path)?;
     Ok(Image {
         plane,
         format: Format::Fits,

@@ -361,13 +361,14 @@ pub fn normalised(width: usize, height: usize, values: &[[f64; 3]]) -> Plane {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
             (lo.min(v), hi.max(v))
         });
-    let span = hi - lo;
+    // In halves: `hi − lo` overflows for values of both signs near f64's limits.
+    let span = hi / 2.0 - lo / 2.0;
     let data = values
         .iter()
         .map(|p| {
             p.map(|v| {
                 if v.is_finite() && span > 0.0 {
-                    ((v - lo) / span) as f32
+                    ((v / 2.0 - lo / 2.0) / span).clamp(0.0, 1.0) as f32
                 } else {
                     0.0
                 }
@@ -444,5 +445,8 @@ mod tests {
         assert_eq!(p.data[0], [0.0, 0.25, 0.5]);
         assert_eq!(p.data[1], [1.0, 0.0, 0.5]);
         assert_eq!(p.data[3], [0.0, 0.25, 0.25]);
+        // Both signs near f64's limits: the span overflows unless it is halved.
+        let p = normalised(1, 1, &[[-f64::MAX, 0.0, f64::MAX]]);
+        assert_eq!(p.data[0], [0.0, 0.5, 1.0]);
     }
 }

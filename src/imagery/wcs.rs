@@ -58,10 +58,16 @@ pub fn east_north(ra_deg: f64, dec_deg: f64) -> (DVec3, DVec3) {
 }
 
 impl Wcs {
-    /// The WCS of an HDU's header: `None` when it has no `CTYPE1`/`CTYPE2`; an error when
-    /// it has them but they are not RA/Dec `TAN`, or a key the projection needs is missing
-    /// or the pixel matrix is singular.
-    pub fn from_header(h: &Header, path: &Path) -> Result<Option<Wcs>, ImageError> {
+    /// The WCS of the header of a `width`×`height` image: `None` when it has no
+    /// `CTYPE1`/`CTYPE2`; an error when it has them but they are not RA/Dec `TAN`, a key the
+    /// projection needs is missing, the pixel matrix is singular, or a point of the image
+    /// maps to no place on the sky ([`Wcs::check_mapping`]).
+    pub fn from_header(
+        h: &Header,
+        width: usize,
+        height: usize,
+        path: &Path,
+    ) -> Result<Option<Wcs>, ImageError> {
         let err = |reason: String| ImageError::Wcs {
             reason,
             path: path.to_owned(),
@@ -102,27 +108,40 @@ impl Wcs {
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| err(format!("{k} is missing or not a number")))
         };
+        // An optional card: its default when absent, an error when it is not a finite number.
+        let opt = |k: &str, default: f64| match h.get(k) {
+            None => Ok(default),
+            Some(v) => h
+                .f64(k)
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| err(format!("{k} = {v}: a finite number expected"))),
+        };
         let crval_deg = [need("CRVAL1")?, need("CRVAL2")?];
         let crpix = [need("CRPIX1")?, need("CRPIX2")?];
         let has_cd = ["CD1_1", "CD1_2", "CD2_1", "CD2_2"]
             .iter()
             .any(|k| h.f64(k).is_some());
+        // The cards each matrix entry comes from, for messages.
+        let mut cd_cards = [["CD1_1", "CD1_2"], ["CD2_1", "CD2_2"]];
         let cd_deg = if has_cd {
-            let g = |k: &str| h.f64(k).unwrap_or(0.0);
-            [[g("CD1_1"), g("CD1_2")], [g("CD2_1"), g("CD2_2")]]
+            [
+                [opt("CD1_1", 0.0)?, opt("CD1_2", 0.0)?],
+                [opt("CD2_1", 0.0)?, opt("CD2_2", 0.0)?],
+            ]
         } else {
             let d = [need("CDELT1")?, need("CDELT2")?];
             let has_pc = ["PC1_1", "PC1_2", "PC2_1", "PC2_2"]
                 .iter()
                 .any(|k| h.f64(k).is_some());
             if has_pc {
-                let g = |k: &str, default: f64| h.f64(k).unwrap_or(default);
+                cd_cards = [["CDELT1"; 2], ["CDELT2"; 2]];
                 [
-                    [d[0] * g("PC1_1", 1.0), d[0] * g("PC1_2", 0.0)],
-                    [d[1] * g("PC2_1", 0.0), d[1] * g("PC2_2", 1.0)],
+                    [d[0] * opt("PC1_1", 1.0)?, d[0] * opt("PC1_2", 0.0)?],
+                    [d[1] * opt("PC2_1", 0.0)?, d[1] * opt("PC2_2", 1.0)?],
                 ]
             } else {
-                let (s, c) = h.f64("CROTA2").unwrap_or(0.0).to_radians().sin_cos();
+                cd_cards = [["CDELT1", "CDELT2"]; 2];
+                let (s, c) = opt("CROTA2", 0.0)?.to_radians().sin_cos();
                 [[d[0] * c, -d[1] * s], [d[0] * s, d[1] * c]]
             }
         };
@@ -135,11 +154,96 @@ impl Wcs {
         if !(-90.0..=90.0).contains(&crval_deg[1]) {
             return Err(err(format!("CRVAL2 {} is outside [-90, 90]", crval_deg[1])));
         }
-        Ok(Some(Wcs {
+        let wcs = Wcs {
             crval_deg,
             crpix,
             cd_deg,
-        }))
+        };
+        wcs.check_mapping(width, height, cd_cards).map_err(err)?;
+        Ok(Some(wcs))
+    }
+
+    /// Every point of a `width`×`height` image must map to a real place on the sky: its
+    /// four corners and its centre map to finite directions, and a step of one pixel from
+    /// the centre to a different one (the image's up and right there, `SkyFrame`). A card
+    /// with an absurd value (`CRPIX1 = 1E308`, `CD1_1 = 1E-200`) fails this; the message
+    /// names it, with the point and where it went. `cd_cards` names the cards each entry
+    /// of the matrix came from.
+    pub fn check_mapping(
+        &self,
+        width: usize,
+        height: usize,
+        cd_cards: [[&str; 2]; 2],
+    ) -> Result<(), String> {
+        let (w, h) = (width as f64, height as f64);
+        let centre = [(w + 1.0) / 2.0, (h + 1.0) / 2.0];
+        let points = [
+            ([0.5, 0.5], "corner"),
+            ([w + 0.5, 0.5], "corner"),
+            ([0.5, h + 0.5], "corner"),
+            ([w + 0.5, h + 0.5], "corner"),
+            (centre, "centre"),
+        ];
+        let cd = self.cd_deg;
+        // The card to blame for point `p`: the largest term of `CD·(p − CRPIX)`, and of its
+        // two factors the one further from a sane value (offsets of about the image's size,
+        // entries of about a degree or less).
+        let culprit = |p: [f64; 2]| -> String {
+            let d = [p[0] - self.crpix[0], p[1] - self.crpix[1]];
+            let size = w.max(h).max(1.0);
+            let mut worst = (0, 0, f64::NEG_INFINITY);
+            for (r, row) in cd.iter().enumerate() {
+                for (c, &m) in row.iter().enumerate() {
+                    let t = (m * d[c]).abs();
+                    let t = if t.is_nan() { f64::INFINITY } else { t };
+                    if t > worst.2 {
+                        worst = (r, c, t);
+                    }
+                }
+            }
+            let (r, c, _) = worst;
+            if !d[c].is_finite() || d[c].abs() / size > cd[r][c].abs() {
+                format!("CRPIX{} = {:e}", c + 1, self.crpix[c])
+            } else {
+                format!("{} = {:e}", cd_cards[r][c], cd[r][c])
+            }
+        };
+        for (p, what) in points {
+            // A direction is a finite unit vector: one on a tangent plane so far out that
+            // its length overflows normalises to zero instead.
+            let v = self.pixel_to_unit(p);
+            if !(v.is_finite() && (v.length() - 1.0).abs() < 1e-9) {
+                let d = [p[0] - self.crpix[0], p[1] - self.crpix[1]];
+                let x = cd[0][0] * d[0] + cd[0][1] * d[1];
+                let y = cd[1][0] * d[0] + cd[1][1] * d[1];
+                return Err(format!(
+                    "{}: the image's {what} pixel ({}, {}) maps to no place on the sky \
+                     ({x:e}°, {y:e}° from CRVAL on the tangent plane)",
+                    culprit(p),
+                    p[0],
+                    p[1]
+                ));
+            }
+        }
+        let c = self.pixel_to_unit(centre);
+        for (axis, step) in [(0, [1.0, 0.0]), (1, [0.0, 1.0])] {
+            let p = [centre[0] + step[0], centre[1] + step[1]];
+            if self.pixel_to_unit(p) == c {
+                // Even the larger entry of that column moves the point by less than an
+                // f64 resolves: that one is named.
+                let r = if cd[0][axis].abs() >= cd[1][axis].abs() {
+                    0
+                } else {
+                    1
+                };
+                return Err(format!(
+                    "{} = {:e}: one pixel at the image's centre spans no angle on the sky \
+                     (the pixel matrix is {cd:?} degrees a pixel)",
+                    cd_cards[r][axis], cd[r][axis]
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The equatorial unit vector of FITS pixel `p` (1-based; fractional positions allowed).
