@@ -15,6 +15,7 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 
 use nebulon::catalog::addon::{self, DISTANCE_RANGE_LY, FIELD_RANGE_ARCSEC};
+use nebulon::fsutil::TempDir;
 use nebulon::imagery::{self, SkyFrame, Stretch};
 
 use super::reconstruct::{Progress, image_json};
@@ -170,17 +171,10 @@ fn photo(args: &PhotoArgs) -> anyhow::Result<ExitCode> {
     // Build the folder beside DIR, then reconstruct from its image exactly as the
     // universe's first use will.
     let tmp = temp_sibling(&args.out)?;
-    let result = build(args, &tmp, &stem, &mesh_name, &mesh_bytes, &frame);
-    let (dsc_text, placement, dims, cache) = match result {
-        Ok(v) => v,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&tmp);
-            return Err(e);
-        }
-    };
-    let moved = move_into(&tmp, &args.out);
-    let _ = std::fs::remove_dir_all(&tmp);
-    moved?;
+    let (dsc_text, placement, dims, cache) =
+        build(args, tmp.path(), &stem, &mesh_name, &mesh_bytes, &frame)?;
+    tmp.publish(&args.out)
+        .with_context(|| format!("writing {}", args.out.display()))?;
     let dsc = args.out.join(format!("{stem}.dsc"));
     eprintln!(
         "wrote {} and {} ({} placement: RA {:.6} h, Dec {:+.5}°, field {:.2}\", rotation \
@@ -254,6 +248,16 @@ fn build(
     })?;
     let star = r.stars.central.map(|c| [f64::from(c[0]), f64::from(c[1])]);
     let placement = addon::place(frame, args.distance, star);
+    let numbers = [placement.ra_hours, placement.dec_deg, placement.radius_ly];
+    if !numbers.iter().chain(&placement.axis).all(|v| v.is_finite()) {
+        bail!(
+            "the placement is not a place (RA {} h, Dec {}°, Radius {} ly): {}",
+            numbers[0],
+            numbers[1],
+            numbers[2],
+            args.image.display()
+        );
+    }
     let text = format!(
         "# {stem}: a Nebulon add-on made by `nebulon addon photo` from {}.\n\
          # Celestia reads the entry; the Mesh is a photograph, which Nebulon reconstructs\n\
@@ -269,8 +273,9 @@ fn build(
     Ok((text, placement, r.dims, cache))
 }
 
-/// An empty folder beside `out` for the add-on while it is made.
-fn temp_sibling(out: &Path) -> anyhow::Result<PathBuf> {
+/// An empty folder beside `out` for the add-on while it is made (removed unless it is
+/// published: the project's one atomic write, `nebulon::fsutil`).
+fn temp_sibling(out: &Path) -> anyhow::Result<TempDir> {
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -281,30 +286,11 @@ fn temp_sibling(out: &Path) -> anyhow::Result<PathBuf> {
             parent.display()
         );
     }
-    let name = out
-        .file_name()
-        .map_or_else(|| "addon".to_owned(), |n| n.to_string_lossy().into_owned());
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-    Ok(tmp)
-}
-
-/// Moves the finished folder to `out` (or its files into an existing `out`).
-fn move_into(tmp: &Path, out: &Path) -> anyhow::Result<()> {
-    if !out.exists() {
-        return std::fs::rename(tmp, out)
-            .with_context(|| format!("moving {} to {}", tmp.display(), out.display()));
-    }
-    if !out.is_dir() {
+    if out.exists() && !out.is_dir() {
         bail!("--out {} exists and is not a folder", out.display());
     }
-    for entry in std::fs::read_dir(tmp).with_context(|| tmp.display().to_string())? {
-        let entry = entry?;
-        let to = out.join(entry.file_name());
-        std::fs::rename(entry.path(), &to).with_context(|| format!("writing {}", to.display()))?;
-    }
-    Ok(())
+    let dest = parent.join(out.file_name().unwrap_or("addon".as_ref()));
+    TempDir::beside(&dest).with_context(|| format!("creating a folder in {}", parent.display()))
 }
 
 /// A plane as a 16-bit RGB PNG (read back as the same values within 1/65535).
