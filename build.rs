@@ -26,15 +26,17 @@ fn main() {
     };
     let mut code = String::from("pub(crate) static FILES: &[(&str, &[u8])] = &[\n");
     for rel in &files {
-        let abs = root.join(rel);
-        let bytes = std::fs::read(&abs).expect("a bundled file is readable");
+        let bytes = std::fs::read(root.join(rel)).expect("a bundled file is readable");
         fnv(rel.as_bytes());
         fnv(&(bytes.len() as u64).to_le_bytes());
         fnv(&bytes);
+        // Through the crate's own manifest folder, resolved when the crate is compiled: a
+        // target folder copied from another checkout then still embeds this checkout's
+        // files (rustc tracks them), not the other's, even if this output is reused.
         writeln!(
             code,
-            "    ({rel:?}, include_bytes!({:?})),",
-            abs.display().to_string()
+            "    ({rel:?}, include_bytes!(concat!(env!(\"CARGO_MANIFEST_DIR\"), {:?}))),",
+            format!("/{rel}")
         )
         .expect("writing to a String");
     }

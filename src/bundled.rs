@@ -1,11 +1,16 @@
 //! The bundled universe travels inside the binary: `build.rs` embeds every file of
 //! `catalogs/` (the demo nebulae with their photographs, Celestia's deep sky, the star
-//! catalogs), and the first call here writes them out once into the user's cache
-//! folder (`bundled-HASH/`, named by their content hash, written to a temporary folder and
-//! renamed into place, so two processes starting at once never see half a copy). Everything
-//! downstream then reads ordinary files: a Mesh resolves beside its catalog, a photograph
-//! is a path, as for any add-on a user brings. A `cargo install`ed binary keeps working
-//! after the checkout is gone.
+//! catalogs), and [`root`] writes them out into the user's cache folder (`bundled-HASH/`,
+//! named by their content hash). Everything downstream then reads ordinary files: a Mesh
+//! resolves beside its catalog, a photograph is a path, as for any add-on a user brings. A
+//! `cargo install`ed binary keeps working after the checkout is gone.
+//!
+//! The copy is not trusted because it exists: at every start each file is compared with
+//! the bytes embedded in the binary (its length, then its contents: about 7.5 MB read from
+//! the page cache, a few milliseconds), and a file that is missing, truncated or edited is
+//! written out again. Each file is written through the one atomic write
+//! (`crate::fsutil`), so two processes starting at once, or one repairing while another
+//! reads, never see half a file.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -20,12 +25,20 @@ pub fn files() -> &'static [(&'static str, &'static [u8])] {
     generated::FILES
 }
 
-/// The folder that holds the bundled files, written out on first use.
+/// The folder that holds the bundled files, checked against the embedded bytes and written
+/// out where it differs, on first use in this process ([`write_out`]).
 pub fn root() -> &'static Path {
     static ROOT: OnceLock<PathBuf> = OnceLock::new();
     ROOT.get_or_init(|| {
         let dir = crate::volume::cache_dir().join(format!("bundled-{}", generated::HASH));
-        if let Err(e) = write_out(&dir) {
+        let started = std::time::Instant::now();
+        let result = write_out(&dir);
+        log::debug!(
+            "bundled universe checked in {:.1} ms: {}",
+            started.elapsed().as_secs_f64() * 1e3,
+            dir.display()
+        );
+        if let Err(e) = result {
             // Reading the files then fails where they are used, with their paths.
             log::error!(
                 "cannot write the bundled universe to {}: {e}",
@@ -54,40 +67,54 @@ pub fn contains(path: &Path) -> bool {
         .any(|dir| std::fs::read_to_string(dir.join(COMPLETE)).is_ok_and(|h| h == generated::HASH))
 }
 
-fn write_out(dir: &Path) -> std::io::Result<()> {
-    if dir.join(COMPLETE).exists() {
-        return Ok(());
-    }
-    let parent = dir.parent().expect("a folder inside the cache folder");
-    std::fs::create_dir_all(parent)?;
-    let tmp = parent.join(format!(
-        ".{}.tmp-{}",
-        dir.file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or("bundled"),
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&tmp);
+/// Makes `dir` hold every embedded file as embedded: each one missing or different is
+/// written (again), then the marker. Returns how many files were written.
+pub fn write_out(dir: &Path) -> std::io::Result<usize> {
+    let marked = std::fs::read_to_string(dir.join(COMPLETE)).is_ok_and(|h| h == generated::HASH);
+    let mut written = 0;
     for (rel, bytes) in files() {
-        let path = tmp.join(rel);
+        let path = dir.join(rel);
+        if same_bytes(&path, bytes) {
+            continue;
+        }
         if let Some(p) = path.parent() {
             std::fs::create_dir_all(p)?;
         }
-        std::fs::write(&path, bytes)?;
-    }
-    std::fs::write(tmp.join(COMPLETE), generated::HASH)?;
-    match std::fs::rename(&tmp, dir) {
-        Ok(()) => Ok(()),
-        // Another process finished first: its copy is the same bytes.
-        Err(_) if dir.join(COMPLETE).exists() => {
-            let _ = std::fs::remove_dir_all(&tmp);
-            Ok(())
-        }
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&tmp);
-            Err(e)
+        crate::fsutil::write_bytes_atomically(&path, bytes)?;
+        written += 1;
+        if marked {
+            log::warn!(
+                "the bundled file {} was missing or damaged: written again",
+                path.display()
+            );
         }
     }
+    if !marked {
+        crate::fsutil::write_bytes_atomically(&dir.join(COMPLETE), generated::HASH.as_bytes())?;
+    }
+    Ok(written)
+}
+
+/// Whether the file at `path` holds exactly `want` (read in blocks, not all at once).
+fn same_bytes(path: &Path, want: &[u8]) -> bool {
+    use std::io::Read as _;
+    let Ok(mut file) = std::fs::File::open(path) else {
+        return false;
+    };
+    if file.metadata().map(|m| m.len()).ok() != Some(want.len() as u64) {
+        return false;
+    }
+    let mut buf = vec![0u8; 1 << 16];
+    let mut at = 0;
+    while at < want.len() {
+        let n = (want.len() - at).min(buf.len());
+        if file.read_exact(&mut buf[..n]).is_err() || buf[..n] != want[at..at + n] {
+            return false;
+        }
+        at += n;
+    }
+    // Nothing after the end (the file grew since its length was read).
+    file.read(&mut buf[..1]).is_ok_and(|n| n == 0)
 }
 
 #[cfg(test)]
