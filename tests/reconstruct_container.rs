@@ -3,7 +3,8 @@
 //! dimensions at `--size 48` (depth within 2 voxels): the extent along the line of sight
 //! follows the nebula, not the JPEG noise in its faint outskirts. A guard: the issue's
 //! held-out photograph (48×48×19 as PNG, ×29 as JPEG) is not among these four, and all four
-//! agree already (measured: 48, 41, 48 and 21 voxels deep, the same from both).
+//! agree already (measured: 48, 41, 48 and 21 voxels deep, the same from both). Not fixed:
+//! with `--stretch asinh` the Calabash gives 48×48×41 as PNG and 48×48×48 as JPEG.
 
 use std::path::Path;
 
