@@ -6,6 +6,7 @@
 //! - [`astro`]: SPEC §2's universe frame from equatorial coordinates, and the physical
 //!   constants with their sources;
 //! - [`cache`]: the cache folder and the keys of its entries;
+//! - [`fsutil`]: the one atomic write of files and folders (temporary name, fsync, rename);
 //! - [`bundled`]: the universe embedded in the binary (catalogs, photographs), written out
 //!   once into the cache;
 //! - [`view`]: the camera and its one projection, nebula placement, the tunable settings
@@ -37,6 +38,7 @@ pub mod bundled;
 pub mod cache;
 pub mod catalog;
 pub mod flight;
+pub mod fsutil;
 pub mod galaxy;
 pub mod gpu;
 pub mod imagery;

@@ -3,12 +3,11 @@
 //! Lengths are in parsecs unless the name says otherwise (the literature's unit); the
 //! frame converts to the universe frame's light-years.
 
-/// Light-years per parsec (Celestia's `LY_PER_PARSEC`, IAU 2015 parsec).
-pub const LY_PER_PC: f64 = 3.261_563_777_167_433_6;
-/// Ten parsecs in light-years, the distance of an absolute magnitude (SPEC §1.3).
-pub const TEN_PC_LY: f64 = 32.6156;
-/// The obliquity of the ecliptic at J2000 (Celestia's `J2000Obliquity`; SPEC §2).
-pub const J2000_OBLIQUITY_DEG: f64 = 23.439_291_1;
+// The physical constants of every room (light-years per parsec, ten parsecs, the
+// obliquity) sit once in `crate::astro::constants`, with their sources.
+pub use crate::astro::constants::{
+    J2000_OBLIQUITY_DEG, LY_PER_PARSEC as LY_PER_PC, TEN_PARSECS_LY as TEN_PC_LY,
+};
 
 // --- The galactic frame (IAU 1958 system in J2000, SPEC §1.4) -------------------------
 

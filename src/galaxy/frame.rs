@@ -16,26 +16,13 @@ use glam::{DMat3, DVec3};
 
 use super::constants::{
     BUNDLED_CENTRE_DEC_DEG, BUNDLED_CENTRE_DISTANCE_LY, BUNDLED_CENTRE_RA_HOURS,
-    J2000_OBLIQUITY_DEG, L0_DEC_DEG, L0_RA_DEG, LY_PER_PC, NGP_DEC_DEG, NGP_RA_DEG,
+    L0_DEC_DEG, L0_RA_DEG, LY_PER_PC, NGP_DEC_DEG, NGP_RA_DEG,
     SUN_ABOVE_PLANE_PC,
 };
 
-/// The universe frame (SPEC §2) of an equatorial position: RA in hours, Dec in degrees,
-/// distance in ly. The same closed form as the catalog's (`catalog::astro`), written again
-/// here so that the model does not import the catalog.
-pub fn universe_from_equatorial(ra_hours: f64, dec_deg: f64, distance_ly: f64) -> DVec3 {
-    let alpha = (ra_hours * 15.0).to_radians();
-    let delta = dec_deg.to_radians();
-    let eps = J2000_OBLIQUITY_DEG.to_radians();
-    let (sin_a, cos_a) = alpha.sin_cos();
-    let (sin_d, cos_d) = delta.sin_cos();
-    let (sin_e, cos_e) = eps.sin_cos();
-    DVec3::new(
-        distance_ly * cos_d * cos_a,
-        distance_ly * (cos_e * sin_d - sin_e * cos_d * sin_a),
-        -distance_ly * (sin_e * sin_d + cos_e * cos_d * sin_a),
-    )
-}
+/// The universe frame (SPEC §2) of an equatorial position, from the ground room that
+/// every catalog uses too.
+pub use crate::astro::universe_from_equatorial;
 
 /// Cylindrical galactocentric coordinates, in parsecs and radians.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -207,7 +194,7 @@ mod tests {
         let (a, d, e) = (
             NGP_RA_DEG.to_radians(),
             NGP_DEC_DEG.to_radians(),
-            J2000_OBLIQUITY_DEG.to_radians(),
+            crate::astro::constants::J2000_OBLIQUITY_DEG.to_radians(),
         );
         let pole = DVec3::new(
             d.cos() * a.cos(),
