@@ -913,7 +913,12 @@ fn issue_15_shots_of_the_community_nebulae_show_the_models() {
             .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
             .filter(|n| n.starts_with(stem))
             .collect();
-        assert_eq!(entries.len(), 2, "{entries:?}: the .vol and its .vol.json");
+        // Issue 29: and its mean light (`.light`, for a point without an AbsMag).
+        assert_eq!(
+            entries.len(),
+            3,
+            "{entries:?}: the .vol, its .vol.json and its .light"
+        );
         let (mut max, mut sum) = (0u8, 0u64);
         for (a, b) in gpu.pixels().zip(cpu.pixels()) {
             for c in 0..3 {

@@ -106,6 +106,8 @@ impl<'u> Headless<'u> {
         self.residency.wait_idle();
         self.universe
             .update_residency(&mut self.residency, camera, self.size);
+        // The volumes just made give the light of nebulae without a magnitude.
+        self.universe.settle_light();
         let failed: Vec<String> = self
             .residency
             .take_failures()

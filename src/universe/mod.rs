@@ -11,6 +11,7 @@ pub use headless::Headless;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use anyhow::Context as _;
 use glam::DVec3;
@@ -30,7 +31,7 @@ use crate::view::starlight::{
 };
 use crate::view::{Camera, Intensity, Lod, NebulaPlacement, RenderSettings};
 use crate::volume::mip::level_count;
-use crate::volume::{DEFAULT_DEMO_SIZE, VolumeFile, VolumeLocation};
+use crate::volume::{DEFAULT_DEMO_SIZE, VolumeFile, VolumeLocation, light};
 
 #[derive(Debug)]
 pub struct Universe {
@@ -44,6 +45,100 @@ pub struct Universe {
     /// Catalog index → the intensity a derived volume needs (a reconstruction: its
     /// photograph's; a `.cmod`: Celestia's look), read once from beside its cached volume.
     stored_intensity: std::sync::Mutex<HashMap<usize, f32>>,
+    /// The magnitudes of nebulae with a volume but no catalog `AbsMag`, from their
+    /// volume's own light, measured off the render thread ([`VolumeLights`]).
+    volume_lights: Arc<VolumeLights>,
+}
+
+/// What a nebula with a volume but no catalog `AbsMag` needs for the magnitude of its own
+/// light (`crate::volume::light`): measured once its volume is made, by a background thread
+/// (`nebulon-light`, polling each second for volumes made since) or by a headless caller,
+/// which waits for it ([`Universe::settle_light`]). Until then the nebula's point is drawn as
+/// the faintest there is: not at all.
+#[derive(Debug, Default)]
+struct VolumeLights {
+    /// The nebulae whose volume is not made yet, or not yet measured.
+    pending: Mutex<Vec<LightJob>>,
+    /// Catalog index → the magnitude, or `None` for a volume that gives no light or cannot
+    /// be read (never drawn as a point).
+    known: Mutex<HashMap<usize, Option<f32>>>,
+}
+
+#[derive(Debug)]
+struct LightJob {
+    id: usize,
+    location: VolumeLocation,
+    /// The catalog's `Intensity` (a factor on a derived volume's stored intensity).
+    own_intensity: f32,
+    radius_ly: f64,
+}
+
+impl LightJob {
+    /// The magnitude once the volume is there (`None` before), `Some(None)` for no light.
+    fn measure(&self) -> Option<Option<f32>> {
+        let mean = match self.location.mean_luminance()? {
+            Ok(m) => m,
+            Err(e) => {
+                log::warn!("the light of a nebula's volume is unknown, so is its point: {e}");
+                return Some(None);
+            }
+        };
+        let dims = match VolumeFile::open(self.location.path()) {
+            Ok(f) => f.dims(),
+            Err(e) => {
+                log::warn!("the light of a nebula's volume is unknown, so is its point: {e}");
+                return Some(None);
+            }
+        };
+        // The intensity it is drawn with ([`Universe::catalog_intensity`]).
+        let own = self.own_intensity;
+        let stored = self.location.stored_intensity().unwrap_or(1.0);
+        let intensity = Intensity::clamped(own * stored, own).get();
+        let light = light::total_light(f64::from(intensity), self.radius_ly, dims, mean);
+        Some(light::abs_mag(light).map(|m| m as f32))
+    }
+}
+
+impl VolumeLights {
+    /// Measures every pending nebula whose volume is made; returns how many still wait.
+    fn poll(&self) -> usize {
+        let mut pending = lock(&self.pending);
+        let mut still = Vec::new();
+        for job in pending.drain(..) {
+            match job.measure() {
+                Some(m) => {
+                    lock(&self.known).insert(job.id, m);
+                }
+                None => still.push(job),
+            }
+        }
+        *pending = still;
+        pending.len()
+    }
+
+    /// Measures in the background until every nebula is known or the universe is gone.
+    fn spawn(lights: &Arc<Self>) {
+        let weak = Arc::downgrade(lights);
+        let spawned = std::thread::Builder::new()
+            .name("nebulon-light".into())
+            .spawn(move || {
+                loop {
+                    let Some(lights) = weak.upgrade() else { return };
+                    if lights.poll() == 0 {
+                        return;
+                    }
+                    drop(lights);
+                    std::thread::sleep(std::time::Duration::from_secs(1));
+                }
+            });
+        if let Err(e) = spawned {
+            log::warn!("cannot start the thread that measures nebulae's light ({e})");
+        }
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// The bundled demo nebulae alone (`catalogs/nebulae.dsc`), for scenes that want only them.
@@ -95,7 +190,29 @@ impl Universe {
                 }
                 _ => None,
             })
+            .collect::<HashMap<_, _>>();
+        let jobs: Vec<LightJob> = volumes
+            .iter()
+            .filter_map(|(&id, location)| {
+                let o = catalog.get(id)?;
+                let ObjectKind::Nebula { intensity, .. } = &o.kind else {
+                    return None;
+                };
+                o.abs_mag.is_none().then(|| LightJob {
+                    id,
+                    location: location.clone(),
+                    own_intensity: *intensity,
+                    radius_ly: o.radius_ly,
+                })
+            })
             .collect();
+        let volume_lights = Arc::new(VolumeLights {
+            pending: Mutex::new(jobs),
+            known: Mutex::default(),
+        });
+        if !lock(&volume_lights.pending).is_empty() {
+            VolumeLights::spawn(&volume_lights);
+        }
         Self {
             catalog,
             octree,
@@ -103,7 +220,25 @@ impl Universe {
             volumes,
             reports,
             stored_intensity: Default::default(),
+            volume_lights,
         }
+    }
+
+    /// Measures, now, the light of every nebula without an `AbsMag` whose volume is made
+    /// (see [`VolumeLights`]): a headless frame waits for it, so that it draws the same
+    /// points every time; the window leaves it to the background thread.
+    pub fn settle_light(&self) {
+        self.volume_lights.poll();
+    }
+
+    /// The absolute magnitude nebula `id`'s point is drawn with: its catalog `AbsMag`, else,
+    /// for a nebula with a volume, that of the volume's own light
+    /// (`crate::volume::light`) once it is measured. `None` while it is not known, for a
+    /// volume without light, and for an object with neither.
+    pub fn abs_mag(&self, id: usize) -> Option<f32> {
+        let o = self.catalog.get(id)?;
+        o.abs_mag
+            .or_else(|| lock(&self.volume_lights.known).get(&id).copied().flatten())
     }
 
     /// Deletes the cached derived volumes of this universe (and their side files), so they
@@ -142,10 +277,7 @@ impl Universe {
         let Some(loc) = self.volumes.get(&id) else {
             return 1.0;
         };
-        let mut known = self
-            .stored_intensity
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut known = lock(&self.stored_intensity);
         if let Some(&k) = known.get(&id) {
             return k;
         }
@@ -289,45 +421,61 @@ impl Universe {
     ) -> Vec<PointInstance> {
         in_view
             .iter()
-            .filter_map(|&i| {
-                let id = i as usize;
-                let o = self.catalog.get(id)?;
-                let kind = match o.object_type() {
-                    ObjectType::Galaxy => PointKind::Galaxy,
-                    ObjectType::Globular => PointKind::Globular,
-                    ObjectType::Nebula => PointKind::Nebula,
-                    ObjectType::OpenCluster => return None,
-                };
-                if !o.visible || residency.volume(id).is_some() {
-                    return None;
-                }
-                let mut s = sprite(camera, size[1], o.position_ly, o.radius_ly, kind)?;
-                let d = (o.position_ly - camera.position_ly).length();
-                let peak = match (kind, o.abs_mag) {
-                    (PointKind::Nebula, Some(m)) => {
-                        let light = StarLight {
-                            faintest_mag: FaintestMag::clamped(faintest_mag),
-                            ..StarLight::default()
-                        };
-                        // The sprite's colour has its largest channel 1, as a star's.
-                        nebula_point_brightness(m, d, s.position_radius[3], &light).min(s.colour[3])
-                    }
-                    (PointKind::Galaxy, Some(m)) => {
-                        s.colour[3] * dso_brightness(GALAXY_AVERAGE_ABS_MAG, m, d, faintest_mag)
-                    }
-                    (PointKind::Globular, Some(m)) => {
-                        s.colour[3] * dso_brightness(GLOBULAR_AVERAGE_ABS_MAG, m, d, faintest_mag)
-                    }
-                    // No magnitude (most add-ons): drawn as it always was.
-                    _ => s.colour[3],
-                };
-                if peak <= 0.0 {
-                    return None;
-                }
-                s.colour[3] = peak;
-                Some(s)
-            })
+            .map(|&i| i as usize)
+            .filter(|&id| residency.volume(id).is_none())
+            .filter_map(|id| self.sprite_of(id, camera, size, faintest_mag))
             .collect()
+    }
+
+    /// Object `id`'s sprite when it has no resident volume ([`Self::frame_sprites`]). A
+    /// nebula with a volume but no known magnitude yet (its light not measured) has none:
+    /// the faintest choice, not the brightest.
+    pub fn sprite_of(
+        &self,
+        id: usize,
+        camera: &Camera,
+        size: [u32; 2],
+        faintest_mag: f32,
+    ) -> Option<PointInstance> {
+        let o = self.catalog.get(id)?;
+        let kind = match o.object_type() {
+            ObjectType::Galaxy => PointKind::Galaxy,
+            ObjectType::Globular => PointKind::Globular,
+            ObjectType::Nebula => PointKind::Nebula,
+            ObjectType::OpenCluster => return None,
+        };
+        if !o.visible {
+            return None;
+        }
+        let abs_mag = self.abs_mag(id);
+        if kind == PointKind::Nebula && abs_mag.is_none() && self.volumes.contains_key(&id) {
+            return None;
+        }
+        let mut s = sprite(camera, size[1], o.position_ly, o.radius_ly, kind)?;
+        let d = (o.position_ly - camera.position_ly).length();
+        let peak = match (kind, abs_mag) {
+            (PointKind::Nebula, Some(m)) => {
+                let light = StarLight {
+                    faintest_mag: FaintestMag::clamped(faintest_mag),
+                    ..StarLight::default()
+                };
+                // The sprite's colour has its largest channel 1, as a star's.
+                nebula_point_brightness(m, d, s.position_radius[3], &light).min(s.colour[3])
+            }
+            (PointKind::Galaxy, Some(m)) => {
+                s.colour[3] * dso_brightness(GALAXY_AVERAGE_ABS_MAG, m, d, faintest_mag)
+            }
+            (PointKind::Globular, Some(m)) => {
+                s.colour[3] * dso_brightness(GLOBULAR_AVERAGE_ABS_MAG, m, d, faintest_mag)
+            }
+            // No magnitude and no volume: drawn as it always was.
+            _ => s.colour[3],
+        };
+        if peak <= 0.0 {
+            return None;
+        }
+        s.colour[3] = peak;
+        Some(s)
     }
 }
 

@@ -14,6 +14,7 @@ pub mod cmod;
 pub mod coarse_cache;
 pub mod format;
 pub mod generate;
+pub mod light;
 pub mod mapped;
 pub mod mip;
 pub mod occupancy;
@@ -121,17 +122,58 @@ impl VolumeLocation {
         }
     }
 
-    /// The files a derived volume keeps in the cache: the volume and its side file (the
-    /// intensity that makes it look right). Empty for a plain file.
+    /// The files a derived volume keeps in the cache: the volume and its side files (the
+    /// intensity that makes it look right, its mean light, [`light::light_path`]). Empty
+    /// for a plain file.
     pub fn cache_files(&self) -> Vec<PathBuf> {
         match self {
             VolumeLocation::File(_) => Vec::new(),
-            VolumeLocation::Generated { path, .. } => vec![path.clone()],
-            VolumeLocation::Cmod { path, .. } => vec![path.clone(), cmod::splat::info_path(path)],
+            VolumeLocation::Generated { path, .. } => vec![path.clone(), light::light_path(path)],
+            VolumeLocation::Cmod { path, .. } => vec![
+                path.clone(),
+                cmod::splat::info_path(path),
+                light::light_path(path),
+            ],
             VolumeLocation::Reconstructed { path, .. } => {
-                vec![path.clone(), intensity_path(path)]
+                vec![path.clone(), intensity_path(path), light::light_path(path)]
             }
         }
+    }
+
+    /// Whether the volume is there to read: a file that exists, or a derived volume whose
+    /// cache entry is complete (what [`Self::materialize`] would otherwise make).
+    pub fn is_made(&self) -> bool {
+        match self {
+            VolumeLocation::File(p) | VolumeLocation::Generated { path: p, .. } => p.exists(),
+            VolumeLocation::Cmod { path, .. } => {
+                path.exists() && cmod::splat::read_info(path).is_some()
+            }
+            VolumeLocation::Reconstructed { path, .. } => {
+                path.exists() && reconstructed_intensity(path).is_some()
+            }
+        }
+    }
+
+    /// The volume's luminance-weighted mean voxel value ([`light::mean_luminance`]) once it
+    /// is made (`None` before): a derived volume's from beside it in the cache, measured and
+    /// kept there the first time; a plain file's measured from its memory map. Reads every
+    /// voxel the first time: call it off the render thread.
+    pub fn mean_luminance(&self) -> Option<Result<f64, VolumeError>> {
+        if !self.is_made() {
+            return None;
+        }
+        let path = self.path();
+        if matches!(self, VolumeLocation::File(_)) {
+            return Some(light::mean_luminance_of_file(path));
+        }
+        if let Some(m) = light::stored_mean(path) {
+            return Some(Ok(m));
+        }
+        Some(light::mean_luminance_of_file(path).inspect(|&m| {
+            if let Err(e) = light::store_mean(path, m) {
+                log::warn!("cannot keep the mean light of {} ({e})", path.display());
+            }
+        }))
     }
 
     /// The intensity a derived volume needs to look as its source does (a reconstruction:
@@ -267,6 +309,10 @@ pub fn reconstruct_into(
         .map_err(|e| format!("cannot write {}: {e}", side.display()))?;
     format::write_atomic(vol, r.dims, &r.voxels)
         .map_err(|e| format!("cannot write {}: {e}", vol.display()))?;
+    // Its mean light while the voxels are in memory (optional: measured again if missing).
+    if let Err(e) = light::store_mean(vol, light::mean_luminance(&r.voxels)) {
+        log::warn!("cannot keep the mean light of {} ({e})", vol.display());
+    }
     Ok(r)
 }
 
