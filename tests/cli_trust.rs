@@ -135,6 +135,99 @@ fn issue_29_a_bad_flag_value_is_a_usage_error_for_every_flag() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `addon photo`'s placement flags own their ranges (`src/cli/values.rs`): out of range is
+/// clap's usage error (exit 2) naming the flag and the range, before the image is read, and
+/// a negative --dec or --rotation is a value.
+#[test]
+fn issue_29_addon_placement_flags_are_ranged() {
+    let dir = temp_dir("addon-flags");
+    let out = dir.join("addon");
+    let out = out.to_str().expect("utf-8");
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalogs/ngc6826.png");
+    let photo = photo.to_str().expect("utf-8");
+    let run = |flag: &str, value: &str| {
+        let mut args = vec![
+            "addon",
+            "photo",
+            photo,
+            "--name",
+            "Flags",
+            "--out",
+            out,
+            "--distance",
+            "100",
+            "--ra",
+            "1",
+            "--dec",
+            "2",
+            "--field",
+            "30",
+        ];
+        match args.iter().position(|a| *a == flag) {
+            Some(i) => args[i + 1] = value,
+            None => args.extend([flag, value]),
+        }
+        args.into_iter().map(str::to_owned).collect::<Vec<String>>()
+    };
+    let cases: &[(&str, &[&str], &str)] = &[
+        ("--distance", &["0", "-5", "nan", "inf", "2e11"], "distance"),
+        ("--ra", &["24", "25", "-0.5", "nan"], "right ascension"),
+        ("--dec", &["-90.5", "91", "nan"], "declination"),
+        ("--field", &["0", "-30", "1e9", "nan"], "field"),
+        ("--rotation", &["nan", "inf"], "angle"),
+    ];
+    for (flag, values, what) in cases {
+        for v in *values {
+            let args = run(flag, v);
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            assert_usage_error(&args, flag);
+            let err = stderr(&nebulon(&args));
+            assert!(
+                // The message shows the number as Rust prints it (2e11 → 200000000000).
+                err.to_lowercase().contains(&format!(
+                    "{what} {} is outside",
+                    v.parse::<f64>()
+                        .expect("a number")
+                        .to_string()
+                        .to_lowercase()
+                )),
+                "{args:?}: {err}"
+            );
+        }
+    }
+    assert!(!Path::new(out).exists(), "nothing was written");
+    // Negative in range: values, not unknown flags (the run then gets past parsing; a
+    // missing image fails it with exit 1, so nothing is reconstructed here).
+    let missing = dir.join("missing.png");
+    let missing = missing.to_str().expect("utf-8");
+    let out_run = nebulon(&[
+        "addon",
+        "photo",
+        missing,
+        "--name",
+        "Flags",
+        "--out",
+        out,
+        "--distance",
+        "100",
+        "--ra",
+        "1",
+        "--dec",
+        "-45.5",
+        "--field",
+        "30",
+        "--rotation",
+        "-30",
+    ]);
+    assert_eq!(out_run.status.code(), Some(1), "{}", stderr(&out_run));
+    assert!(
+        stderr(&out_run).contains("missing.png"),
+        "{}",
+        stderr(&out_run)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn issue_29_negative_numbers_are_values() {
     let dir = temp_dir("negative");

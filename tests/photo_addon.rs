@@ -769,15 +769,8 @@ fn issue_24_broken_inputs_exit_1_with_the_file_and_leave_no_folder() {
         };
         cases.push((p, vec!["--ra", "1", "--dec", "2", "--field", "30"], want));
     }
-    let flags = |field: &'static str| vec!["--ra", "1", "--dec", "2", "--field", field];
-    cases.push((good.clone(), flags("0"), "--field 0:"));
-    cases.push((good.clone(), flags("1e9"), "--field 1000000000:"));
+    // Out-of-range placement flags are usage errors (exit 2, tests/cli_trust.rs).
     cases.push((good.clone(), vec![], "no world coordinates"));
-    cases.push((
-        good.clone(),
-        vec!["--ra", "25", "--dec", "2", "--field", "30"],
-        "--ra 25",
-    ));
     for (image, extra, want) in cases {
         let out = tmp("broken-addon");
         let _ = std::fs::remove_dir_all(&out);
@@ -814,8 +807,9 @@ fn issue_24_broken_inputs_exit_1_with_the_file_and_leave_no_folder() {
         ],
         &out,
     );
-    assert_eq!(code, 1);
-    assert!(stderr.contains("--distance -5"), "{stderr}");
+    // A usage error now (issue 29), before anything is made.
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("distance -5 is outside"), "{stderr}");
     assert!(!out.exists());
     // A picture that decodes but holds nothing fails in the reconstruction, after the
     // folder was begun: it is removed.

@@ -14,11 +14,11 @@ use anyhow::{Context as _, bail};
 use clap::{Args, Subcommand};
 use serde_json::json;
 
-use nebulon::catalog::addon::{self, DISTANCE_RANGE_LY, FIELD_RANGE_ARCSEC};
+use nebulon::catalog::addon::{self, FIELD_RANGE_ARCSEC};
 use nebulon::imagery::{self, SkyFrame, Stretch};
 
 use super::reconstruct::{Progress, image_json};
-use super::values::VoxelSize;
+use super::values::{AddonDistanceLy, AngleDeg, DecDeg, FieldArcsec, RaHours, VoxelSize};
 
 #[derive(Subcommand, Debug)]
 pub(super) enum AddonCommand {
@@ -35,19 +35,19 @@ pub(super) struct PhotoArgs {
     name: String,
     /// Distance from the Sun, light-years.
     #[arg(long, allow_negative_numbers = true)]
-    distance: f64,
+    distance: AddonDistanceLy,
     /// Right ascension of the image's centre, hours (as in .dsc).
-    #[arg(long)]
-    ra: Option<f64>,
+    #[arg(long, allow_negative_numbers = true)]
+    ra: Option<RaHours>,
     /// Declination of the image's centre, degrees.
     #[arg(long, allow_negative_numbers = true)]
-    dec: Option<f64>,
+    dec: Option<DecDeg>,
     /// The field across the image's width, arcseconds.
     #[arg(long, allow_negative_numbers = true)]
-    field: Option<f64>,
+    field: Option<FieldArcsec>,
     /// The angle of the image's up from north towards east, degrees.
     #[arg(long, allow_negative_numbers = true)]
-    rotation: Option<f64>,
+    rotation: Option<AngleDeg>,
     /// The Nebula's Type.
     #[arg(long = "type", default_value = "Planetary")]
     nebula_type: String,
@@ -76,26 +76,10 @@ fn sky_frame(args: &PhotoArgs, img: &imagery::Image) -> anyhow::Result<(SkyFrame
     let (w, h) = (img.plane.width, img.plane.height);
     let frame = match (args.ra, args.dec, args.field) {
         (Some(ra), Some(dec), Some(field)) => {
-            if !(ra.is_finite() && (0.0..24.0).contains(&ra)) {
-                bail!("--ra {ra}: hours in [0, 24) expected: {path}");
-            }
-            if !(dec.is_finite() && (-90.0..=90.0).contains(&dec)) {
-                bail!("--dec {dec}: degrees in [-90, 90] expected: {path}");
-            }
-            if !(field.is_finite() && FIELD_RANGE_ARCSEC.contains(&field)) {
-                bail!(
-                    "--field {field}: arcseconds across the image's width in {}..={} \
-                     expected: {path}",
-                    FIELD_RANGE_ARCSEC.start(),
-                    FIELD_RANGE_ARCSEC.end()
-                );
-            }
-            let rotation = args.rotation.unwrap_or(0.0);
-            if !rotation.is_finite() {
-                bail!("--rotation {rotation}: degrees expected: {path}");
-            }
+            // Each flag's range is its type's (`super::values`): clap refused the rest.
+            let rotation = args.rotation.map_or(0.0, AngleDeg::get);
             (
-                SkyFrame::from_flags(ra, dec, field, rotation, w, h),
+                SkyFrame::from_flags(ra.get(), dec.get(), field.get(), rotation, w, h),
                 "flags",
             )
         }
@@ -141,14 +125,6 @@ fn photo(args: &PhotoArgs) -> anyhow::Result<ExitCode> {
         bail!(
             "--name {:?}: a name is needed (not starting with '.')",
             args.name
-        );
-    }
-    if !(args.distance.is_finite() && DISTANCE_RANGE_LY.contains(&args.distance)) {
-        bail!(
-            "--distance {}: light-years in {:e}..={:e} expected: {path}",
-            args.distance,
-            DISTANCE_RANGE_LY.start(),
-            DISTANCE_RANGE_LY.end()
         );
     }
     let img = imagery::load(&args.image)?;
@@ -255,7 +231,11 @@ fn build(
         )
     })?;
     let star = r.stars.central.map(|c| [f64::from(c[0]), f64::from(c[1])]);
-    let placement = addon::place(frame, args.distance, star);
+    let placement = addon::place(frame, args.distance.get(), star);
+    let entry = with_abs_mag(
+        addon::dsc_entry(&args.name, &args.nebula_type, mesh_name, &placement),
+        derived_abs_mag(&r, placement.radius_ly),
+    );
     let text = format!(
         "# {stem}: a Nebulon add-on made by `nebulon addon photo` from {}.\n\
          # Celestia reads the entry; the Mesh is a photograph, which Nebulon reconstructs\n\
@@ -264,11 +244,44 @@ fn build(
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default(),
-        addon::dsc_entry(&args.name, &args.nebula_type, mesh_name, &placement)
+        entry
     );
     let dsc = tmp.join(format!("{stem}.dsc"));
     std::fs::write(&dsc, &text).with_context(|| format!("writing {}", dsc.display()))?;
     Ok((text, placement, r.dims, cache))
+}
+
+/// The magnitude of the reconstruction's own light at the intensity it is drawn with (the
+/// entry has no `Intensity`, so 1 times the reconstruction's): what the universe would
+/// derive for an entry without `AbsMag` (`nebulon::volume::light`), written down so that
+/// Celestia and Nebulon both read it.
+fn derived_abs_mag(
+    r: &nebulon::volume::reconstruct::Reconstruction,
+    radius_ly: f64,
+) -> Option<f64> {
+    use nebulon::volume::light;
+    let intensity = nebulon::view::Intensity::clamped(r.view.intensity, 1.0).get();
+    let mean = light::mean_luminance(&r.voxels);
+    light::abs_mag(light::total_light(
+        f64::from(intensity),
+        radius_ly,
+        r.dims,
+        mean,
+    ))
+}
+
+/// `entry` with an `AbsMag` line before its closing brace (none for a volume without light).
+fn with_abs_mag(entry: String, abs_mag: Option<f64>) -> String {
+    let Some(m) = abs_mag.filter(|m| m.is_finite()) else {
+        return entry;
+    };
+    let Some(end) = entry.trim_end().strip_suffix('}') else {
+        return entry;
+    };
+    format!(
+        "{end}\tAbsMag    {m:.2}   # derived from the image's light (Nebulon's volume light, \
+         src/volume/light.rs), not measured\n}}\n"
+    )
 }
 
 /// An empty folder beside `out` for the add-on while it is made.

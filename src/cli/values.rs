@@ -103,6 +103,52 @@ flag_value!(
     |v| nebulon::volume::SIZE_RANGE.contains(&v)
 );
 
+flag_value!(
+    /// An add-on's distance from the Sun, light-years
+    /// ([`nebulon::catalog::addon::DISTANCE_RANGE_LY`]).
+    AddonDistanceLy(f64),
+    "distance",
+    float_range_text(&nebulon::catalog::addon::DISTANCE_RANGE_LY, "light-years"),
+    |v| v.is_finite() && nebulon::catalog::addon::DISTANCE_RANGE_LY.contains(&v)
+);
+
+flag_value!(
+    /// A right ascension in hours, as in `.dsc`: [0, 24).
+    RaHours(f64),
+    "right ascension",
+    "[0, 24) hours",
+    |v| (0.0..24.0).contains(&v)
+);
+
+flag_value!(
+    /// A declination in degrees: [−90, 90].
+    DecDeg(f64),
+    "declination",
+    "[-90, 90] degrees",
+    |v| (-90.0..=90.0).contains(&v)
+);
+
+flag_value!(
+    /// The field across an image's width, arcseconds
+    /// ([`nebulon::catalog::addon::FIELD_RANGE_ARCSEC`]).
+    FieldArcsec(f64),
+    "field",
+    float_range_text(&nebulon::catalog::addon::FIELD_RANGE_ARCSEC, "arcseconds"),
+    |v| v.is_finite() && nebulon::catalog::addon::FIELD_RANGE_ARCSEC.contains(&v)
+);
+
+flag_value!(
+    /// An angle in degrees, any finite one (`--rotation`).
+    AngleDeg(f64),
+    "angle",
+    "finite degrees",
+    |v| v.is_finite()
+);
+
+fn float_range_text(r: &RangeInclusive<f64>, unit: &str) -> String {
+    format!("[{}, {}] {unit}", r.start(), r.end())
+}
+
 fn range_text(r: &RangeInclusive<u32>) -> String {
     format!("{}..={} voxels", r.start(), r.end())
 }
@@ -140,5 +186,21 @@ mod tests {
             "size 4096 is outside 8..=1024 voxels"
         );
         assert_eq!(VoxelSize::DEMO.get(), 128);
+        assert!("0".parse::<AddonDistanceLy>().is_err());
+        assert!("1e12".parse::<AddonDistanceLy>().is_err());
+        assert_eq!(
+            "1e-3".parse::<AddonDistanceLy>().map(AddonDistanceLy::get),
+            Ok(1e-3)
+        );
+        assert!("24".parse::<RaHours>().is_err());
+        assert!("-0.5".parse::<RaHours>().is_err());
+        assert_eq!("23.99".parse::<RaHours>().map(RaHours::get), Ok(23.99));
+        assert!("-90.5".parse::<DecDeg>().is_err());
+        assert!("nan".parse::<DecDeg>().is_err());
+        assert_eq!("-90".parse::<DecDeg>().map(DecDeg::get), Ok(-90.0));
+        assert!("0.001".parse::<FieldArcsec>().is_err());
+        assert!("36001".parse::<FieldArcsec>().is_err());
+        assert!("inf".parse::<AngleDeg>().is_err());
+        assert_eq!("-370".parse::<AngleDeg>().map(AngleDeg::get), Ok(-370.0));
     }
 }
