@@ -15,9 +15,8 @@
 use glam::{DMat3, DVec3};
 
 use super::constants::{
-    BUNDLED_CENTRE_DEC_DEG, BUNDLED_CENTRE_DISTANCE_LY, BUNDLED_CENTRE_RA_HOURS,
-    L0_DEC_DEG, L0_RA_DEG, LY_PER_PC, NGP_DEC_DEG, NGP_RA_DEG,
-    SUN_ABOVE_PLANE_PC,
+    BUNDLED_CENTRE_DEC_DEG, BUNDLED_CENTRE_DISTANCE_LY, BUNDLED_CENTRE_RA_HOURS, L0_DEC_DEG,
+    L0_RA_DEG, LY_PER_PC, NGP_DEC_DEG, NGP_RA_DEG, SUN_ABOVE_PLANE_PC,
 };
 
 /// The universe frame (SPEC §2) of an equatorial position, from the ground room that
