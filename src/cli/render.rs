@@ -17,6 +17,7 @@ use nebulon::raymarch::cpu::{CpuVolume, render_rgba8};
 use nebulon::residency::ResidencySettings;
 use nebulon::universe::Universe;
 use nebulon::view::scene::{View, nebula_camera};
+use nebulon::view::sky_projection::{SkyFrame, SkyMapping, SkyProjection, render_sky};
 use nebulon::view::starlight::{FaintestMag, StarLight};
 use nebulon::view::{
     Camera, DEFAULT_FOV_Y_DEG, Intensity, Method, NebulaPlacement, PassMode, RenderSettings, Step,
@@ -174,6 +175,14 @@ pub(super) struct ShotArgs {
     pose: PoseArgs,
     #[command(flatten)]
     stars: StarArgs,
+    /// `perspective` (--fov), or the whole sky: `equirect` (longitude across, latitude up,
+    /// in --frame) or `fisheye` (the equidistant 180° dome master around --target).
+    #[arg(long, default_value = "perspective")]
+    projection: SkyProjection,
+    /// The frame of --projection equirect: `galactic` (l = 0 at the centre) or
+    /// `equatorial` (RA 0 h at the centre); longitude grows to the left, north is up.
+    #[arg(long, default_value = "galactic")]
+    frame: SkyFrame,
     /// Raymarch step in path units, in [1e-4, 1e-2] (default: one sample per voxel).
     #[arg(long, allow_negative_numbers = true)]
     step: Option<Step>,
@@ -253,13 +262,14 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
         let file = VolumeFile::open(vol_path)?;
         let camera = args.pose.vol_camera();
         let placement = args.pose.vol_placement();
-        let view = NebulaView::new(&camera, args.size, &placement, file.dims(), &settings);
         let img = if args.cpu {
             let vol = CpuVolume::new(file.dims(), file.read_voxels()?);
-            render_rgba8(args.size, &[(view, &vol)])
+            project(&args, &camera, |camera, size| {
+                let view = NebulaView::new(camera, size, &placement, file.dims(), &settings);
+                Ok(render_rgba8(size, &[(view, &vol)]))
+            })?
         } else {
             let ctx = gpu()?;
-            let target = OffscreenTarget::new(&ctx, args.size)?;
             let renderer = FrameRenderer::new(&ctx);
             let label = vol_path.display().to_string();
             let upload = Upload {
@@ -268,15 +278,18 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
             };
             let volume =
                 GpuVolume::upload(&ctx, &renderer.volumes, upload)?.expect("never cancelled");
-            let view = NebulaView::new(&camera, args.size, &placement, volume.dims, &settings);
-            target.render(
-                &ctx,
-                &renderer,
-                &[Draw {
-                    volume: &volume,
-                    view,
-                }],
-            )?
+            project(&args, &camera, |camera, size| {
+                let target = OffscreenTarget::new(&ctx, size)?;
+                let view = NebulaView::new(camera, size, &placement, volume.dims, &settings);
+                Ok(target.render(
+                    &ctx,
+                    &renderer,
+                    &[Draw {
+                        volume: &volume,
+                        view,
+                    }],
+                )?)
+            })?
         };
         save_png(&img, &args.out)?;
         return Ok(ExitCode::SUCCESS);
@@ -298,18 +311,43 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     };
     let ctx = gpu()?;
     let intensity = args.intensity.map(Intensity::get);
-    let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size)?;
-    headless.set_stars(args.stars.light());
-    let img = headless.render(
-        &camera,
-        |id| RenderSettings {
-            intensity: intensity.unwrap_or_else(|| universe.catalog_intensity(id)),
-            ..settings
-        },
-        args.cpu,
-    )?;
+    let mut headless: Option<nebulon::universe::Headless<'_>> = None;
+    let img = project(&args, &camera, |camera, size| {
+        let headless = match &mut headless {
+            Some(h) => h,
+            None => {
+                let mut h = nebulon::universe::Headless::new(&universe, &ctx, size)?;
+                h.set_stars(args.stars.light());
+                headless.insert(h)
+            }
+        };
+        headless.render(
+            camera,
+            |id| RenderSettings {
+                intensity: intensity.unwrap_or_else(|| universe.catalog_intensity(id)),
+                ..settings
+            },
+            args.cpu,
+        )
+    })?;
     save_png(&img, &args.out)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The image of `shot` in its --projection: `render` draws one perspective frame of the
+/// given camera and size; a whole-sky projection calls it once per cube face it needs
+/// (SPEC §6). Every face has the same size, so a renderer made for the first fits all.
+fn project(
+    args: &ShotArgs,
+    camera: &Camera,
+    mut render: impl FnMut(&Camera, [u32; 2]) -> anyhow::Result<image::RgbaImage>,
+) -> anyhow::Result<image::RgbaImage> {
+    let mapping = match args.projection {
+        SkyProjection::Perspective => return render(camera, args.size),
+        SkyProjection::Equirect => SkyMapping::equirect(args.frame),
+        SkyProjection::Fisheye => SkyMapping::fisheye(camera),
+    };
+    render_sky(&mapping, args.size, camera.position_ly, render)
 }
 
 /// The camera of `shot --goto`: an explicit pose (universe frame, ly) wins over `--view`

@@ -1,6 +1,6 @@
 //! The view, with no device: the camera and its one projection ([`camera`]), where a
 //! nebula's box sits ([`NebulaPlacement`]), the tunable settings with their ranges
-//! ([`settings`]), the frame budget's controller ([`budget`]), point stars' magnitudes,
+//! ([`settings`]), whole-sky projections ([`sky_projection`]), the frame budget's controller ([`budget`]), point stars' magnitudes,
 //! colours and instances ([`starlight`]) and the named poses shared by the window,
 //! `nebulon shot`, tests and benches ([`scene`]). Everything above (raymarch, GPU,
 //! residency, tours, the window) builds on these; nothing here knows what draws it.
@@ -9,6 +9,7 @@ pub mod budget;
 pub mod camera;
 pub mod scene;
 pub mod settings;
+pub mod sky_projection;
 pub mod starlight;
 
 pub use camera::{Camera, DEFAULT_FOV_Y_DEG, Projection};
