@@ -80,8 +80,8 @@ fn luma(img: &image::RgbaImage, x: i64, y: i64) -> f64 {
 
 /// The centre of the light near `want` (continuous pixel coordinates, pixel centres at
 /// integers): the brightness-weighted centre of the pixels within 3 px that reach half of
-/// the brightest of them; and that brightest value.
-fn light_near(img: &image::RgbaImage, want: (f64, f64)) -> ((f64, f64), f64) {
+/// the brightest of them; that brightest value; and the window's summed light.
+fn light_near(img: &image::RgbaImage, want: (f64, f64)) -> ((f64, f64), f64, f64) {
     let (cx, cy) = (want.0.round() as i64, want.1.round() as i64);
     let window = || (-3..=3).flat_map(|dy| (-3..=3).map(move |dx| (cx + dx, cy + dy)));
     let top = window().map(|(x, y)| luma(img, x, y)).fold(0.0, f64::max);
@@ -94,20 +94,40 @@ fn light_near(img: &image::RgbaImage, want: (f64, f64)) -> ((f64, f64), f64) {
             sw += v;
         }
     }
-    ((sx / sw, sy / sw), top)
+    let total: f64 = window().map(|(x, y)| luma(img, x, y)).sum();
+    ((sx / sw, sy / sw), top, total)
 }
 
-fn assert_star_at(img: &image::RgbaImage, want: (f64, f64), name: &str, what: &str) {
-    let (got, top) = light_near(img, want);
+/// Whether the light near `want` is a bright star's, centred within 1.5 px of it: a peak
+/// above 200/255 and more than 3,000 summed over the 7×7 window (the bright stars here
+/// reach 3,800 to 11,800; with the galactic rotation inverted, the same windows hold
+/// 2,900 to 6,200, so the position decides most). Says how it went on stderr.
+fn star_at(img: &image::RgbaImage, want: (f64, f64), name: &str, what: &str) -> bool {
+    let (got, top, total) = light_near(img, want);
     let off = (got.0 - want.0).hypot(got.1 - want.1);
-    eprintln!("{what}: {name} off by {off:.2} px (peak {top:.0})");
-    assert!(
-        top > 60.0 && off <= 1.5,
-        "{what}: {name} should be at ({:.1}, {:.1}); its light is centred at ({:.1}, {:.1}), {top:.0}/255",
+    let ok = top > 200.0 && total > 3000.0 && off <= 1.5;
+    eprintln!(
+        "{what}: {name} expected at ({:.1}, {:.1}); light centred at ({:.1}, {:.1}), {off:.2} px \
+         off, peak {top:.0}/255, {total:.0} in all{}",
         want.0,
         want.1,
         got.0,
-        got.1
+        got.1,
+        if ok { "" } else { ": WRONG" }
+    );
+    ok
+}
+
+/// Every one of `stars` is where it should be (each is checked, and all the misses told).
+fn assert_stars_at(img: &image::RgbaImage, stars: &[(&str, (f64, f64))], what: &str) {
+    let misses: Vec<&str> = stars
+        .iter()
+        .filter(|(name, want)| !star_at(img, *want, name, what))
+        .map(|(name, _)| *name)
+        .collect();
+    assert!(
+        misses.is_empty(),
+        "{what}: not where they should be: {misses:?}"
     );
 }
 
@@ -159,10 +179,14 @@ fn issue_27_galactic_equirect_puts_bright_stars_at_their_l_b() {
     // quarter l = 90°, the top row b near 90°.
     assert_eq!(equirect_pixel(size, 0.0, 0.0), (127.5, 63.5));
     assert_eq!(equirect_pixel(size, 90f64.to_radians(), 0.0).0, 63.5);
-    for (name, s) in bright(&hipparcos::stars()) {
-        let (l, b) = galactic(s.ra_rad, s.dec_rad);
-        assert_star_at(&img, equirect_pixel(size, l, b), name, "galactic");
-    }
+    let want: Vec<_> = bright(&hipparcos::stars())
+        .into_iter()
+        .map(|(name, s)| {
+            let (l, b) = galactic(s.ra_rad, s.dec_rad);
+            (name, equirect_pixel(size, l, b))
+        })
+        .collect();
+    assert_stars_at(&img, &want, "galactic");
 }
 
 #[test]
@@ -177,14 +201,11 @@ fn issue_27_equatorial_equirect_puts_bright_stars_at_their_ra_dec() {
             "--size=256x128",
         ],
     );
-    for (name, s) in bright(&hipparcos::stars()) {
-        assert_star_at(
-            &img,
-            equirect_pixel(size, s.ra_rad, s.dec_rad),
-            name,
-            "equatorial",
-        );
-    }
+    let want: Vec<_> = bright(&hipparcos::stars())
+        .into_iter()
+        .map(|(name, s)| (name, equirect_pixel(size, s.ra_rad, s.dec_rad)))
+        .collect();
+    assert_stars_at(&img, &want, "equatorial");
 }
 
 /// Target Sirius, up the universe's +y: Sirius at the centre; α Centauri, 88.5° from
@@ -217,15 +238,18 @@ fn issue_27_fisheye_is_an_equidistant_dome_around_the_target() {
         let r = theta / std::f64::consts::FRAC_PI_2 * radius / x.hypot(y);
         (radius + x * r - 0.5, radius - y * r - 0.5)
     };
-    assert_star_at(&img, (radius - 0.5, radius - 0.5), "Sirius", "fisheye");
     let alpha_cen = dir(71683);
     let theta = alpha_cen.dot(forward).acos().to_degrees();
     eprintln!("α Cen is {theta:.2}° from Sirius");
     assert!((85.0..90.0).contains(&theta), "α Cen is {theta}° away");
-    assert_star_at(&img, pixel(alpha_cen), "α Centauri", "fisheye");
+    let mut want = vec![
+        ("Sirius", (radius - 0.5, radius - 0.5)),
+        ("α Centauri", pixel(alpha_cen)),
+    ];
     for (n, name) in [(30438, "Canopus"), (24436, "Rigel"), (27989, "Betelgeuse")] {
-        assert_star_at(&img, pixel(dir(n)), name, "fisheye");
+        want.push((name, pixel(dir(n))));
     }
+    assert_stars_at(&img, &want, "fisheye");
     let mut outside = 0;
     for (x, y, p) in img.enumerate_pixels() {
         let r = (f64::from(x) + 0.5 - radius).hypot(f64::from(y) + 0.5 - radius);
