@@ -70,3 +70,15 @@ mod tests {
         assert!((J2000_OBLIQUITY_DEG - (23.0 + 26.0 / 60.0 + 21.448 / 3600.0)).abs() < 1e-7);
     }
 }
+
+// --- The galactic frame (IAU 1958 system in J2000, SPEC §1.4) -------------------------
+
+/// North galactic pole, J2000 RA (Hipparcos Catalogue, ESA SP-1200 (1997), vol. 1
+/// §1.5.3; Reid & Brunthaler 2004).
+pub const NGP_RA_DEG: f64 = 192.859_48;
+/// North galactic pole, J2000 Dec (same source).
+pub const NGP_DEC_DEG: f64 = 27.128_25;
+/// Direction of l = 0, b = 0, J2000 RA (same source).
+pub const L0_RA_DEG: f64 = 266.404_99;
+/// Direction of l = 0, b = 0, J2000 Dec (same source).
+pub const L0_DEC_DEG: f64 = -28.936_17;

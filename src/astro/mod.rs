@@ -6,7 +6,7 @@
 
 pub mod constants;
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
 use constants::J2000_OBLIQUITY_DEG;
 
@@ -24,6 +24,19 @@ pub fn universe_from_equatorial(ra_hours: f64, dec_deg: f64, distance_ly: f64) -
         distance_ly * (cos_e * sin_d - sin_e * cos_d * sin_a),
         -distance_ly * (sin_e * sin_d + cos_e * cos_d * sin_a),
     )
+}
+
+/// universe_from_galactic: the IAU galactic axes (x towards l = 0, b = 0; y towards
+/// l = 90°; z to the north galactic pole) as universe-frame unit vectors, from SPEC §1.4's
+/// pole and zero of longitude (the axes as published are orthogonal to 1e-6; the pole is
+/// made exactly perpendicular to l = 0). The one definition of the galactic frame: the
+/// galaxy model and the whole-sky projections both use it.
+pub fn universe_from_galactic() -> DMat3 {
+    use constants::{L0_DEC_DEG, L0_RA_DEG, NGP_DEC_DEG, NGP_RA_DEG};
+    let x = universe_from_equatorial(L0_RA_DEG / 15.0, L0_DEC_DEG, 1.0);
+    let pole = universe_from_equatorial(NGP_RA_DEG / 15.0, NGP_DEC_DEG, 1.0);
+    let z = (pole - pole.dot(x) * x).normalize();
+    DMat3::from_cols(x, z.cross(x), z)
 }
 
 #[cfg(test)]

@@ -11,14 +11,9 @@ pub use crate::astro::constants::{
 
 // --- The galactic frame (IAU 1958 system in J2000, SPEC §1.4) -------------------------
 
-/// North galactic pole, J2000 RA (Reid & Brunthaler 2004 / Hipparcos intro, Vol. 1 §1.5.3).
-pub const NGP_RA_DEG: f64 = 192.859_48;
-/// North galactic pole, J2000 Dec.
-pub const NGP_DEC_DEG: f64 = 27.128_25;
-/// Direction of l = 0, b = 0, J2000 RA (same source).
-pub const L0_RA_DEG: f64 = 266.404_99;
-/// Direction of l = 0, b = 0, J2000 Dec.
-pub const L0_DEC_DEG: f64 = -28.936_17;
+// The IAU galactic frame itself (pole and zero of longitude) sits in
+// `crate::astro::constants`, with its source, for the whole-sky projections too.
+pub use crate::astro::constants::{L0_DEC_DEG, L0_RA_DEG, NGP_DEC_DEG, NGP_RA_DEG};
 
 /// The bundled catalog's `Milky Way` entry (catalogs/galaxies.dsc): RA in hours. The model
 /// takes the centre as a plain value; this is only the default and the tests' value.

@@ -15,8 +15,8 @@
 use glam::{DMat3, DVec3};
 
 use super::constants::{
-    BUNDLED_CENTRE_DEC_DEG, BUNDLED_CENTRE_DISTANCE_LY, BUNDLED_CENTRE_RA_HOURS, L0_DEC_DEG,
-    L0_RA_DEG, LY_PER_PC, NGP_DEC_DEG, NGP_RA_DEG, SUN_ABOVE_PLANE_PC,
+    BUNDLED_CENTRE_DEC_DEG, BUNDLED_CENTRE_DISTANCE_LY, BUNDLED_CENTRE_RA_HOURS, LY_PER_PC,
+    NGP_DEC_DEG, NGP_RA_DEG, SUN_ABOVE_PLANE_PC,
 };
 
 /// The universe frame (SPEC §2) of an equatorial position, from the ground room that
@@ -53,19 +53,12 @@ pub struct GalacticFrame {
     pub sun_z_pc: f64,
 }
 
-fn equatorial_unit_in_universe(ra_deg: f64, dec_deg: f64) -> DVec3 {
-    universe_from_equatorial(ra_deg / 15.0, dec_deg, 1.0)
-}
-
 impl GalacticFrame {
     /// The frame of a galactic centre at `centre_ly` (universe frame), with the Sun
     /// `sun_above_plane_pc` above the plane.
     pub fn new(centre_ly: DVec3, sun_above_plane_pc: f64) -> Self {
-        let galactic_x = equatorial_unit_in_universe(L0_RA_DEG, L0_DEC_DEG);
-        let pole = equatorial_unit_in_universe(NGP_RA_DEG, NGP_DEC_DEG);
-        // The IAU axes are orthogonal to 1e-6; make them exactly so.
-        let galactic_z = (pole - pole.dot(galactic_x) * galactic_x).normalize();
-        let galactic_y = galactic_z.cross(galactic_x);
+        let iau = crate::astro::universe_from_galactic();
+        let (galactic_x, galactic_y, galactic_z) = (iau.x_axis, iau.y_axis, iau.z_axis);
 
         let d_ly = centre_ly.length();
         let g = if d_ly > 0.0 {

@@ -14,7 +14,7 @@ use clap::ValueEnum;
 use glam::{DMat3, DQuat, DVec3};
 
 use super::Camera;
-use crate::catalog::astro::universe_from_equatorial;
+use crate::astro::universe_from_equatorial;
 
 /// How `nebulon shot` projects the sky onto its image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, ValueEnum)]
@@ -38,19 +38,6 @@ pub enum SkyFrame {
     Equatorial,
 }
 
-/// galactic_from_equatorial, J2000: the rows are the galactic axes (towards l = 0, b = 0;
-/// towards l = 90°, b = 0; the north galactic pole) in equatorial coordinates. The matrix
-/// A_G of the Hipparcos Catalogue, ESA SP-1200 (1997), vol. 1 §1.5.3, eq. 1.5.11, which
-/// realises the IAU 1958 definition in ICRS/J2000: NGP at RA 192.85948°, Dec +27.12825°,
-/// l = 0 towards RA 266.40499°, Dec −28.93617° (SPEC §1.4).
-pub fn galactic_from_equatorial() -> DMat3 {
-    DMat3::from_cols(
-        DVec3::new(-0.054_875_560_4, 0.494_109_427_9, -0.867_666_149_0),
-        DVec3::new(-0.873_437_090_2, -0.444_829_630_0, -0.198_076_373_4),
-        DVec3::new(-0.483_835_015_5, 0.746_982_244_5, 0.455_983_776_2),
-    )
-}
-
 /// universe_from_equatorial as a rotation: the columns are the equatorial axes (RA 0 h;
 /// RA 6 h; the north celestial pole) in the universe frame (SPEC §2).
 pub fn universe_from_equatorial_axes() -> DMat3 {
@@ -67,9 +54,7 @@ impl SkyFrame {
     pub fn universe_from_frame(self) -> DMat3 {
         match self {
             Self::Equatorial => universe_from_equatorial_axes(),
-            Self::Galactic => {
-                universe_from_equatorial_axes() * galactic_from_equatorial().transpose()
-            }
+            Self::Galactic => crate::astro::universe_from_galactic(),
         }
     }
 }
@@ -275,6 +260,28 @@ fn bilinear(img: &image::RgbaImage, x: f64, y: f64) -> image::Rgba<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// galactic_from_equatorial, J2000: the rows are the galactic axes (towards l = 0, b = 0;
+    /// towards l = 90°, b = 0; the north galactic pole) in equatorial coordinates. The matrix
+    /// A_G of the Hipparcos Catalogue, ESA SP-1200 (1997), vol. 1 §1.5.3, eq. 1.5.11, which
+    /// realises the IAU 1958 definition in ICRS/J2000: NGP at RA 192.85948°, Dec +27.12825°,
+    /// l = 0 towards RA 266.40499°, Dec −28.93617° (SPEC §1.4).
+    fn galactic_from_equatorial() -> DMat3 {
+        DMat3::from_cols(
+            DVec3::new(-0.054_875_560_4, 0.494_109_427_9, -0.867_666_149_0),
+            DVec3::new(-0.873_437_090_2, -0.444_829_630_0, -0.198_076_373_4),
+            DVec3::new(-0.483_835_015_5, 0.746_982_244_5, 0.455_983_776_2),
+        )
+    }
+
+    /// The one galactic frame (`astro`, from SPEC §1.4's pole and zero of longitude) is
+    /// the Hipparcos Catalogue's published matrix, an independent realisation.
+    #[test]
+    fn the_galactic_frame_is_the_hipparcos_matrix() {
+        let published = universe_from_equatorial_axes() * galactic_from_equatorial().transpose();
+        let ours = SkyFrame::Galactic.universe_from_frame();
+        assert!(ours.abs_diff_eq(published, 2e-6), "{ours} vs {published}");
+    }
 
     /// (l, b) in degrees of RA/Dec in degrees, through the matrix.
     fn galactic(ra_deg: f64, dec_deg: f64) -> (f64, f64) {
