@@ -9,6 +9,7 @@ mod bench;
 mod data;
 mod reconstruct;
 mod render;
+mod sky;
 mod values;
 
 use std::process::ExitCode;
@@ -52,6 +53,9 @@ enum Command {
     /// Make add-on folders (a photograph as a nebula you can fly into).
     #[command(subcommand)]
     Addon(addon::AddonCommand),
+    /// The sky from a place: the stars drawn there, counted.
+    #[command(subcommand)]
+    Sky(sky::SkyCommand),
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -97,6 +101,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Tour(args) => render::tour(args),
         Command::Bench(command) => bench::run(command),
         Command::Addon(command) => addon::run(command),
+        Command::Sky(command) => sky::run(command),
     }
 }
 

@@ -5,6 +5,7 @@
 //! `nebulon shot` both use them, and [`headless`] renders frames without a window
 //! (`nebulon shot`, `tour`, the benches).
 
+pub mod galaxy;
 pub mod headless;
 
 pub use headless::Headless;
@@ -44,6 +45,8 @@ pub struct Universe {
     /// Catalog index → the intensity a derived volume needs (a reconstruction: its
     /// photograph's; a `.cmod`: Celestia's look), read once from beside its cached volume.
     stored_intensity: std::sync::Mutex<HashMap<usize, f32>>,
+    /// The generated stars, around the `Milky Way` entry ([`galaxy`]).
+    galaxy: galaxy::GalaxyCell,
 }
 
 /// The bundled demo nebulae alone (`catalogs/nebulae.dsc`), for scenes that want only them.
@@ -103,6 +106,7 @@ impl Universe {
             volumes,
             reports,
             stored_intensity: Default::default(),
+            galaxy: Default::default(),
         }
     }
 
