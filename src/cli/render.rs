@@ -95,9 +95,17 @@ pub(super) struct StarArgs {
         allow_negative_numbers = true
     )]
     faintest_mag: f32,
+    /// Leave the galaxy out: no generated stars (the frame is the catalogs' alone).
+    #[arg(long)]
+    no_galaxy: bool,
 }
 
 impl StarArgs {
+    /// Whether the galaxy is drawn (`--no-galaxy`).
+    pub(super) fn galaxy(&self) -> bool {
+        !self.no_galaxy
+    }
+
     pub(super) fn light(&self) -> Option<StarLight> {
         (!self.no_stars).then(|| StarLight {
             faintest_mag: FaintestMag::clamped(self.faintest_mag),
@@ -300,6 +308,7 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     let intensity = args.intensity.map(Intensity::get);
     let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size)?;
     headless.set_stars(args.stars.light());
+    headless.set_galaxy(args.stars.galaxy());
     let img = headless.render(
         &camera,
         |id| RenderSettings {
@@ -398,6 +407,7 @@ pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
     let ctx = gpu()?;
     let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size)?;
     headless.set_stars(args.stars.light());
+    headless.set_galaxy(args.stars.galaxy());
     let frames = timeline.frame_count(fps);
     let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(

@@ -32,6 +32,8 @@ pub struct Headless<'u> {
     stars: Option<StarLight>,
     /// Whether resident volumes are drawn (`bench sky` times the sky alone).
     volumes: bool,
+    /// Whether the galaxy's generated stars are drawn (`--no-galaxy` turns them off).
+    galaxy: bool,
 }
 
 /// What the GPU draws from one pose: the raymarch draws, the deep-sky sprites, the stars.
@@ -79,6 +81,7 @@ impl<'u> Headless<'u> {
             size,
             stars: Some(StarLight::default()),
             volumes: true,
+            galaxy: true,
         })
     }
 
@@ -91,6 +94,12 @@ impl<'u> Headless<'u> {
     /// Draws stars as `light` says, or leaves them out (`None`).
     pub fn set_stars(&mut self, light: Option<StarLight>) {
         self.stars = light;
+    }
+
+    /// Draws the generated stars of the galaxy (when the catalogs have one), or leaves
+    /// them out (`--no-galaxy`: the frame is then exactly the catalog's).
+    pub fn set_galaxy(&mut self, galaxy: bool) {
+        self.galaxy = galaxy;
     }
 
     pub fn residency(&self) -> &GpuResidency {
@@ -174,7 +183,14 @@ impl<'u> Headless<'u> {
                 .frame_sprites(&self.residency, camera, size, &in_view, faintest_mag);
         let stars = self
             .stars
-            .map(|light| self.universe.frame_stars(camera, size, light))
+            .map(|light| {
+                let mut stars = self.universe.frame_stars(camera, size, light);
+                if self.galaxy {
+                    // Headless frames generate synchronously (the window must not).
+                    stars.extend(self.universe.frame_generated_stars(camera, size, light));
+                }
+                stars
+            })
             .unwrap_or_default();
         Scene {
             draws,
