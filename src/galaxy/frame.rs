@@ -16,7 +16,7 @@ use glam::{DMat3, DVec3};
 
 use super::constants::{
     BUNDLED_CENTRE_DEC_DEG, BUNDLED_CENTRE_DISTANCE_LY, BUNDLED_CENTRE_RA_HOURS, LY_PER_PC,
-    NGP_DEC_DEG, NGP_RA_DEG, SUN_ABOVE_PLANE_PC,
+    SUN_ABOVE_PLANE_PC,
 };
 
 /// The universe frame (SPEC §2) of an equatorial position, from the ground room that
@@ -184,8 +184,8 @@ mod tests {
         let f = GalacticFrame::bundled();
         // SPEC §2 written out for the pole, independently of the helper.
         let (a, d, e) = (
-            NGP_RA_DEG.to_radians(),
-            NGP_DEC_DEG.to_radians(),
+            crate::astro::constants::NGP_RA_DEG.to_radians(),
+            crate::astro::constants::NGP_DEC_DEG.to_radians(),
             crate::astro::constants::J2000_OBLIQUITY_DEG.to_radians(),
         );
         let pole = DVec3::new(

@@ -5,6 +5,7 @@
 //! `nebulon shot` both use them, and [`headless`] renders frames without a window
 //! (`nebulon shot`, `tour`, the benches).
 
+pub mod galaxy;
 pub mod headless;
 
 pub use headless::Headless;
@@ -48,6 +49,8 @@ pub struct Universe {
     /// The magnitudes of nebulae with a volume but no catalog `AbsMag`, from their
     /// volume's own light, measured off the render thread ([`VolumeLights`]).
     volume_lights: Arc<VolumeLights>,
+    /// The generated stars, around the `Milky Way` entry ([`galaxy`]).
+    galaxy: galaxy::GalaxyCell,
 }
 
 /// What a nebula with a volume but no catalog `AbsMag` needs for the magnitude of its own
@@ -221,6 +224,7 @@ impl Universe {
             reports,
             stored_intensity: Default::default(),
             volume_lights,
+            galaxy: Default::default(),
         }
     }
 
