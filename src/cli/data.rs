@@ -321,6 +321,17 @@ fn vol_info(file: &std::path::Path, json: bool) -> anyhow::Result<ExitCode> {
             s.mean[2],
             s.max
         );
+        match &s.dust {
+            Some(d) => eprintln!(
+                "  dust (format version {}): extinction per path-length unit min {} mean {:.4} max {}, {:.2} % non-zero",
+                d.format_version,
+                d.min,
+                d.mean,
+                d.max,
+                100.0 * d.nonzero_fraction
+            ),
+            None => eprintln!("  dust: none (format version 1, emission only)"),
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
