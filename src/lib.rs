@@ -31,6 +31,7 @@ pub mod app;
 pub mod bench;
 pub mod bundled;
 pub mod catalog;
+pub mod dust;
 pub mod flight;
 pub mod gpu;
 pub mod imagery;
