@@ -171,6 +171,32 @@ fn issue_28_optical_depth_volume_matches_an_independent_quadrature_to_random_vox
         assert!(err < 1e-5, "coarse voxel {i}: τ {got} vs quadrature {want}");
     }
     println!("coarse (factor 3) optical depth vs f64 quadrature: worst relative error {worst:.2e}");
+
+    // Off the lattice: from random points, and from points a rounding error off a lattice
+    // plane.
+    let mut worst = 0.0f64;
+    for k in 0..200 {
+        let frac = |v: u32| (v as f32 / 997.0) - 0.5;
+        let mut o = Vec3::new(
+            frac(rnd(997)) * 0.99,
+            frac(rnd(997)) * 0.8,
+            frac(rnd(997)) * 0.56,
+        );
+        if k % 2 == 0 {
+            let g = field.grid_of(o).round() + Vec3::splat(if k % 4 == 0 { 1e-5 } else { -1e-5 });
+            o = field.point_of(g);
+        }
+        let got = nebulon::dust::optical_depth::tau_to_point(&field, star, o) as f64;
+        let want = tau_f64(&field, dv(star), dv(o), 40_000);
+        let err = (got - want).abs() / want.max(1e-3);
+        worst = worst.max(err);
+        assert!(
+            err < 1e-5,
+            "point {o} (g {}): τ {got} vs quadrature {want}",
+            field.grid_of(o)
+        );
+    }
+    println!("off-lattice optical depth vs f64 quadrature: worst relative error {worst:.2e}");
 }
 
 #[test]
