@@ -37,6 +37,7 @@ pub mod bench;
 pub mod bundled;
 pub mod cache;
 pub mod catalog;
+pub mod dust;
 pub mod flight;
 pub mod fsutil;
 pub mod galaxy;
