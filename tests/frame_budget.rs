@@ -76,6 +76,7 @@ fn issue_14_a_refined_layer_equals_the_direct_frame() {
         size: SIZE,
         instances: std::slice::from_ref(&star),
         stars: &[],
+        galaxy: None,
     });
     let draws = scene.draws(SIZE);
     let direct = target

@@ -160,3 +160,23 @@ fn issue_22_star_uniforms_match_the_wgsl_structs() {
     );
     assert_eq!(size as usize, size_of::<StarInstance>());
 }
+
+#[test]
+fn issue_27_galaxy_uniforms_match_the_wgsl_structs() {
+    use nebulon::gpu::galaxy::{BackgroundUniforms, GalaxyUniforms, SHADER_SOURCE};
+    let module = parse(SHADER_SOURCE);
+    let (members, size) = wgsl_struct(&module, "Galaxy");
+    assert_eq!(
+        members,
+        rust_offsets!(GalaxyUniforms; origin_pc, gc_row_x, gc_row_y, gc_row_z, pop, colour,
+            bulge, bar, bar_misc, hole_arms, arms, arm_dust, dust, extinction, switches, march,
+            table, face, bounds)
+    );
+    assert_eq!(size as usize, size_of::<GalaxyUniforms>());
+    let (members, size) = wgsl_struct(&module, "Background");
+    assert_eq!(
+        members,
+        rust_offsets!(BackgroundUniforms; view_x, view_y, view_z, viewport, scale)
+    );
+    assert_eq!(size as usize, size_of::<BackgroundUniforms>());
+}

@@ -52,6 +52,7 @@ fn render(
                 size: SIZE,
                 instances: sprites,
                 stars,
+                galaxy: None,
             }),
         )
         .expect("render")
@@ -240,6 +241,7 @@ fn issue_22_no_stars_builds_no_star_pipeline() {
                 size: [32, 24],
                 instances: &[],
                 stars: &[],
+                galaxy: None,
             }),
         )
         .expect("render");

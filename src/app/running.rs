@@ -78,6 +78,9 @@ pub struct Running {
     budgeted: BudgetedVolumes,
     /// A frame was drawn since the last update (whose time the controller learns from).
     drew_frame: bool,
+    /// The Milky Way's glow and its catalog entry (whose sprite it replaces), when the
+    /// catalogs have one.
+    galaxy: Option<(crate::galaxy::GalaxyModel, usize)>,
 }
 
 /// What the update step decided; the render step draws it.
@@ -156,6 +159,9 @@ impl Running {
             tour,
             budgeted: BudgetedVolumes::new(options.budget_ms.unwrap_or(settings.budget_ms)),
             drew_frame: false,
+            // Off in the window until the cube is cheap (a 256² cube from the Sun takes
+            // minutes on lavapipe, spread over six frames): `universe.galaxy()` turns it on.
+            galaxy: None,
         })
     }
 
@@ -617,11 +623,20 @@ impl Running {
             .collect();
         let settings_of = |id| per_nebula.get(&id).copied().unwrap_or_default();
         let draws = universe.frame_draws(&self.residency, &camera, size, settings_of, Lod::Full);
+        // The glow replaces the Milky Way entry's sprite.
+        let in_view: Vec<u32> = match &self.galaxy {
+            Some((_, id)) => in_view
+                .iter()
+                .copied()
+                .filter(|&i| i as usize != *id)
+                .collect(),
+            None => in_view.clone(),
+        };
         let sprites = universe.frame_sprites(
             &self.residency,
             &camera,
             size,
-            in_view,
+            &in_view,
             settings.faintest().get(),
         );
         // Stars are sprites at the window's full resolution, whatever the volume layer's
@@ -636,6 +651,15 @@ impl Running {
             size,
             instances: &sprites,
             stars: &stars,
+            galaxy: self
+                .galaxy
+                .as_ref()
+                .map(|(model, _)| crate::gpu::galaxy::Glow {
+                    model,
+                    faintest_mag: f64::from(settings.faintest().get()),
+                    brightness: 1.0,
+                    refresh: crate::gpu::galaxy::Refresh::Spread,
+                }),
         });
         let mut encoder = self
             .ctx

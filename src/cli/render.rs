@@ -87,6 +87,10 @@ pub(super) struct StarArgs {
     /// Leave the stars out.
     #[arg(long)]
     no_stars: bool,
+    /// Draw the Milky Way's glow (when a catalog has a `Milky Way` entry). Slow on a
+    /// CPU renderer: the glow's cube is minutes on lavapipe.
+    #[arg(long)]
+    pub(super) galaxy: bool,
     /// The faintest apparent magnitude drawn, in [1, 15] (the window's `[` and `]`).
     #[arg(
         long,
@@ -300,6 +304,9 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
     let intensity = args.intensity.map(Intensity::get);
     let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size)?;
     headless.set_stars(args.stars.light());
+    if args.stars.galaxy {
+        headless.set_galaxy(true);
+    }
     let img = headless.render(
         &camera,
         |id| RenderSettings {
@@ -398,6 +405,9 @@ pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
     let ctx = gpu()?;
     let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size)?;
     headless.set_stars(args.stars.light());
+    if args.stars.galaxy {
+        headless.set_galaxy(true);
+    }
     let frames = timeline.frame_count(fps);
     let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(

@@ -7,6 +7,7 @@
 
 pub(crate) mod binding;
 pub mod context;
+pub mod galaxy;
 pub mod layer;
 pub mod points;
 mod quads;
@@ -177,6 +178,9 @@ pub struct Sprites<'a> {
     pub size: [u32; 2],
     pub instances: &'a [points::PointInstance],
     pub stars: &'a [crate::view::starlight::StarInstance],
+    /// The Milky Way's glow behind everything (`None`: no galaxy, and the frame is byte
+    /// for byte what it was before the glow existed).
+    pub galaxy: Option<galaxy::Glow<'a>>,
 }
 
 /// Draws a frame: clear to black, then stars, deep-sky sprites and every nebula, additively,
@@ -189,6 +193,9 @@ pub struct FrameRenderer {
     pub stars: stars::StarRenderer,
     pub points: points::PointRenderer,
     pub compositor: layer::Compositor,
+    /// The glow's renderer, created the first time a frame has a galaxy (a scene without
+    /// one never compiles its shader).
+    pub galaxy: std::sync::OnceLock<galaxy::GalaxyRenderer>,
 }
 
 impl FrameRenderer {
@@ -198,6 +205,7 @@ impl FrameRenderer {
             stars: stars::StarRenderer::new(&ctx.device),
             points: points::PointRenderer::new(&ctx.device),
             compositor: layer::Compositor::new(&ctx.device),
+            galaxy: std::sync::OnceLock::new(),
         }
     }
 
@@ -234,8 +242,15 @@ impl FrameRenderer {
         });
     }
 
-    /// The frame's pass: clear, stars, sprites, then `volumes`. Stars come first so that
-    /// everything else adds on top (a star behind a nebula shows through it).
+    /// The glow's renderer (created on first use, with the window's face size).
+    pub fn galaxy_renderer(&self, ctx: &GpuContext) -> &galaxy::GalaxyRenderer {
+        self.galaxy
+            .get_or_init(|| galaxy::GalaxyRenderer::new(&ctx.device, galaxy::DEFAULT_FACE_SIZE))
+    }
+
+    /// The frame's pass: clear, the galaxy's glow, stars, sprites, then `volumes`. The glow
+    /// and the stars come first so that everything else adds on top (a star behind a nebula
+    /// shows through it).
     fn frame_pass(
         &self,
         ctx: &GpuContext,
@@ -256,6 +271,19 @@ impl FrameRenderer {
             self.points
                 .prepare(&ctx.device, &ctx.queue, s.camera, s.size, s.instances)
         });
+        let glow = sprites
+            .and_then(|s| s.galaxy.map(|g| (s, g)))
+            .map(|(s, g)| {
+                let renderer = self.galaxy_renderer(ctx);
+                let sky = galaxy::SkyView {
+                    model: g.model,
+                    camera: s.camera,
+                    faintest_mag: g.faintest_mag,
+                    brightness: g.brightness,
+                };
+                renderer.prepare(ctx, encoder, &sky, s.size, g.refresh);
+                renderer
+            });
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("FrameRenderer::pass"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -272,6 +300,9 @@ impl FrameRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        if let Some(glow) = glow {
+            glow.draw(&ctx.device, &mut pass, format);
+        }
         self.stars.draw(&ctx.device, &mut pass, format, star_count);
         self.points
             .draw(&ctx.device, &mut pass, format, sprite_count);

@@ -32,6 +32,9 @@ pub struct Headless<'u> {
     stars: Option<StarLight>,
     /// Whether resident volumes are drawn (`bench sky` times the sky alone).
     volumes: bool,
+    /// The Milky Way's glow and its catalog entry (whose sprite it replaces), when the
+    /// catalogs have one; `None` draws none (`--no-galaxy`).
+    galaxy: Option<(crate::galaxy::GalaxyModel, usize)>,
 }
 
 /// What the GPU draws from one pose: the raymarch draws, the deep-sky sprites, the stars.
@@ -42,12 +45,18 @@ struct Scene<'a> {
 }
 
 impl Scene<'_> {
-    fn sprites<'s>(&'s self, camera: &'s Camera, size: [u32; 2]) -> Option<Sprites<'s>> {
+    fn sprites<'s>(
+        &'s self,
+        camera: &'s Camera,
+        size: [u32; 2],
+        galaxy: Option<crate::gpu::galaxy::Glow<'s>>,
+    ) -> Option<Sprites<'s>> {
         Some(Sprites {
             camera,
             size,
             instances: &self.sprites,
             stars: &self.stars,
+            galaxy,
         })
     }
 }
@@ -79,6 +88,9 @@ impl<'u> Headless<'u> {
             size,
             stars: Some(StarLight::default()),
             volumes: true,
+            // Off until the cube is cheap: on lavapipe a 256² cube from the Sun takes
+            // minutes (issue 27's speed items); `set_galaxy(true)` / `--galaxy` turn it on.
+            galaxy: None,
         })
     }
 
@@ -86,6 +98,23 @@ impl<'u> Headless<'u> {
     /// alone; residency still runs).
     pub fn set_volumes(&mut self, volumes: bool) {
         self.volumes = volumes;
+    }
+
+    /// Draws the Milky Way's glow (when the catalogs have its entry) or leaves it out.
+    pub fn set_galaxy(&mut self, on: bool) {
+        self.galaxy = if on { self.universe.galaxy() } else { None };
+    }
+
+    /// The glow of a frame: headless frames draw the whole cube at once.
+    fn glow(&self) -> Option<crate::gpu::galaxy::Glow<'_>> {
+        self.galaxy
+            .as_ref()
+            .map(|(model, _)| crate::gpu::galaxy::Glow {
+                model,
+                faintest_mag: f64::from(self.stars.unwrap_or_default().faintest_mag.get()),
+                brightness: 1.0,
+                refresh: crate::gpu::galaxy::Refresh::Now,
+            })
     }
 
     /// Draws stars as `light` says, or leaves them out (`None`).
@@ -154,7 +183,7 @@ impl<'u> Headless<'u> {
             &self.ctx,
             &self.renderer,
             &scene.draws,
-            scene.sprites(camera, size),
+            scene.sprites(camera, size, self.glow()),
         )?)
     }
 
@@ -167,7 +196,11 @@ impl<'u> Headless<'u> {
         } else {
             Vec::new()
         };
-        let in_view = self.universe.in_view(camera, size);
+        let mut in_view = self.universe.in_view(camera, size);
+        if let Some((_, id)) = &self.galaxy {
+            // The glow replaces the Milky Way entry's sprite.
+            in_view.retain(|&i| i as usize != *id);
+        }
         let faintest_mag = self.stars.unwrap_or_default().faintest_mag.get();
         let sprites =
             self.universe
@@ -198,7 +231,7 @@ impl<'u> Headless<'u> {
             &self.ctx,
             &self.renderer,
             &scene.draws,
-            scene.sprites(camera, size),
+            scene.sprites(camera, size, self.glow()),
         )?;
         Ok(t.elapsed().as_secs_f64() * 1e3)
     }
@@ -227,7 +260,7 @@ impl<'u> Headless<'u> {
             &self.renderer,
             budgeted,
             (&scene.draws, scaled),
-            scene.sprites(camera, size),
+            scene.sprites(camera, size, self.glow()),
         )?;
         let ms = t.elapsed().as_secs_f64() * 1e3;
         budgeted.budget.observe(ms);

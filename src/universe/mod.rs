@@ -332,6 +332,18 @@ impl Universe {
 }
 
 impl Universe {
+    /// The Milky Way's model around the catalog's `Milky Way` entry (SPEC §1.4), and the
+    /// entry's id; `None` when no catalog has it.
+    pub fn galaxy(&self) -> Option<(crate::galaxy::GalaxyModel, usize)> {
+        let id = self.catalog.find("Milky Way")?;
+        let o = self.catalog.get(id)?;
+        let frame = crate::galaxy::GalacticFrame::new(
+            o.position_ly,
+            crate::galaxy::constants::SUN_ABOVE_PLANE_PC,
+        );
+        Some((crate::galaxy::GalaxyModel::new(frame), id))
+    }
+
     /// Whether object `id` gets a label seen from `camera_ly`: what is drawn (a galaxy or a
     /// globular bright enough for a sprite, any nebula), and an open cluster, which has no
     /// sprite, only while it would shine brighter than magnitude 1 with Celestia's

@@ -1,0 +1,834 @@
+//! The Milky Way's glow on the GPU (issue 27, `shaders/galaxy.wgsl`): the sky integral of
+//! [`crate::galaxy::sky::integrate`] rendered into a cube map around the camera, and a
+//! background pass that adds it to the frame before the stars, sprites and nebulae.
+//!
+//! **Light to pixels.** Each cube texel holds the column `S = ∫ j e^(−τ) ds` (L☉ pc⁻², per
+//! [B, V, R]) of the stars fainter than the faintest drawn magnitude m_lim, as
+//! `rgb = [R, V, B]`. A column is a surface brightness μ = 4.83 − 2.5 log10(100 S Ω″) in
+//! V mag arcsec⁻² (Ω″ = 2.3504·10⁻¹¹ sr, [`crate::galaxy::sky::magnitude_of_columns`]'s
+//! rule). The frame is linear in light: a pixel's value is
+//! `brightness · 10^(−0.4 (μ − μ_full))` with `μ_full = m_lim + 12.5` (19 mag arcsec⁻² at
+//! Celestia's default 6.5): tied to the faintest magnitude as the star pass's scale is
+//! ([`crate::view::starlight`]), so that `[` / `]` brighten and dim stars and glow
+//! together. With it the band from the Sun is ≈ 0.2–0.3 in Sagittarius and Scorpius
+//! (μ ≈ 20.5–21 for the unresolved light, as a dark-adapted eye sees it) and a few 8-bit
+//! steps at the anticentre; the background pass dithers the 8-bit rounding, so the faint
+//! glow has no bands.
+//!
+//! **Caching.** [`GalaxyRenderer::prepare`] re-renders the cube only when the camera has
+//! moved 1 % of its scale ([`refresh_scale_ly`]: the distance to the galactic plane or
+//! 100 pc, whichever is larger, and not more than the distance to the centre's bulge), or
+//! the faintest magnitude changed. In the window ([`Refresh::Spread`]) a refresh renders
+//! one face a frame into the back cube and then cross-fades from the old cube to the new
+//! over [`FADE_FRAMES`] frames; headless ([`Refresh::Now`]) all six faces are drawn at once.
+//! At rest nothing is rendered and every frame samples the same cube: frames are identical.
+
+use std::sync::Mutex;
+
+use glam::{DMat3, DVec3};
+
+use super::GpuContext;
+use super::binding::{bind_group, uniform_buffer, uniform_entry};
+use crate::galaxy::constants::{
+    ARM_CONTRAST_DUST, ARM_CONTRAST_YOUNG, ARM_COUNT, ARM_CROSSING_RADIUS_PC, ARM_PITCH_DEG,
+    ARM_PROFILE_EXPONENT, BAR_ANGLE_DEG, BAR_SCALE_X_PC, BAR_SCALE_Y_PC, BAR_SCALE_Z_PC,
+    BAR_SHARE_OF_BULGE_LIGHT, BULGE_X0_PC, BULGE_Y0_PC, BULGE_Z0_PC, DISK_HOLE_EXPONENT,
+    DISK_HOLE_RADIUS_PC, DUST_SCALE_HEIGHT_PC, DUST_SCALE_LENGTH_PC, EXTINCTION_BVR_OVER_V,
+    LY_PER_PC, MAG_PER_TAU, SUN_ABS_MAG_V,
+};
+use crate::galaxy::model::{
+    BOUND_HEIGHT_PC, BOUND_RADIUS_PC, GalaxyModel, POPULATIONS, TABLE_MAG_MIN, TABLE_MAG_STEP,
+};
+use crate::galaxy::sky::{MarchRule, SKY_RULE};
+use crate::view::Camera;
+
+pub const SHADER_SOURCE: &str = include_str!("../../shaders/galaxy.wgsl");
+
+/// The cube's texel format: linear light in half floats (columns span 10⁻² to 10⁴).
+pub const CUBE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// The window's default face size.
+pub const DEFAULT_FACE_SIZE: u32 = 256;
+/// Frames of the cross-fade from an old cube to its refresh.
+pub const FADE_FRAMES: u32 = 8;
+/// The camera moves this fraction of [`refresh_scale_ly`] before the cube is redrawn.
+pub const REFRESH_FRACTION: f64 = 0.01;
+/// μ_full − m_lim: the surface brightness (V mag arcsec⁻²) that draws at full value.
+pub const FULL_SURFACE_BRIGHTNESS_OVER_FAINTEST: f64 = 12.5;
+/// One square arcsecond, sr.
+const ARCSEC2_SR: f64 = 2.350_443_6e-11;
+
+/// The cube pass's uniforms. Keep in sync with `struct Galaxy` in shaders/galaxy.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GalaxyUniforms {
+    pub origin_pc: [f32; 4],
+    pub gc_row_x: [f32; 4],
+    pub gc_row_y: [f32; 4],
+    pub gc_row_z: [f32; 4],
+    pub pop: [[f32; 4]; POPULATIONS],
+    pub colour: [[f32; 4]; POPULATIONS],
+    pub bulge: [f32; 4],
+    pub bar: [f32; 4],
+    pub bar_misc: [f32; 4],
+    pub hole_arms: [f32; 4],
+    pub arms: [f32; 4],
+    pub arm_dust: [f32; 4],
+    pub dust: [f32; 4],
+    pub extinction: [f32; 4],
+    pub switches: [f32; 4],
+    pub march: [f32; 4],
+    pub table: [f32; 4],
+    pub face: [f32; 4],
+    pub bounds: [f32; 4],
+}
+
+const _: () = assert!(std::mem::size_of::<GalaxyUniforms>() == 29 * 16);
+
+/// The background pass's uniforms. Keep in sync with `struct Background` in
+/// shaders/galaxy.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BackgroundUniforms {
+    pub view_x: [f32; 4],
+    pub view_y: [f32; 4],
+    pub view_z: [f32; 4],
+    pub viewport: [f32; 4],
+    pub scale: [f32; 4],
+}
+
+const _: () = assert!(std::mem::size_of::<BackgroundUniforms>() == 80);
+
+fn on(b: bool) -> f32 {
+    if b { 1.0 } else { 0.0 }
+}
+
+/// The mean over azimuth of the arm profile ((1 + cos ψ)/2)^n: C(2n, n)/4^n (model.rs).
+fn arm_profile_mean() -> f64 {
+    let n = ARM_PROFILE_EXPONENT as u32;
+    let mut c = 1.0;
+    for k in 0..n {
+        c *= f64::from(2 * n - k) / f64::from(k + 1);
+    }
+    c / 4f64.powi(ARM_PROFILE_EXPONENT)
+}
+
+impl GalaxyUniforms {
+    /// The uniforms of face `face` (0..6, +X −X +Y −Y +Z −Z) of a `size`² cube seen from
+    /// `camera_ly`, with only stars fainter than `faintest_mag` glowing (`None`: all).
+    /// The camera's galactocentric position is computed in f64 and handed over in f32.
+    pub fn new(
+        model: &GalaxyModel,
+        camera_ly: DVec3,
+        faintest_mag: Option<f64>,
+        face: u32,
+        size: u32,
+        rule: MarchRule,
+    ) -> Self {
+        let o = model.frame.galactocentric_pc(camera_ly).as_vec3();
+        let m = model.frame.galactocentric_from_universe();
+        let row = |i: usize| {
+            let r = m.row(i).as_vec3();
+            [r.x, r.y, r.z, 0.0]
+        };
+        let c = &model.components;
+        let (bs, bc) = BAR_ANGLE_DEG.to_radians().sin_cos();
+        let x = EXTINCTION_BVR_OVER_V;
+        Self {
+            origin_pc: [o.x, o.y, o.z, faintest_mag.unwrap_or(0.0) as f32],
+            gc_row_x: row(0),
+            gc_row_y: row(1),
+            gc_row_z: row(2),
+            pop: std::array::from_fn(|k| {
+                [
+                    model.light_per_shape[k] as f32,
+                    model.scale_height_pc[k] as f32,
+                    model.scale_length_pc[k] as f32,
+                    model.sun_norm[k] as f32,
+                ]
+            }),
+            colour: model
+                .colour_bvr
+                .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32, 0.0]),
+            bulge: [
+                BULGE_X0_PC as f32,
+                BULGE_Y0_PC as f32,
+                BULGE_Z0_PC as f32,
+                model.g2_volume_pc3 as f32,
+            ],
+            bar: [
+                BAR_SCALE_X_PC as f32,
+                BAR_SCALE_Y_PC as f32,
+                BAR_SCALE_Z_PC as f32,
+                model.bar_volume_pc3 as f32,
+            ],
+            bar_misc: [bc as f32, bs as f32, BAR_SHARE_OF_BULGE_LIGHT as f32, 0.0],
+            hole_arms: [
+                DISK_HOLE_RADIUS_PC as f32,
+                DISK_HOLE_EXPONENT as f32,
+                ARM_COUNT as f32,
+                ARM_CROSSING_RADIUS_PC as f32,
+            ],
+            arms: [
+                (1.0 / ARM_PITCH_DEG.to_radians().tan()) as f32,
+                ARM_PROFILE_EXPONENT as f32,
+                ARM_CONTRAST_YOUNG as f32,
+                ARM_CONTRAST_DUST as f32,
+            ],
+            arm_dust: [
+                arm_profile_mean() as f32,
+                model.kappa_v_at_sun as f32,
+                model.dust_norm as f32,
+                0.0,
+            ],
+            dust: [
+                DUST_SCALE_LENGTH_PC as f32,
+                DUST_SCALE_HEIGHT_PC as f32,
+                0.0,
+                0.0,
+            ],
+            extinction: [x[0] as f32, x[1] as f32, x[2] as f32, MAG_PER_TAU as f32],
+            switches: [on(c.bulge), on(c.arms), on(c.hole), on(c.dust)],
+            march: [
+                rule.max_step_pc as f32,
+                rule.max_steps as f32,
+                BOUND_RADIUS_PC as f32,
+                on(faintest_mag.is_some()),
+            ],
+            table: [
+                TABLE_MAG_MIN as f32,
+                (1.0 / TABLE_MAG_STEP) as f32,
+                model.unresolved_table.len() as f32,
+                0.0,
+            ],
+            face: [face as f32, size as f32, 0.0, 0.0],
+            bounds: [BOUND_HEIGHT_PC as f32, 0.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// The universe direction of texel centre (i, j) (from the top left) of cube face `face`
+/// of a `size`² cube: the shader's `cube_dir`, for tests and readbacks.
+pub fn cube_texel_dir(face: u32, i: u32, j: u32, size: u32) -> DVec3 {
+    let sc = 2.0 * (f64::from(i) + 0.5) / f64::from(size) - 1.0;
+    let tc = 2.0 * (f64::from(j) + 0.5) / f64::from(size) - 1.0;
+    let d = match face {
+        0 => DVec3::new(1.0, -tc, -sc),
+        1 => DVec3::new(-1.0, -tc, sc),
+        2 => DVec3::new(sc, 1.0, tc),
+        3 => DVec3::new(sc, -1.0, -tc),
+        4 => DVec3::new(sc, -tc, 1.0),
+        _ => DVec3::new(-sc, -tc, -1.0),
+    };
+    d.normalize()
+}
+
+/// Pixel value per unit column (L☉ pc⁻²) for a faintest magnitude `faintest_mag`, times
+/// `brightness` (the module's doc).
+pub fn pixel_per_column(faintest_mag: f64, brightness: f64) -> f64 {
+    let mu_full = faintest_mag + FULL_SURFACE_BRIGHTNESS_OVER_FAINTEST;
+    brightness * 10f64.powf(-0.4 * (SUN_ABS_MAG_V - mu_full)) * 100.0 * ARCSEC2_SR
+}
+
+/// The distance the camera may move, over [`REFRESH_FRACTION`], before the cube is redrawn:
+/// its height above the plane (at least 100 pc), and no more than its distance to the
+/// centre (ly).
+pub fn refresh_scale_ly(model: &GalaxyModel, camera_ly: DVec3) -> f64 {
+    let q = model.frame.galactocentric_pc(camera_ly);
+    let from_plane = q.z.abs().max(100.0);
+    from_plane.min(q.length().max(100.0)) * LY_PER_PC
+}
+
+/// What the sky is seen with this frame.
+#[derive(Clone, Copy, Debug)]
+pub struct SkyView<'a> {
+    pub model: &'a GalaxyModel,
+    pub camera: &'a Camera,
+    /// The star pass's faintest magnitude.
+    pub faintest_mag: f64,
+    /// The glow's brightness factor (1: the module doc's scale).
+    pub brightness: f64,
+}
+
+/// The glow of one frame, as [`super::Sprites`] carries it (the camera is the frame's).
+#[derive(Clone, Copy, Debug)]
+pub struct Glow<'a> {
+    pub model: &'a GalaxyModel,
+    /// The star pass's faintest magnitude.
+    pub faintest_mag: f64,
+    /// The glow's brightness factor (1: the module doc's scale).
+    pub brightness: f64,
+    pub refresh: Refresh,
+}
+
+/// How a needed refresh is spread.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Refresh {
+    /// All six faces now, no fade (headless `shot`, tests).
+    Now,
+    /// One face a frame, then a cross-fade (the window).
+    Spread,
+}
+
+/// What the cube holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Key {
+    camera_ly: DVec3,
+    faintest_mag: f64,
+}
+
+#[derive(Debug, Default)]
+struct State {
+    /// Which of the two cubes is current (0 or 1) and what it holds.
+    current: usize,
+    current_key: Option<Key>,
+    /// A refresh into the other cube: its key and the faces done.
+    pending: Option<(Key, u32)>,
+    /// Frames of the fade left (0: the current cube alone).
+    fade_left: u32,
+}
+
+/// The glow's pipelines, cube maps and uniforms, created once.
+#[derive(Debug)]
+pub struct GalaxyRenderer {
+    face_size: u32,
+    cube_pipeline: wgpu::RenderPipeline,
+    background_layout: wgpu::PipelineLayout,
+    shader: wgpu::ShaderModule,
+    background_pipelines:
+        Mutex<std::collections::HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>>,
+    cube_bgl: wgpu::BindGroupLayout,
+    face_uniforms: Vec<wgpu::Buffer>,
+    face_bind_groups: Mutex<Option<Vec<wgpu::BindGroup>>>,
+    table: Mutex<Option<(usize, wgpu::Buffer)>>,
+    cubes: [wgpu::Texture; 2],
+    face_views: [Vec<wgpu::TextureView>; 2],
+    background_uniforms: wgpu::Buffer,
+    /// Bind groups sampling (previous, current) = (1, 0) and (0, 1).
+    background_groups: [wgpu::BindGroup; 2],
+    state: Mutex<State>,
+}
+
+impl GalaxyRenderer {
+    /// A renderer with `face_size`² cube faces.
+    pub fn new(device: &wgpu::Device, face_size: u32) -> Self {
+        let label = "GalaxyRenderer";
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("GalaxyRenderer::shader"),
+            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
+        });
+        let cube_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("GalaxyRenderer::cube_bind_group_layout"),
+            entries: &[
+                uniform_entry::<GalaxyUniforms>(0, wgpu::ShaderStages::FRAGMENT),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let cube_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("GalaxyRenderer::cube_pipeline_layout"),
+            bind_group_layouts: &[Some(&cube_bgl)],
+            immediate_size: 0,
+        });
+        let cube_pipeline = pipeline(
+            device,
+            "GalaxyRenderer::cube_pipeline",
+            &cube_layout,
+            &shader,
+            "fs_main",
+            CUBE_FORMAT,
+            None,
+        );
+        let background_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("GalaxyRenderer::background_bind_group_layout"),
+            entries: &[
+                uniform_entry::<BackgroundUniforms>(2, wgpu::ShaderStages::FRAGMENT),
+                cube_entry(3),
+                cube_entry(4),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 5,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let background_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("GalaxyRenderer::background_pipeline_layout"),
+            bind_group_layouts: &[Some(&background_bgl)],
+            immediate_size: 0,
+        });
+        let cubes = [0, 1].map(|i| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(&format!("{label}::cube{i}")),
+                size: wgpu::Extent3d {
+                    width: face_size,
+                    height: face_size,
+                    depth_or_array_layers: 6,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: CUBE_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        });
+        let face_views = [0, 1].map(|c| {
+            (0..6)
+                .map(|f| {
+                    cubes[c].create_view(&wgpu::TextureViewDescriptor {
+                        label: Some("GalaxyRenderer::face_view"),
+                        dimension: Some(wgpu::TextureViewDimension::D2),
+                        base_array_layer: f,
+                        array_layer_count: Some(1),
+                        ..Default::default()
+                    })
+                })
+                .collect::<Vec<_>>()
+        });
+        let cube_views = [0, 1].map(|c| {
+            cubes[c].create_view(&wgpu::TextureViewDescriptor {
+                label: Some("GalaxyRenderer::cube_view"),
+                dimension: Some(wgpu::TextureViewDimension::Cube),
+                ..Default::default()
+            })
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("GalaxyRenderer::sampler"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let background_uniforms =
+            uniform_buffer::<BackgroundUniforms>(device, "GalaxyRenderer::background_uniforms");
+        let background_groups = [0usize, 1].map(|current| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("GalaxyRenderer::background_bind_group"),
+                layout: &background_bgl,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: background_uniforms.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::TextureView(&cube_views[1 - current]),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: wgpu::BindingResource::TextureView(&cube_views[current]),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: wgpu::BindingResource::Sampler(&sampler),
+                    },
+                ],
+            })
+        });
+        let face_uniforms = (0..6)
+            .map(|f| {
+                uniform_buffer::<GalaxyUniforms>(device, &format!("{label}::face_uniforms{f}"))
+            })
+            .collect();
+        Self {
+            face_size,
+            cube_pipeline,
+            background_layout,
+            shader,
+            background_pipelines: Default::default(),
+            cube_bgl,
+            face_uniforms,
+            face_bind_groups: Default::default(),
+            table: Default::default(),
+            cubes,
+            face_views,
+            background_uniforms,
+            background_groups,
+            state: Default::default(),
+        }
+    }
+
+    /// The face size in texels.
+    pub fn face_size(&self) -> u32 {
+        self.face_size
+    }
+
+    /// Bytes of GPU memory the glow holds: two cubes of half floats, six face uniforms, the
+    /// background's uniforms and the unresolved table.
+    pub fn memory_bytes(&self) -> u64 {
+        let cube = u64::from(self.face_size).pow(2) * 6 * 8;
+        let table = self
+            .table
+            .lock()
+            .ok()
+            .and_then(|t| t.as_ref().map(|(_, b)| b.size()))
+            .unwrap_or(0);
+        2 * cube
+            + 6 * std::mem::size_of::<GalaxyUniforms>() as u64
+            + std::mem::size_of::<BackgroundUniforms>() as u64
+            + table
+    }
+
+    /// The current cube texture (tests read it back).
+    pub fn current_cube(&self) -> &wgpu::Texture {
+        let current = self.state.lock().map_or(0, |s| s.current);
+        &self.cubes[current]
+    }
+
+    /// Uploads `model`'s unresolved table once (again only if its length changes) and
+    /// builds the faces' bind groups on it.
+    fn ensure_table(&self, device: &wgpu::Device, queue: &wgpu::Queue, model: &GalaxyModel) {
+        let data: Vec<f32> = model
+            .unresolved_table
+            .iter()
+            .flat_map(|row| row.map(|v| v as f32))
+            .collect();
+        let mut table = self.table.lock().expect("galaxy table lock");
+        let fresh = table.as_ref().is_none_or(|(n, _)| *n != data.len());
+        if fresh {
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("GalaxyRenderer::unresolved_table"),
+                size: (data.len().max(1) * 4) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let groups = self
+                .face_uniforms
+                .iter()
+                .map(|u| {
+                    bind_group(
+                        device,
+                        "GalaxyRenderer::cube_bind_group",
+                        &self.cube_bgl,
+                        &[u.as_entire_binding(), buffer.as_entire_binding()],
+                    )
+                })
+                .collect();
+            *self
+                .face_bind_groups
+                .lock()
+                .expect("galaxy bind groups lock") = Some(groups);
+            *table = Some((data.len(), buffer));
+        }
+        if let Some((_, buffer)) = table.as_ref() {
+            // The same bytes every time the model is the same; written when a refresh
+            // starts, which is rare.
+            queue.write_buffer(buffer, 0, bytemuck::cast_slice(&data));
+        }
+    }
+
+    /// Records face `face` of cube `cube` seen from `key`.
+    fn record_face(
+        &self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        model: &GalaxyModel,
+        key: Key,
+        cube: usize,
+        face: u32,
+    ) {
+        let u = GalaxyUniforms::new(
+            model,
+            key.camera_ly,
+            Some(key.faintest_mag),
+            face,
+            self.face_size,
+            SKY_RULE,
+        );
+        ctx.queue.write_buffer(
+            &self.face_uniforms[face as usize],
+            0,
+            bytemuck::bytes_of(&u),
+        );
+        let groups = self
+            .face_bind_groups
+            .lock()
+            .expect("galaxy bind groups lock");
+        let Some(groups) = groups.as_ref() else {
+            return;
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("GalaxyRenderer::cube_pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.face_views[cube][face as usize],
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.cube_pipeline);
+        pass.set_bind_group(0, &groups[face as usize], &[]);
+        pass.draw(0..3, 0..1);
+    }
+
+    /// Brings the cube up to date for `sky` (the module doc's rule) and writes the
+    /// background's uniforms for `size`; returns how many faces it recorded.
+    pub fn prepare(
+        &self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        sky: &SkyView<'_>,
+        size: [u32; 2],
+        refresh: Refresh,
+    ) -> u32 {
+        let key = Key {
+            camera_ly: sky.camera.position_ly,
+            faintest_mag: sky.faintest_mag,
+        };
+        let mut state = self.state.lock().expect("galaxy state lock");
+        let stale = |k: &Key| {
+            k.faintest_mag != key.faintest_mag
+                || k.camera_ly.distance(key.camera_ly)
+                    > REFRESH_FRACTION * refresh_scale_ly(sky.model, k.camera_ly)
+        };
+        let mut recorded = 0;
+        let needs = state.current_key.as_ref().is_none_or(stale);
+        if needs && (refresh == Refresh::Now || state.current_key.is_none()) {
+            // Everything at once into the current cube.
+            self.ensure_table(&ctx.device, &ctx.queue, sky.model);
+            let cube = state.current;
+            for face in 0..6 {
+                self.record_face(ctx, encoder, sky.model, key, cube, face);
+            }
+            recorded = 6;
+            state.current_key = Some(key);
+            state.pending = None;
+            state.fade_left = 0;
+        } else if state.fade_left > 0 {
+            state.fade_left -= 1;
+        } else if let Some((pkey, done)) = state.pending {
+            let other = 1 - state.current;
+            self.record_face(ctx, encoder, sky.model, pkey, other, done);
+            recorded = 1;
+            if done + 1 == 6 {
+                state.current = other;
+                state.current_key = Some(pkey);
+                state.pending = None;
+                state.fade_left = FADE_FRAMES;
+            } else {
+                state.pending = Some((pkey, done + 1));
+            }
+        } else if needs {
+            self.ensure_table(&ctx.device, &ctx.queue, sky.model);
+            let other = 1 - state.current;
+            self.record_face(ctx, encoder, sky.model, key, other, 0);
+            recorded = 1;
+            state.pending = Some((key, 1));
+        }
+        let fade = 1.0 - state.fade_left as f32 / FADE_FRAMES as f32;
+        let m = DMat3::from_quat(sky.camera.orientation);
+        let col = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+        let p = sky.camera.projection(size);
+        let u = BackgroundUniforms {
+            view_x: col(m.x_axis),
+            view_y: col(m.y_axis),
+            view_z: col(m.z_axis),
+            viewport: [
+                size[0].max(1) as f32,
+                size[1].max(1) as f32,
+                (p.tan_half_fov * p.aspect) as f32,
+                p.tan_half_fov as f32,
+            ],
+            scale: [
+                pixel_per_column(sky.faintest_mag, sky.brightness) as f32,
+                fade,
+                0.0,
+                0.0,
+            ],
+        };
+        ctx.queue
+            .write_buffer(&self.background_uniforms, 0, bytemuck::bytes_of(&u));
+        recorded
+    }
+
+    /// Adds the sky to `pass` (after [`Self::prepare`]).
+    pub fn draw(
+        &self,
+        device: &wgpu::Device,
+        pass: &mut wgpu::RenderPass<'_>,
+        format: wgpu::TextureFormat,
+    ) {
+        let pipeline = {
+            let mut built = self.background_pipelines.lock().expect("galaxy pipelines");
+            built
+                .entry(format)
+                .or_insert_with(|| {
+                    pipeline(
+                        device,
+                        "GalaxyRenderer::background_pipeline",
+                        &self.background_layout,
+                        &self.shader,
+                        "fs_background",
+                        format,
+                        Some(additive()),
+                    )
+                })
+                .clone()
+        };
+        let current = self.state.lock().map_or(0, |s| s.current);
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &self.background_groups[current], &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
+
+fn additive() -> wgpu::BlendState {
+    wgpu::BlendState {
+        color: wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        },
+        alpha: wgpu::BlendComponent::REPLACE,
+    }
+}
+
+fn cube_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::Cube,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+fn pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    shader: &wgpu::ShaderModule,
+    fragment: &str,
+    format: wgpu::TextureFormat,
+    blend: Option<wgpu::BlendState>,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: shader,
+            entry_point: Some(fragment),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// An IEEE half float's value.
+fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let frac = f32::from(h & 0x3ff);
+    match exp {
+        0 => sign * frac * 2f32.powi(-24),
+        31 => {
+            if frac == 0.0 {
+                sign * f32::INFINITY
+            } else {
+                f32::NAN
+            }
+        }
+        _ => sign * (1.0 + frac / 1024.0) * 2f32.powi(exp - 15),
+    }
+}
+
+impl GalaxyRenderer {
+    /// The current cube read back: per face (+X −X +Y −Y +Z −Z), row-major texels
+    /// `[R, V, B]` columns (L☉ pc⁻²), rows from the top.
+    pub fn read_cube(&self, ctx: &GpuContext) -> Result<Vec<Vec<[f32; 3]>>, super::RenderError> {
+        let n = self.face_size;
+        let row = (n * 8).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("GalaxyRenderer::readback"),
+            size: u64::from(row) * u64::from(n) * 6,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("GalaxyRenderer::read_cube"),
+            });
+        encoder.copy_texture_to_buffer(
+            self.current_cube().as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: Some(n),
+                },
+            },
+            wgpu::Extent3d {
+                width: n,
+                height: n,
+                depth_or_array_layers: 6,
+            },
+        );
+        ctx.submit_and_wait([encoder.finish()])?;
+        let err = |e: String| super::RenderError::Readback(e);
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| err(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| err(e.to_string()))?
+            .map_err(|e| err(e.to_string()))?;
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| err(format!("{e:?}")))?;
+        let faces = data
+            .chunks_exact((row * n) as usize)
+            .map(|face| {
+                face.chunks_exact(row as usize)
+                    .flat_map(|r| {
+                        r[..(n * 8) as usize].chunks_exact(8).map(|t| {
+                            let h = |i: usize| f16_to_f32(u16::from_le_bytes([t[i], t[i + 1]]));
+                            [h(0), h(2), h(4)]
+                        })
+                    })
+                    .collect()
+            })
+            .collect();
+        Ok(faces)
+    }
+}
