@@ -88,6 +88,10 @@ pub(super) struct StarArgs {
     /// Leave the stars out.
     #[arg(long)]
     no_stars: bool,
+    /// Draw the Milky Way's glow (when a catalog has a `Milky Way` entry; `--no-galaxy`
+    /// wins). Slow on a CPU renderer: the glow's cube is minutes on lavapipe.
+    #[arg(long)]
+    pub(super) glow: bool,
     /// The faintest apparent magnitude drawn, in [1, 15] (the window's `[` and `]`).
     #[arg(
         long,
@@ -327,6 +331,7 @@ pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
                 let mut h = nebulon::universe::Headless::new(&universe, &ctx, size)?;
                 h.set_stars(args.stars.light());
                 h.set_galaxy(args.stars.galaxy());
+                h.set_glow(args.stars.glow && args.stars.galaxy());
                 headless.insert(h)
             }
         };
@@ -446,6 +451,7 @@ pub(super) fn tour(args: TourArgs) -> anyhow::Result<ExitCode> {
     let mut headless = nebulon::universe::Headless::new(&universe, &ctx, args.size)?;
     headless.set_stars(args.stars.light());
     headless.set_galaxy(args.stars.galaxy());
+    headless.set_glow(args.stars.glow && args.stars.galaxy());
     let frames = timeline.frame_count(fps);
     let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(

@@ -484,6 +484,18 @@ impl Universe {
 }
 
 impl Universe {
+    /// The Milky Way's model for its glow, around the catalog's `Milky Way` entry (SPEC
+    /// §1.4; the same centre as the generated stars', [`Universe::galaxy_centre_ly`]), and
+    /// the entry's id, whose sprite the glow replaces; `None` when no catalog has it.
+    pub fn galaxy_glow(&self) -> Option<(crate::galaxy::GalaxyModel, usize)> {
+        let id = self.catalog.find(galaxy::GALAXY_ENTRY)?;
+        let frame = crate::galaxy::GalacticFrame::new(
+            self.galaxy_centre_ly()?,
+            crate::galaxy::constants::SUN_ABOVE_PLANE_PC,
+        );
+        Some((crate::galaxy::GalaxyModel::new(frame), id))
+    }
+
     /// Whether object `id` gets a label seen from `camera_ly`: what is drawn (a galaxy or a
     /// globular bright enough for a sprite, any nebula), and an open cluster, which has no
     /// sprite, only while it would shine brighter than magnitude 1 with Celestia's
