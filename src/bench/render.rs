@@ -322,17 +322,21 @@ pub fn demo_volumes(
             .catalog
             .get(id)
             .expect("volume ids are catalog ids");
-        // A demo nebula's preset is named by its Mesh's stem: the photograph's for a
-        // reconstruction (the volume's own path is then a cache entry), the file's else.
-        let source = match &universe.volumes[&id] {
-            VolumeLocation::Reconstructed { image, .. } => image.as_path(),
-            location => location.path(),
-        };
-        let preset = source
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .and_then(Preset::from_name)
-            .ok_or_else(|| anyhow::anyhow!("{} has no preset volume", o.name()))?;
+        // A demo nebula's preset: the generator's own, or named by the photograph's stem
+        // for a reconstruction (its volume's path is then a cache entry).
+        let preset = match &universe.volumes[&id] {
+            VolumeLocation::Generated { preset, .. } => Some(*preset),
+            VolumeLocation::Reconstructed { image, .. } => image
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(Preset::from_name),
+            location => location
+                .path()
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(Preset::from_name),
+        }
+        .ok_or_else(|| anyhow::anyhow!("{} has no preset volume", o.name()))?;
         let (_, volume) = upload_file(ctx, renderer, &preset_volume(preset, voxels)?)?;
         let placement = universe.placement(id).expect("valid id");
         loaded.push((o.name().to_owned(), placement, volume));
