@@ -803,16 +803,7 @@ impl GalaxyRenderer {
         ctx.submit_and_wait([encoder.finish()])?;
         let err = |e: String| super::RenderError::Readback(e);
         let slice = buffer.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| err(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| err(e.to_string()))?
-            .map_err(|e| err(e.to_string()))?;
+        super::target::map_for_reading(ctx, &slice)?;
         let data = slice
             .get_mapped_range()
             .map_err(|e| err(format!("{e:?}")))?;

@@ -214,16 +214,7 @@ impl Readback {
     ) -> Result<image::RgbaImage, RenderError> {
         let err = |e: String| RenderError::Readback(e);
         let slice = self.buffer.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| err(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| err(e.to_string()))?
-            .map_err(|e| err(e.to_string()))?;
+        map_for_reading(ctx, &slice)?;
         let [w, h] = self.size;
         let bgra = matches!(
             format,
@@ -249,4 +240,21 @@ impl Readback {
         self.buffer.unmap();
         Ok(img)
     }
+}
+
+/// Maps `slice` of a read-back buffer and waits for it, every failure a
+/// [`RenderError::Readback`] (the one read-back wait of the frame targets and the galaxy's
+/// cube).
+pub fn map_for_reading(ctx: &GpuContext, slice: &wgpu::BufferSlice<'_>) -> Result<(), RenderError> {
+    let err = |e: String| RenderError::Readback(e);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| err(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| err(e.to_string()))?
+        .map_err(|e| err(e.to_string()))
 }

@@ -232,18 +232,12 @@ pub fn validate_layout(path: &Path, header: &[u8], file_len: u64) -> Result<Layo
             d,
         });
     }
-    let expected = (w as u64)
-        .checked_mul(h as u64)
-        .and_then(|n| n.checked_mul(d as u64))
-        .and_then(|n| n.checked_mul((BYTES_PER_VOXEL + DUST_BYTES_PER_VOXEL) as u64))
-        .and_then(|n| n.checked_add(DUSTY_HEADER_BYTES as u64))
-        .filter(|&n| usize::try_from(n).is_ok())
-        .ok_or_else(|| VolumeError::Overflow {
-            path: path.to_owned(),
-            w,
-            h,
-            d,
-        })?;
+    let expected = exact_len(
+        path,
+        [w, h, d],
+        BYTES_PER_VOXEL + DUST_BYTES_PER_VOXEL,
+        DUSTY_HEADER_BYTES,
+    )?;
     if file_len != expected {
         return Err(VolumeError::WrongDustyLength {
             path: path.to_owned(),
@@ -295,6 +289,28 @@ pub fn encode_header(dims: [u32; 3]) -> [u8; HEADER_BYTES] {
     header
 }
 
+/// The exact length of a file of `dims` voxels of `bytes_per_voxel` after a `header`, or
+/// the overflow error (a product beyond `u64`, or beyond what this machine can address).
+fn exact_len(
+    path: &Path,
+    [w, h, d]: [u32; 3],
+    bytes_per_voxel: usize,
+    header: usize,
+) -> Result<u64, VolumeError> {
+    (w as u64)
+        .checked_mul(h as u64)
+        .and_then(|n| n.checked_mul(d as u64))
+        .and_then(|n| n.checked_mul(bytes_per_voxel as u64))
+        .and_then(|n| n.checked_add(header as u64))
+        .filter(|&n| usize::try_from(n).is_ok())
+        .ok_or_else(|| VolumeError::Overflow {
+            path: path.to_owned(),
+            w,
+            h,
+            d,
+        })
+}
+
 /// Validates a header against the file length and returns the dimensions.
 pub fn validate(path: &Path, header: &[u8], file_len: u64) -> Result<[u32; 3], VolumeError> {
     if header.len() < HEADER_BYTES || file_len < HEADER_BYTES as u64 {
@@ -319,18 +335,7 @@ pub fn validate(path: &Path, header: &[u8], file_len: u64) -> Result<[u32; 3], V
             d,
         });
     }
-    let expected = (w as u64)
-        .checked_mul(h as u64)
-        .and_then(|n| n.checked_mul(d as u64))
-        .and_then(|n| n.checked_mul(BYTES_PER_VOXEL as u64))
-        .and_then(|n| n.checked_add(HEADER_BYTES as u64))
-        .filter(|&n| usize::try_from(n).is_ok())
-        .ok_or_else(|| VolumeError::Overflow {
-            path: path.to_owned(),
-            w,
-            h,
-            d,
-        })?;
+    let expected = exact_len(path, [w, h, d], BYTES_PER_VOXEL, HEADER_BYTES)?;
     if file_len != expected {
         return Err(VolumeError::WrongLength {
             path: path.to_owned(),
