@@ -4,6 +4,8 @@
 //! states it, not through the module's own functions (its zero point excepted, which is what
 //! the calibration test checks).
 
+mod common;
+
 use std::path::Path;
 
 use glam::DVec3;
@@ -51,6 +53,8 @@ fn median(v: &mut [f64]) -> f64 {
 /// magnitude from its light then lies within the calibration's scatter of its catalog's.
 #[test]
 fn issue_29_demo_zero_point() {
+    // In-process work and the child share this binary's own cache, never the user's.
+    common::in_process_cache();
     let universe = Universe::load(&[demo_catalog_path()], Some(128)).expect("demo catalog");
     let mut fitted = Vec::new();
     for (&id, loc) in &universe.volumes {
@@ -94,6 +98,8 @@ fn issue_29_demo_zero_point() {
 /// light than a star of that magnitude.
 #[test]
 fn issue_29_a_volume_without_absmag_shines_with_its_own_light() {
+    // In-process work and the child share this binary's own cache, never the user's.
+    common::in_process_cache();
     let dir = std::env::temp_dir().join(format!("nebulon-volume-light-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
@@ -168,12 +174,14 @@ fn issue_29_a_volume_without_absmag_shines_with_its_own_light() {
 /// derives for the same entry without the line.
 #[test]
 fn issue_29_addon_photo_writes_the_derived_absmag() {
+    // In-process work and the child share this binary's own cache, never the user's.
+    common::in_process_cache();
     let dir = std::env::temp_dir().join(format!("nebulon-addon-light-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
     let out = dir.join("addon");
     let photo = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalogs/ngc6826.png");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_nebulon"))
+    let run = common::nebulon_with_cache(common::in_process_cache())
         .args(["addon", "photo"])
         .arg(&photo)
         .args([
@@ -250,6 +258,8 @@ fn issue_29_addon_photo_writes_the_derived_absmag() {
 /// nebula with neither a volume nor a magnitude is drawn as before.
 #[test]
 fn issue_29_an_unmeasured_volume_draws_no_point() {
+    // In-process work and the child share this binary's own cache, never the user's.
+    common::in_process_cache();
     let dir = std::env::temp_dir().join(format!("nebulon-unmeasured-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
