@@ -8,7 +8,6 @@
 //! negative value is a value: in range or reported as out of it, never "unexpected
 //! argument".
 
-use std::fmt;
 use std::ops::RangeInclusive;
 
 /// A newtype over a number that only exists where `$inside` holds for it; `$range` is the
@@ -34,22 +33,7 @@ macro_rules! flag_value {
             }
         }
 
-        impl std::str::FromStr for $name {
-            type Err = String;
-            fn from_str(s: &str) -> Result<Self, String> {
-                let v: $t = s
-                    .trim()
-                    .parse()
-                    .map_err(|_| format!("expected a number for the {}, found {s:?}", $what))?;
-                Self::new(v)
-            }
-        }
-
-        impl fmt::Display for $name {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                self.0.fmt(f)
-            }
-        }
+        nebulon::ranged_value_text!($name, $t, $what);
     };
 }
 

@@ -484,16 +484,12 @@ impl Universe {
 }
 
 impl Universe {
-    /// The Milky Way's model for its glow, around the catalog's `Milky Way` entry (SPEC
-    /// §1.4; the same centre as the generated stars', [`Universe::galaxy_centre_ly`]), and
-    /// the entry's id, whose sprite the glow replaces; `None` when no catalog has it.
+    /// The Milky Way's model for its glow: the generated stars' own ([`Universe::galaxy`]),
+    /// around the catalog's `Milky Way` entry (SPEC §1.4), and the entry's id, whose sprite
+    /// the glow replaces; `None` when no catalog has it.
     pub fn galaxy_glow(&self) -> Option<(crate::galaxy::GalaxyModel, usize)> {
         let id = self.catalog.find(galaxy::GALAXY_ENTRY)?;
-        let frame = crate::galaxy::GalacticFrame::new(
-            self.galaxy_centre_ly()?,
-            crate::galaxy::constants::SUN_ABOVE_PLANE_PC,
-        );
-        Some((crate::galaxy::GalaxyModel::new(frame), id))
+        Some((self.galaxy()?.model().clone(), id))
     }
 
     /// Whether object `id` gets a label seen from `camera_ly`: what is drawn (a galaxy or a

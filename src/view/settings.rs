@@ -68,10 +68,20 @@ macro_rules! bounded {
             }
         }
 
-        impl std::str::FromStr for $name {
+        $crate::ranged_value_text!($name, f32, $what);
+    };
+}
+
+/// `FromStr` (a number, then the type's own range check `Self::new`) and `Display` for a
+/// newtype that owns its range: the settings' `Step` and `Intensity`, and the command line's
+/// ranged flags (`cli/values.rs`), which clap parses through `FromStr`.
+#[macro_export]
+macro_rules! ranged_value_text {
+    ($name:ident, $t:ty, $what:expr) => {
+        impl ::std::str::FromStr for $name {
             type Err = String;
             fn from_str(s: &str) -> Result<Self, String> {
-                let v: f32 = s
+                let v: $t = s
                     .trim()
                     .parse()
                     .map_err(|_| format!("expected a number for the {}, found {s:?}", $what))?;
@@ -79,8 +89,8 @@ macro_rules! bounded {
             }
         }
 
-        impl fmt::Display for $name {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        impl ::std::fmt::Display for $name {
+            fn fmt(&self, f: &mut ::std::fmt::Formatter<'_>) -> ::std::fmt::Result {
                 self.0.fmt(f)
             }
         }
