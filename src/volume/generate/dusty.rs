@@ -298,10 +298,35 @@ const IRIS_APEX: Vec3 = Vec3::new(0.093, 0.0, 0.0);
 /// north-west, south and east of the star). The cloud thickens behind the star, which is
 /// why the nebula is seen as a reflection nebula in front of a dark cloud. The cavity's
 /// half-opening angle (35°) is this model's choice.
+///
+/// L1174 extends well beyond the 18′ field that Fuente et al. 1998 mapped and this box
+/// holds (in photographs the whole field is darkened, patchily, with no outer edge), so
+/// the cloud here is no solid body that the window cuts off: its density falls
+/// exponentially away from the star (by e every [`IRIS_CLOUD_SCALE`]), that length moved
+/// by low-frequency noise so that its outline (τ ≈ 1, seen from any side) is wavy and
+/// lobed and lies well inside the box, and it is clumped by the exponential of a noise: a
+/// log-normal density, as the column densities of quiescent molecular clouds are
+/// distributed (Kainulainen et al. 2009, A&A 508, L35), which leaves thin, patchy
+/// extinction beyond the rim. The walls, too, fade out near the star
+/// ([`IRIS_WALL_REACH`]) instead of running into the window, whose ellipsoid showed their
+/// ends as the straight, sharp sides of a box against the Milky Way's glow (issue 28).
 fn ngc7023(p: Vec3) -> (Vec3, f32) {
     const NOISE: Noise = Noise::new(0x0001_7023);
-    let envelope = ball(p * Vec3::new(1.0, 1.15, 1.15), Vec3::ZERO, 1.0);
-    if envelope == 0.0 {
+    const LOBES: Noise = Noise::new(0x0002_7023);
+    let q = p * Vec3::new(1.0, 1.15, 1.15);
+    // The cloud's extent in each direction from the star, moved in and out by a noise on
+    // the directions (lobes that keep their shape along a line of sight grazing the
+    // cloud's rim) and a little by one of about the box's wavelength.
+    let dir = q.normalize_or_zero();
+    let lobes = (1.0
+        + 1.2 * LOBES.fbm(dir * 1.6 + Vec3::splat(5.0), 2)
+        + 0.5 * LOBES.fbm(p * 1.3 - Vec3::splat(7.0), 2))
+    .max(0.35);
+    let reach = IRIS_CLOUD_SCALE * lobes;
+    // An exponential fall: its columns fall by e every `reach` outwards, gradually, from
+    // the dense shell round the cavity to thin dust towards the box.
+    let falloff = (-q.length() / reach).exp();
+    if falloff < 1e-4 {
         return (Vec3::ZERO, 0.0);
     }
     let a = p - IRIS_APEX;
@@ -314,10 +339,22 @@ fn ngc7023(p: Vec3) -> (Vec3, f32) {
     let inside = 1.0 - smoothstep(0.75, 0.95, s);
     let wall = bump(s - 1.0, 0.22);
     let behind = 0.35 + 0.65 * smoothstep(0.5, -0.4, p.z);
-    let clumps = (0.55 + 0.8 * NOISE.fbm(p * 5.0 + Vec3::splat(11.0), 4)).max(0.0);
+    // Log-normal clumps, e^{σ·n} with n an fBm in about [−1, 1]: finer in the core, and
+    // coarser and more contrasted in the envelope, whose thin dust shows them as patches.
+    let clumps = (2.2 * NOISE.fbm(p * 3.5 + Vec3::splat(11.0), 4)).exp();
+    let patches = (3.0 * LOBES.fbm(p * 2.2 + Vec3::splat(1.0), 3)).exp();
+    let texture = clumps + (patches - clumps) * smoothstep(0.25, 0.65, q.length());
     let filaments = NOISE.ridged(p * 6.0 + Vec3::splat(2.0), 3);
-    let cloud = behind * (1.0 - 0.95 * inside) * clumps;
-    let walls = wall * (0.8 + 1.6 * filaments) * smoothstep(0.0, 0.25, along);
+    let cloud = behind * (1.0 - 0.95 * inside) * falloff * texture;
+    // The walls are swept-up gas near the star (Fuente et al. 1998's filaments lie 0.1–0.2
+    // pc from it, 0.07–0.15 box units): they thin out within [`IRIS_WALL_REACH`] of the
+    // apex (its noise the cloud's), rather than run into the window, whose ellipsoid
+    // would show their ends as straight, sharp edges.
+    let wall_reach = IRIS_WALL_REACH * lobes;
+    let walls = wall
+        * (0.8 + 1.6 * filaments)
+        * smoothstep(0.0, 0.25, along)
+        * (-(a.length_squared() / (wall_reach * wall_reach))).exp();
     // The star's own bubble: HD 200775's wind and radiation have cleared the gas within
     // ≈ 0.1 pc of it (Fuente et al. 1998 find the densest filaments 0.1–0.2 pc from the
     // star); dust right at the star would outshine the walls (its light falls as 1/r²).
@@ -326,11 +363,18 @@ fn ngc7023(p: Vec3) -> (Vec3, f32) {
     let r = p.length();
     let bubble = smoothstep(0.06, 0.22, r);
     let clear = smoothstep(0.12, 0.4, r);
-    (
-        Vec3::ZERO,
-        envelope * bubble * (clear * cloud + 1.5 * walls),
-    )
+    (Vec3::ZERO, bubble * (clear * cloud + 1.5 * walls))
 }
+
+/// The length (box units, along x; 1/1.15 of it along y and z) over which NGC 7023's
+/// cloud density falls by e, before its noise: this model's choice, so that the cloud's
+/// τ ≈ 1 outline lies well inside the box from every side and its edge is gradual.
+const IRIS_CLOUD_SCALE: f32 = 0.11;
+/// The radius (box units) over which NGC 7023's cavity walls fade from the apex (a
+/// Gaussian), before the cloud's noise: this model's choice, 0.9 ly or 0.28 pc at Radius
+/// 4.5 ly, a little beyond the 0.1–0.2 pc of Fuente et al. 1998's filaments, so that the
+/// lit walls keep their length but end inside the cloud's opaque core.
+const IRIS_WALL_REACH: f32 = 0.2;
 
 /// HD 38563 A and B in the M 78 box (catalog placement: RA 86.69°, Dec +0.05°, 1350 ly,
 /// Radius 2.4 ly; the stars at 1350 ly, `stars-nebulae.stc`).
