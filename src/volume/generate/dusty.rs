@@ -505,6 +505,9 @@ fn barnard68(p: Vec3) -> (Vec3, f32) {
 
 /// The Horsehead's head in its box (Radius 3 ly at 1305 ly: 16′ across the box).
 const HORSE_HEAD: Vec3 = Vec3::new(0.22, 0.16, 0.1);
+/// The length (box units) over which L1630's density falls by e towards the Horsehead
+/// box's faces: this model's choice (the cloud goes on beyond the box).
+const L1630_FADE: f32 = 0.1;
 /// The ionisation front at the edge of L1630, running north–south (x in box units).
 const FRONT_X: f32 = -0.3;
 
@@ -517,9 +520,18 @@ const FRONT_X: f32 = -0.3;
 fn horsehead(p: Vec3) -> (Vec3, f32) {
     const NOISE: Noise = Noise::new(0x0000_B033);
     let front = FRONT_X + 0.04 * NOISE.fbm(Vec3::new(0.0, p.y * 3.0, p.z * 2.0), 3);
-    // L1630: dark, east of the front, a thick slab through the box's middle.
-    let lateral = smoothstep(1.0, 0.55, p.y.abs());
-    let cloud = smoothstep(front + 0.03, front - 0.08, p.x) * bump(p.z, 0.5) * lateral;
+    // L1630: dark, east of the front, a thick slab through the box's middle. It goes on
+    // beyond the box, eastwards and north and south; here, so that no view shows its end
+    // as the window's ellipse or its faces as straight edges against the Milky Way's glow,
+    // it thins out inside the box exponentially (by e every [`L1630_FADE`]: its optical
+    // depth, tens through the slab, falls gradually to the window), beyond a wavy line that
+    // a low-frequency noise moves by up to ±0.6, and its faces are warped.
+    let thin = 0.6 * NOISE.fbm(p * 1.4 + Vec3::splat(8.0), 2);
+    let fade = |beyond: f32| (-beyond.max(0.0) / L1630_FADE).exp();
+    let lateral = fade(p.y.abs() + thin - 0.3);
+    let eastward = fade(-0.35 - (p.x - thin));
+    let slab = fade((p.z + 0.12 * NOISE.fbm(p * 1.8 - Vec3::splat(3.0), 2)).abs() - 0.15);
+    let cloud = smoothstep(front + 0.03, front - 0.08, p.x) * slab * lateral * eastward;
     // The neck from the front to the head, and the head leaning north-west.
     let neck_t = ((p.x - front) / (HORSE_HEAD.x - front)).clamp(0.0, 1.0);
     let neck_c = Vec3::new(
