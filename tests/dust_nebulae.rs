@@ -3,8 +3,9 @@
 //! trilinear sampler, SPEC §2 and §3), their determinism and channels, and the bundled
 //! catalog entries: they load quietly, their names resolve, their lighting stars are in the
 //! shipped star catalogs, and the geometry that makes them look as they do holds (the
-//! Pleiades' dust in front of Merope, IC 2118's head towards Rigel). Volumes are 40 voxels
-//! on the longest axis (64 for the window's test). Each test prints what it measured
+//! Pleiades' dust in front of Merope, IC 2118's head towards Rigel, the Iris Nebula's cloud
+//! fading out inside its box). Volumes are 40 voxels on the longest axis (64 for the
+//! window's test and the Iris Nebula's outline). Each test prints what it measured
 //! (`--nocapture`).
 
 use std::path::PathBuf;
@@ -109,6 +110,23 @@ impl Vol {
             .map(|k| self.kappa_at(DVec3::new(x, y, -ez + (k as f64 + 0.5) * dz)))
             .sum::<f64>()
             * dz
+            * 0.5
+    }
+
+    /// Optical depth through the whole box along `axis` (0 x, 1 y, 2 z) through `p` (its
+    /// `axis` component ignored), as [`Vol::tau_z`].
+    fn tau_along(&self, axis: usize, p: DVec3) -> f64 {
+        let ea = self.e()[axis];
+        let steps = 2000;
+        let ds = 2.0 * ea / steps as f64;
+        (0..steps)
+            .map(|k| {
+                let mut q = p;
+                q[axis] = -ea + (k as f64 + 0.5) * ds;
+                self.kappa_at(q)
+            })
+            .sum::<f64>()
+            * ds
             * 0.5
     }
 
@@ -565,6 +583,51 @@ fn issue_28_no_box_face_shows_the_dust_and_glow_fall_to_zero_inside_the_box() {
             glow_share < 0.01,
             "{preset}: {glow_share} of the glow near the faces"
         );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn issue_28_the_iris_nebulas_cloud_is_soft_and_well_inside_its_box_from_every_side() {
+    // L1174 goes on beyond the 18′ box (Fuente et al. 1998): seen from any axis, against
+    // the Milky Way's glow, the cloud must not fill the box's window with an opaque body
+    // whose rim is sharp (the issue: τ rose from 0.05 to 6.7 within 20 of 128 voxels near
+    // the ellipsoid's x extremes, and the τ > 1 silhouette was a box's). So on a grid over
+    // each face: the opaque part (τ > 1) covers under a quarter of the face (it was about a
+    // third), and the penumbra (0.1 < τ ≤ 1), where the glow shows through dimmed, is
+    // at least half as large as the opaque part (it was about a third): the cloud fades
+    // out, it is not cut off.
+    let dir = temp_dir("iris");
+    let vol = written_at(Preset::Ngc7023, &dir, 64);
+    let e = vol.e();
+    let n = 48;
+    for axis in 0..3 {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        let (mut opaque, mut penumbra) = (0usize, 0usize);
+        for j in 0..n {
+            for i in 0..n {
+                let mut p = DVec3::ZERO;
+                p[u] = ((i as f64 + 0.5) / n as f64 * 2.0 - 1.0) * e[u];
+                p[v] = ((j as f64 + 0.5) / n as f64 * 2.0 - 1.0) * e[v];
+                let tau = vol.tau_along(axis, p);
+                if tau > 1.0 {
+                    opaque += 1;
+                } else if tau > 0.1 {
+                    penumbra += 1;
+                }
+            }
+        }
+        let (opaque_share, ratio) = (
+            opaque as f64 / (n * n) as f64,
+            penumbra as f64 / opaque.max(1) as f64,
+        );
+        println!(
+            "ngc7023 along axis {axis}: τ > 1 on {:.1} % of the face, penumbra / opaque {ratio:.2}",
+            100.0 * opaque_share
+        );
+        assert!(opaque > 0, "no opaque cloud along axis {axis}");
+        assert!(opaque_share < 0.25, "axis {axis}: {opaque_share}");
+        assert!(ratio > 0.5, "axis {axis}: {ratio}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
