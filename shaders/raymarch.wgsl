@@ -966,88 +966,212 @@ fn emission_at(g: vec3<f32>) -> vec3<f32> {
     return trilinear(load_corners(f.i0, f.i1), f.f);
 }
 
-// The radiance a dusty march gathers (unscaled by intensity) and the transmittance of
-// its whole span.
+// The radiance a dusty march gathers (unscaled by intensity), the transmittance of its
+// whole span, and what it did (`DustCounts`: x steps taken, y of them with κ > 0 at a
+// sample, z texel loads; w 0).
 struct DustRay {
     radiance: vec3<f32>,
     transmittance: f32,
+    counts: vec4<u32>,
 }
 
-// fn march_dusty (`march`): the ray from box point `origin` along unit `dir`, in n equal
-// steps over its span in the box (n = ⌈L / Δ⌉, capped), each sampled at its middle. With
-// SKIP_EMPTY only the steps whose middle lies in the hull of the emission's and the
-// dust's occupied boxes are taken: outside both the emission and κ are 0, so a skipped
+// The march's ray in the two lattices (`DustMarch`): the span's start s0, the emission's
+// and the dust's lattice rays, and the ray's spans inside their occupied boxes.
+struct DustMarch {
+    origin: vec3<f32>,
+    dir: vec3<f32>,
+    s0: f32,
+    g0_e: vec3<f32>,
+    dg_e: vec3<f32>,
+    g0_d: vec3<f32>,
+    dg_d: vec3<f32>,
+    e: vec2<f32>,
+    d: vec2<f32>,
+}
+
+// One sample of the march: κ and the source c + a·κ·starlight.
+struct DustSample {
+    kappa: f32,
+    source: vec3<f32>,
+    loads: u32,
+}
+
+// Half the distance between the two Gauss–Legendre nodes of a unit step, 1 / (2√3).
+const GAUSS_HALF_GAP: f32 = 0.28867513;
+const SQRT_3: f32 = 1.7320508;
+const TWO_BY_SQRT_3: f32 = 1.1547005;
+const ONE_12TH: f32 = 0.083333336;
+const ONE_480TH: f32 = 0.0020833334;
+const HALF_SQRT_3: f32 = 0.8660254;
+const ONE_6TH: f32 = 0.16666667;
+const ONE_40TH: f32 = 0.025;
+const ONE_180TH: f32 = 0.0055555555;
+// Below this optical depth per step `exact`'s source-slope moment is its series.
+const THIN_MOMENT: f32 = 0.1;
+
+// fn dust_sample: κ and the source at ray offset `s` from the span's start; a sample
+// outside one of the occupied spans skips that field's loads (it is 0 there).
+fn dust_sample(m: DustMarch, s_rel: f32) -> DustSample {
+    let s = m.s0 + s_rel;
+    let p = m.origin + m.dir * s;
+    let in_d = s >= m.d.x && s <= m.d.y;
+    let in_e = s >= m.e.x && s <= m.e.y;
+    var kappa = 0.0;
+    if in_d {
+        kappa = kappa_at(m.g0_d + s * m.dg_d);
+    }
+    var c = vec3<f32>(0.0);
+    if in_e {
+        c = emission_at(m.g0_e + s * m.dg_e);
+    }
+    var light = vec3<f32>(0.0);
+    if kappa > 0.0 {
+        light = starlight(p, -m.dir) * (dust.albedo * kappa);
+    }
+    let lit = select(0u, min(dust.star_count, MAX_DUST_STARS), kappa > 0.0);
+    return DustSample(kappa, c + light, 8u * (u32(in_d) + u32(in_e) + lit));
+}
+
+// fn uniform_step: a step of length h and uniform extinction κ: its weight
+// (1 − e^{−κh})/κ (h where κh is tiny) and its transmittance e^{−κh}.
+fn uniform_step(kappa: f32, h: f32) -> vec2<f32> {
+    let tau_step = kappa * h;
+    let thin = tau_step < THIN_STEP;
+    let through_thick = exp(-tau_step);
+    let weight = select((1.0 - through_thick) / max(kappa, 1.0e-30), h * (1.0 - 0.5 * tau_step), thin);
+    let through = select(through_thick, 1.0 - tau_step, thin);
+    return vec2<f32>(weight, through);
+}
+
+// fn slope_moment: √3/h · ∫₀ʰ (t − h/2) e^{−κt} dt, the weight of the source's node
+// difference in `exact`'s step.
+fn slope_moment(kappa: f32, h: f32) -> f32 {
+    let x = kappa * h;
+    let series = -SQRT_3 * h * exp(-0.5 * x) * x * (ONE_12TH + x * x * ONE_480TH);
+    let through = exp(-x);
+    let closed = SQRT_3 * ((1.0 - through) - 0.5 * x * (1.0 + through)) / max(kappa * x, 1.0e-30);
+    return select(closed, series, x < THIN_MOMENT);
+}
+
+// What one step gives: its light (at transmittance 1 at its start), its transmittance,
+// whether κ > 0 at a sample, and its loads.
+struct DustStep {
+    light: vec3<f32>,
+    through: f32,
+    dusty: bool,
+    loads: u32,
+}
+
+// fn bend_moment: (√3/2)/h · ∫₀ʰ t(h − t) e^{−κt} dt, the weight of κ's node difference in
+// `exact`'s step (a linear κ's optical depth within the step falls short of κ̄t).
+fn bend_moment(kappa: f32, h: f32) -> f32 {
+    let x = kappa * h;
+    let series = HALF_SQRT_3 * h * h * (ONE_6TH - x * (ONE_12TH - x * (ONE_40TH - x * ONE_180TH)));
+    let through = exp(-x);
+    let closed = HALF_SQRT_3 * ((x - 2.0) + (x + 2.0) * through) / max(kappa * kappa * x, 1.0e-30);
+    return select(closed, series, x < THIN_MOMENT);
+}
+
+// fn exact_step: `exact`'s step [a, a + h]: κ and the source at its two Gauss–Legendre
+// nodes; the step passes e^{−κ̄h} (κ̄ the nodes' mean), and its light is the source linear
+// through the nodes (its slope limited so that it stays ≥ 0 over the step) integrated
+// exactly against e^{−κ̄t}, plus the first-order term of κ's slope within the step
+// (limited to half the step's weight).
+fn exact_step(m: DustMarch, a: f32, h: f32) -> DustStep {
+    let near = dust_sample(m, a + (0.5 - GAUSS_HALF_GAP) * h);
+    let far = dust_sample(m, a + (0.5 + GAUSS_HALF_GAP) * h);
+    let kappa = 0.5 * (near.kappa + far.kappa);
+    let w = uniform_step(kappa, h);
+    let mean = 0.5 * (near.source + far.source);
+    let limit = mean * TWO_BY_SQRT_3;
+    let diff = clamp(far.source - near.source, -limit, limit);
+    let bend = clamp((far.kappa - near.kappa) * bend_moment(kappa, h), -0.5 * w.x, 0.5 * w.x);
+    let light = mean * (w.x + bend) + diff * slope_moment(kappa, h);
+    return DustStep(light, w.y, near.kappa > 0.0 || far.kappa > 0.0, near.loads + far.loads);
+}
+
+// fn march_dusty: the ray from box point `origin` along unit `dir`, by the pipeline's
+// METHOD (src/dust/scatter.rs documents each): the span L has n = ⌈L / Δ⌉ steps (capped;
+// a longer span takes longer steps), `riemann` and `riemann-last` of Δ sampled at their
+// starts, `midpoint` and `exact` of L / n sampled at their middles or their two
+// Gauss–Legendre nodes. With SKIP_EMPTY only the steps near the hull of the emission's and
+// the dust's occupied boxes are taken: outside both the emission and κ are 0, so a skipped
 // step adds nothing and passes all light, and the sum is the full march's; within them a
 // sample outside one of the boxes skips that box's loads (κ's box has a voxel of margin
 // beyond its support, so rounding at its faces meets only zeros).
 fn march_dusty(origin: vec3<f32>, dir: vec3<f32>) -> DustRay {
-    let clear = DustRay(vec3<f32>(0.0), 1.0);
+    let clear = DustRay(vec3<f32>(0.0), 1.0, vec4<u32>(0u));
     let span = intersect_box(origin, dir, dust.half_extent);
     if !(span.y > span.x) {
         return clear;
     }
     let vpu_e = nebula.voxels_per_unit;
-    let g0_e = origin * vpu_e + 0.5 * (vec3<f32>(nebula.dims) - vec3<f32>(1.0));
-    let dg_e = dir * vpu_e;
-    let g0_d = origin * dust.voxels_per_unit + 0.5 * (vec3<f32>(dust.dims) - vec3<f32>(1.0));
-    let dg_d = dir * dust.voxels_per_unit;
+    var m = DustMarch(
+        origin,
+        dir,
+        span.x,
+        origin * vpu_e + 0.5 * (vec3<f32>(nebula.dims) - vec3<f32>(1.0)),
+        dir * vpu_e,
+        origin * dust.voxels_per_unit + 0.5 * (vec3<f32>(dust.dims) - vec3<f32>(1.0)),
+        dir * dust.voxels_per_unit,
+        vec2<f32>(-BIG, BIG),
+        vec2<f32>(-BIG, BIG),
+    );
     // NaN fails both comparisons: only finite rays march ("Runtime checks" above).
-    if !(all(abs(g0_e) < vec3<f32>(BIG)) && all(abs(dg_e) < vec3<f32>(BIG))
-        && all(abs(g0_d) < vec3<f32>(BIG)) && all(abs(dg_d) < vec3<f32>(BIG))) {
+    if !(all(abs(m.g0_e) < vec3<f32>(BIG)) && all(abs(m.dg_e) < vec3<f32>(BIG))
+        && all(abs(m.g0_d) < vec3<f32>(BIG)) && all(abs(m.dg_d) < vec3<f32>(BIG))) {
         return clear;
     }
     let span_len = span.y - span.x;
-    let n = u32(clamp(ceil(span_len / nebula.step), 1.0, f32(MAX_DUST_SAMPLES)));
+    // n = ⌈L/Δ⌉ settled by multiplication: the number of k with kΔ < L, whatever the last
+    // bit of the division.
+    var steps = clamp(ceil(span_len / nebula.step), 1.0, 2.0 * f32(MAX_DUST_SAMPLES));
+    steps -= select(0.0, 1.0, (steps - 1.0) * nebula.step >= span_len);
+    steps += select(0.0, 1.0, steps * nebula.step < span_len);
+    let n = u32(clamp(steps, 1.0, f32(MAX_DUST_SAMPLES)));
     let ds = span_len / f32(n);
+    let riemann = METHOD == METHOD_RIEMANN || METHOD == METHOD_RIEMANN_LAST;
+    let pitch = select(ds, max(nebula.step, ds), riemann);
+    let offset = select(0.0, 0.5, METHOD == METHOD_MIDPOINT);
     var first = 0u;
     var last = n;
-    // The spans of the ray inside the emission's and the dust's occupied boxes: outside
-    // them a sample reads 0 without a load.
-    var e = vec2<f32>(-BIG, BIG);
-    var d = vec2<f32>(-BIG, BIG);
     if SKIP_EMPTY {
-        e = intersect_range(g0_e, dg_e, occupied_box.lo, occupied_box.hi);
-        d = intersect_range(g0_d, dg_d, dust.occupied_lo, dust.occupied_hi);
-        let e_some = e.y >= e.x;
-        let d_some = d.y >= d.x;
-        let lo = select(select(BIG, d.x, d_some), select(e.x, min(e.x, d.x), d_some), e_some);
-        let hi = select(select(-BIG, d.y, d_some), select(e.y, max(e.y, d.y), d_some), e_some);
+        m.e = intersect_range(m.g0_e, m.dg_e, occupied_box.lo, occupied_box.hi);
+        m.d = intersect_range(m.g0_d, m.dg_d, dust.occupied_lo, dust.occupied_hi);
+        let e_some = m.e.y >= m.e.x;
+        let d_some = m.d.y >= m.d.x;
+        let lo = select(select(BIG, m.d.x, d_some), select(m.e.x, min(m.e.x, m.d.x), d_some), e_some);
+        let hi = select(select(-BIG, m.d.y, d_some), select(m.e.y, max(m.e.y, m.d.y), d_some), e_some);
         if hi < lo {
             return clear;
         }
-        // Step k samples s = span.x + (k + ½)·ds; one step of margin each side.
-        first = u32(clamp(floor((lo - span.x) / ds - 0.5) - 1.0, 0.0, f32(n)));
-        last = u32(clamp(ceil((hi - span.x) / ds - 0.5) + 2.0, 0.0, f32(n)));
+        // Step k's samples lie in [k, k + 1]·pitch; one step of margin each side, counted
+        // from the steps' centres (a box face on a step boundary would make the floor or
+        // ceil depend on the division's last bit).
+        first = u32(clamp(floor((lo - span.x) / pitch - 0.5) - 1.0, 0.0, f32(n)));
+        last = u32(clamp(ceil((hi - span.x) / pitch - 0.5) + 2.0, 0.0, f32(n)));
     }
-    var radiance = vec3<f32>(0.0);
-    var transmittance = 1.0;
+    var ray = clear;
     for (var k = first; k < last; k += 1u) {
-        let s = span.x + (f32(k) + 0.5) * ds;
-        let p = origin + dir * s;
-        var kappa = 0.0;
-        if s >= d.x && s <= d.y {
-            kappa = kappa_at(g0_d + s * dg_d);
+        let a = f32(k) * pitch;
+        var st: DustStep;
+        if METHOD == METHOD_EXACT {
+            st = exact_step(m, a, pitch);
+            ray.radiance += st.light * ray.transmittance;
+        } else {
+            let h = select(pitch, min(a + pitch, span_len) - a, METHOD == METHOD_RIEMANN_LAST);
+            let x = dust_sample(m, (f32(k) + offset) * pitch);
+            let w = uniform_step(x.kappa, h);
+            ray.radiance += x.source * (ray.transmittance * w.x);
+            st = DustStep(vec3<f32>(0.0), w.y, x.kappa > 0.0, x.loads);
         }
-        var c = vec3<f32>(0.0);
-        if s >= e.x && s <= e.y {
-            c = emission_at(g0_e + s * dg_e);
-        }
-        let tau_step = kappa * ds;
-        let thin = tau_step < THIN_STEP;
-        let through_thick = exp(-tau_step);
-        let weight = select((1.0 - through_thick) / max(kappa, 1.0e-30), ds * (1.0 - 0.5 * tau_step), thin);
-        let through = select(through_thick, 1.0 - tau_step, thin);
-        var light = vec3<f32>(0.0);
-        if kappa > 0.0 {
-            light = starlight(p, -dir) * (dust.albedo * kappa);
-        }
-        radiance += (c + light) * (transmittance * weight);
-        transmittance *= through;
-        if EARLY_EXIT && (transmittance < DUST_OPAQUE || saturated(radiance)) {
+        ray.transmittance *= st.through;
+        ray.counts += vec4<u32>(1u, u32(st.dusty), st.loads, 0u);
+        if EARLY_EXIT && (ray.transmittance < DUST_OPAQUE || saturated(ray.radiance)) {
             break;
         }
     }
-    return DustRay(radiance, transmittance);
+    return ray;
 }
 
 // The dusty pipelines' fragment: premultiplied over (blend One, OneMinusSrcAlpha), so what
@@ -1058,5 +1182,20 @@ fn fs_dusty(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let dir = normalize((nebula.box_from_view * vec4<f32>(view_dir(frag.xy), 0.0)).xyz);
     let ray = march_dusty(nebula.camera_box, dir);
     let c = ray.radiance * nebula.intensity;
+    return vec4<f32>(min(c, vec3<f32>(1.0)), 1.0 - ray.transmittance);
+}
+
+// `fs_dusty`, and the pixel's record into `ray_stats` (group 1, beside the dust's group 2),
+// as `fs_stats` writes it: the intensity-scaled sum, then `DustRay::counts` as evaluated
+// (steps), nonzero (steps with κ > 0) and loads; bricks 0. The debug output behind
+// `VolumeRenderer::ray_stats` for a dusty draw.
+@fragment
+fn fs_dusty_stats(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let dir = normalize((nebula.box_from_view * vec4<f32>(view_dir(frag.xy), 0.0)).xyz);
+    let ray = march_dusty(nebula.camera_box, dir);
+    let c = ray.radiance * nebula.intensity;
+    let px = vec2<u32>(frag.xy);
+    let index = min(px.y * u32(nebula.viewport_px.x) + px.x, arrayLength(&ray_stats) - 1u);
+    ray_stats[index] = RayStats(c, ray.counts.x, ray.counts.y, ray.counts.z, 0u);
     return vec4<f32>(min(c, vec3<f32>(1.0)), 1.0 - ray.transmittance);
 }

@@ -20,7 +20,7 @@ use nebulon::gpu::{Draw, GpuVolume, Sprites};
 use nebulon::raymarch::NebulaView;
 use nebulon::raymarch::cpu::CpuVolume;
 use nebulon::view::starlight::{StarLight, StarView};
-use nebulon::view::{Camera, NebulaPlacement, Pass, RenderSettings};
+use nebulon::view::{Camera, Method, NebulaPlacement, Pass, RenderSettings};
 
 /// A dusty nebula: emission bytes, dust, its lighting stars and optics.
 struct Scene {
@@ -157,49 +157,63 @@ fn issue_28_the_gpu_dusty_march_matches_the_cpu_reference_outside_and_inside() {
     let vol = scene.upload();
     let size = [96u32, 72];
     let mut report = Vec::new();
-    for (name, eye, pass) in [
-        ("outside", [1.3, 0.8, 1.6], Pass::Front),
-        ("inside", [0.12, -0.2, 0.3], Pass::Back),
-    ] {
-        let cam = camera(eye, [0.0; 3], 50.0);
-        let view = NebulaView::new(
-            &cam,
-            size,
-            &unit_box(),
-            vol.dims,
-            &RenderSettings::default(),
-        );
-        assert_eq!(view.pass, pass, "{name}");
-        let got = render(size, &[Draw { volume: &vol, view }], None);
-        let want = scene.reference(&view);
-        let d = diff(&got, &want);
-        let lit = want.pixels().filter(|p| p[0] > 8).count();
-        report.push(format!(
-            "{name}: max {} mean {:.4} ({lit} lit px)",
-            d.max, d.mean
-        ));
-        assert!(
-            lit > (size[0] * size[1] / 8) as usize,
-            "{name}: the scene is lit"
-        );
-        if d.max > DUSTY_MAX_DIFF || d.mean > DUSTY_MEAN_DIFF {
-            let dir = common::out_dir();
-            let _ = got.save(dir.join(format!("dusty_{name}.gpu.png")));
-            let _ = want.save(dir.join(format!("dusty_{name}.ref.png")));
-            panic!("{name}: GPU vs reference max {} mean {:.4}", d.max, d.mean);
-        }
-        // Negative controls: the reference turned or shifted fails the tolerance.
-        for (control, other) in [
-            ("turned", turned_90(&want)),
-            ("shifted", shifted_by(&want, 2, 1)),
+    let mut images = Vec::new();
+    for method in Method::ALL {
+        for (name, eye, pass) in [
+            ("outside", [1.3, 0.8, 1.6], Pass::Front),
+            ("inside", [0.12, -0.2, 0.3], Pass::Back),
         ] {
-            let c = diff(&got, &other);
+            let cam = camera(eye, [0.0; 3], 50.0);
+            let settings = RenderSettings {
+                method,
+                ..Default::default()
+            };
+            let view = NebulaView::new(&cam, size, &unit_box(), vol.dims, &settings);
+            assert_eq!(view.pass, pass, "{name}");
+            let got = render(size, &[Draw { volume: &vol, view }], None);
+            let want = scene.reference(&view);
+            let d = diff(&got, &want);
+            let lit = want.pixels().filter(|p| p[0] > 8).count();
+            report.push(format!(
+                "{method} {name}: max {} mean {:.4} ({lit} lit px)",
+                d.max, d.mean
+            ));
             assert!(
-                c.max > DUSTY_MAX_DIFF || c.mean > DUSTY_MEAN_DIFF,
-                "{name}: the {control} control passes (max {} mean {:.4})",
-                c.max,
-                c.mean
+                lit > (size[0] * size[1] / 8) as usize,
+                "{method} {name}: the scene is lit"
             );
+            if d.max > DUSTY_MAX_DIFF || d.mean > DUSTY_MEAN_DIFF {
+                let dir = common::out_dir();
+                let _ = got.save(dir.join(format!("dusty_{method}_{name}.gpu.png")));
+                let _ = want.save(dir.join(format!("dusty_{method}_{name}.ref.png")));
+                panic!(
+                    "{method} {name}: GPU vs reference max {} mean {:.4}",
+                    d.max, d.mean
+                );
+            }
+            // Negative controls: the reference turned or shifted fails the tolerance.
+            for (control, other) in [
+                ("turned", turned_90(&want)),
+                ("shifted", shifted_by(&want, 2, 1)),
+            ] {
+                let c = diff(&got, &other);
+                assert!(
+                    c.max > DUSTY_MAX_DIFF || c.mean > DUSTY_MEAN_DIFF,
+                    "{method} {name}: the {control} control passes (max {} mean {:.4})",
+                    c.max,
+                    c.mean
+                );
+            }
+            images.push((method, name, got));
+        }
+    }
+    // The method reaches the dusty pipelines: each method's image differs from every
+    // other's from the same eye (at the default step of one voxel).
+    for (i, (ma, na, a)) in images.iter().enumerate() {
+        for (mb, nb, b) in &images[i + 1..] {
+            if na == nb {
+                assert!(diff(a, b).max > 0, "{ma} and {mb} draw the same {na} image");
+            }
         }
     }
     println!("dusty GPU vs CPU reference: {}", report.join("; "));
@@ -364,13 +378,13 @@ fn issue_28_a_dark_slab_dims_a_star_and_a_volume_behind_it_by_exp_minus_tau() {
         // 32 × 32 × 8: the slab is 1 wide and 0.25 deep in path units (2 ly × 0.5 ly).
         let slab = Scene::dark(DustField::from_fn([32, 32, 8], |_| kappa));
         let vol = slab.upload();
-        let view = NebulaView::new(
-            &cam,
-            size,
-            &unit_box(),
-            vol.dims,
-            &RenderSettings::default(),
-        );
+        // Midpoint: a uniform slab's τ is then exact. (Riemann's last step counts whole,
+        // past the slab's far face: its τ is first order in Δ, 2 % here.)
+        let settings = RenderSettings {
+            method: Method::Midpoint,
+            ..Default::default()
+        };
+        let view = NebulaView::new(&cam, size, &unit_box(), vol.dims, &settings);
         // Given front to back: the renderer must draw the glow first.
         let img = render(
             size,
@@ -468,16 +482,27 @@ fn issue_28_a_dust_free_volume_renders_bit_identically_on_the_gpu() {
 
 #[test]
 fn issue_28_bench_rows_for_a_dusty_volume_converge_and_time_the_lighting() {
-    use nebulon::bench::dusty::{accuracy_rows, dusty_volume, lighting_cost};
+    use nebulon::bench::dusty::{accuracy_rows, dusty_volume, lighting_cost, row_name};
     let _turn = turn();
     let bench = dusty_volume(gpu(), renderer(), 24).expect("the dusty volume");
     let fov = 50f64.to_radians();
-    let steps = [1e-3, 3.162e-3, 1e-2];
-    let rows =
-        accuracy_rows(gpu(), renderer(), &bench, [32, 24], fov, &steps, 2).expect("accuracy");
+    // Halvings over the coarse end, where the error is far above the reference's.
+    let steps = [6.25e-4, 1.25e-3, 2.5e-3, 5e-3, 1e-2];
+    let rows = accuracy_rows(
+        gpu(),
+        renderer(),
+        &bench,
+        [32, 24],
+        fov,
+        &Method::ALL,
+        &steps,
+        2,
+    )
+    .expect("accuracy");
     for r in &rows {
         println!(
-            "dusty accuracy: step {:.2e}: rmse {:.4}/255 max {:.3}/255, gpu {:.2} ms, cpu {:.1} ms",
+            "dusty accuracy: {} step {:.2e}: rmse {:.4}/255 max {:.3}/255, gpu {:.2} ms, cpu {:.1} ms",
+            r.method,
             r.step.expect("a step"),
             r.rmse_255,
             r.max_255,
@@ -485,11 +510,35 @@ fn issue_28_bench_rows_for_a_dusty_volume_converge_and_time_the_lighting() {
             r.cpu_ms
         );
     }
-    // Finer steps come closer to the fine reference (midpoint: about Δ²).
-    let rmse: Vec<f64> = rows.iter().map(|r| r.rmse_255).collect();
-    assert!(rmse[2] > 4.0 * rmse[0], "{rmse:?}");
-    assert!(rmse[1] > rmse[0] && rmse[2] > rmse[1], "{rmse:?}");
-    assert!(rmse[2] < 0.05, "{rmse:?}");
+    assert_eq!(rows.len(), Method::ALL.len() * steps.len());
+    let rmse = |m: Method| -> Vec<f64> {
+        rows.iter()
+            .filter(|r| r.method == row_name(m))
+            .map(|r| r.rmse_255)
+            .collect()
+    };
+    // Per halving of the step riemann's error about halves (first order). Midpoint and
+    // exact are second order or better on smooth fields (tests/dust_methods.rs); here the
+    // star's softened 1/r² and the voxels' kinks make their small errors uneven from step to
+    // step and leave a floor of f32 rounding (about 2e-4/255), so they are held to a tenth
+    // of riemann's at every step, and exact to below midpoint at the coarsest.
+    let riemann = rmse(Method::Riemann);
+    for m in [Method::Riemann, Method::RiemannLast] {
+        let e = rmse(m);
+        for w in e.windows(2) {
+            let ratio = w[1] / w[0];
+            assert!((1.5..3.0).contains(&ratio), "{m}: {e:?}");
+        }
+    }
+    let (mid, exact) = (rmse(Method::Midpoint), rmse(Method::Exact));
+    for ((m, x), r) in mid.iter().zip(&exact).zip(&riemann) {
+        assert!(
+            *m < 0.15 * r && *x < 0.1 * r,
+            "{mid:?} {exact:?} vs {riemann:?}"
+        );
+    }
+    let coarsest = steps.len() - 1;
+    assert!(exact[coarsest] < mid[coarsest], "{exact:?} vs {mid:?}");
     let cost = lighting_cost(
         gpu(),
         renderer(),
@@ -684,4 +733,97 @@ fn issue_28_skipping_counts_the_dust_a_dust_only_corner_is_not_empty() {
             "eye {eye:?}"
         );
     }
+}
+
+#[test]
+fn issue_28_dusty_stats_show_skipping_saves_steps_and_equal_the_cpus_counts() {
+    use nebulon::dust::scatter::shade_pixel_dusty_counted;
+    // Dust in one corner of a large, otherwise empty box: most of each ray's span is empty.
+    let dims = [32u32, 32, 32];
+    let mut scene = Scene::dark(DustField::from_fn(dims, |p| {
+        if p.x > 0.2 && p.y > 0.2 && p.z > 0.2 {
+            3.0
+        } else {
+            0.0
+        }
+    }));
+    scene.voxels = common::volume_from(dims, |i, j, k| {
+        if i > 24 && j > 24 && k > 24 {
+            [90, 60, 30]
+        } else {
+            [0, 0, 0]
+        }
+    });
+    scene.stars = vec![Star {
+        pos_box: Vec3::new(0.3, 0.3, 0.1),
+        power: Vec3::splat(2.0),
+    }];
+    let vol = scene.upload();
+    let emission = CpuVolume::new(dims, scene.voxels.clone());
+    let taus = scene.taus();
+    let lit: Vec<LitStar> = scene
+        .stars
+        .iter()
+        .zip(&taus)
+        .map(|(&star, tau)| LitStar { star, tau })
+        .collect();
+    let cpu_vol = DustyVolume::new(&emission, Some(&scene.field), scene.optics);
+    let size = [40u32, 30];
+    let cam = camera([1.2, 1.5, 1.9], [0.0; 3], 45.0);
+    let mut report = Vec::new();
+    for method in Method::ALL {
+        let mut steps = [0u64; 2];
+        for (i, skip_empty) in [false, true].into_iter().enumerate() {
+            let settings = RenderSettings {
+                method,
+                skip_empty,
+                ..Default::default()
+            };
+            let view = NebulaView::new(&cam, size, &unit_box(), dims, &settings);
+            let draw = Draw { volume: &vol, view };
+            assert!(draw.dusty().is_some());
+            let stats = {
+                let _turn = turn();
+                renderer()
+                    .volumes
+                    .ray_stats(gpu(), &draw)
+                    .expect("dusty stats")
+            };
+            let (mut dusty_steps, mut mismatched) = (0u64, 0usize);
+            for j in 0..size[1] {
+                for x in 0..size[0] {
+                    let g = stats[(j * size[0] + x) as usize];
+                    let px = [x as f32 + 0.5, j as f32 + 0.5];
+                    let c = shade_pixel_dusty_counted(&view, &cpu_vol, &scene.field, &lit, px);
+                    let want = [c.counts.steps, c.counts.dusty, c.counts.loads];
+                    if [g.evaluated, g.nonzero, g.loads] != want {
+                        mismatched += 1;
+                        if mismatched < 4 {
+                            println!(
+                                "{method} skip {skip_empty} px ({x}, {j}): gpu {g:?} cpu {c:?}"
+                            );
+                        }
+                    }
+                    steps[i] += u64::from(g.evaluated);
+                    dusty_steps += u64::from(g.nonzero);
+                }
+            }
+            assert_eq!(
+                mismatched, 0,
+                "{method} skip {skip_empty}: pixels whose counts differ"
+            );
+            assert!(dusty_steps > 0, "{method}: the dust is marched");
+        }
+        report.push(format!(
+            "{method}: {} steps marched, {} skipping (x{:.2})",
+            steps[0],
+            steps[1],
+            steps[0] as f64 / steps[1].max(1) as f64
+        ));
+        assert!(
+            2 * steps[1] < steps[0],
+            "{method}: skipping saves no steps: {steps:?}"
+        );
+    }
+    println!("dusty stats on the GPU: {}", report.join("; "));
 }

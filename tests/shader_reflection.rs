@@ -140,6 +140,23 @@ fn issue_10_raymarch_constants_match_rust() {
         ),
         ("PI".to_owned(), Value::F32(std::f32::consts::PI)),
         ("THIN_STEP".to_owned(), Value::F32(scatter::THIN_STEP)),
+        // The dusty `exact` step's rule.
+        (
+            "GAUSS_HALF_GAP".to_owned(),
+            Value::F32(scatter::GAUSS_HALF_GAP),
+        ),
+        ("SQRT_3".to_owned(), Value::F32(scatter::SQRT_3)),
+        (
+            "TWO_BY_SQRT_3".to_owned(),
+            Value::F32(scatter::TWO_BY_SQRT_3),
+        ),
+        ("HALF_SQRT_3".to_owned(), Value::F32(scatter::HALF_SQRT_3)),
+        ("THIN_MOMENT".to_owned(), Value::F32(scatter::THIN_MOMENT)),
+        ("ONE_6TH".to_owned(), Value::F32(scatter::ONE_6TH)),
+        ("ONE_12TH".to_owned(), Value::F32(scatter::ONE_12TH)),
+        ("ONE_40TH".to_owned(), Value::F32(scatter::ONE_40TH)),
+        ("ONE_180TH".to_owned(), Value::F32(scatter::ONE_180TH)),
+        ("ONE_480TH".to_owned(), Value::F32(scatter::ONE_480TH)),
     ];
     rust.sort_by(|a, b| a.0.cmp(&b.0));
     assert_eq!(wgsl_constants(&module), rust);

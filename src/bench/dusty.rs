@@ -1,7 +1,8 @@
 //! Issue 28's benchmark lines: a dusty volume (a clumpy dust cloud with a glowing core, lit
-//! by two stars, one inside the box and one outside it) for `bench accuracy`, whose dusty
-//! march has one quadrature (the midpoint of n equal steps, [`crate::dust::scatter::march`]),
-//! measured against the same march at a very fine step; and for `bench render`, the
+//! by two stars, one inside the box and one outside it) for `bench accuracy`, where each
+//! method's dusty march ([`crate::dust::scatter::march_dusty`]) at each step is measured
+//! against one reference, the most accurate of them (`exact`) at a very fine step
+//! ([`REFERENCE_STEP`]); and for `bench render`, the
 //! lighting's cost per frame against the same volume drawn emission-only, interleaved
 //! frame by frame.
 
@@ -25,11 +26,25 @@ use crate::gpu::volume_texture::Upload;
 use crate::gpu::{Draw, FrameRenderer, GpuContext, GpuVolume};
 use crate::raymarch::NebulaView;
 use crate::raymarch::cpu::CpuVolume;
-use crate::view::{Camera, NebulaPlacement, RenderSettings};
+use crate::view::{Camera, Method, NebulaPlacement, RenderSettings};
 
 /// The reference's step: far below the finest studied, so the march is at its per-ray cap
 /// ([`crate::dust::scatter::MAX_DUST_SAMPLES`]) on every chord longer than 0.2.
 pub const REFERENCE_STEP: f32 = 2.5e-5;
+
+/// The reference's method: `exact`, the dusty march's most accurate quadrature.
+pub const REFERENCE_METHOD: Method = Method::Exact;
+
+/// A dusty row's method name (`dusty-` and the method's), apart from the emission rows'
+/// so that the summary's means over the emission cases stay theirs.
+pub fn row_name(method: Method) -> &'static str {
+    match method {
+        Method::Riemann => "dusty-riemann",
+        Method::RiemannLast => "dusty-riemann-last",
+        Method::Midpoint => "dusty-midpoint",
+        Method::Exact => "dusty-exact",
+    }
+}
 
 /// The bench's dusty volume, resident lit and, sharing its textures, emission-only.
 pub struct DustyBench {
@@ -157,69 +172,77 @@ fn error_255(got: &[f64], reference: &[f64]) -> (f64, f64) {
     ((sq / got.len().max(1) as f64).sqrt(), max)
 }
 
-/// `bench accuracy`'s rows for the dusty volume: at each of `steps` ([`STEPS`] in the
-/// bench; at 1e-4 the march meets the reference's cap on most chords), the dusty march's
-/// error against the same march at [`REFERENCE_STEP`] (CPU, unquantised, in 1/255), and
-/// the GPU frame's median time and the CPU reference's time.
+/// `bench accuracy`'s rows for the dusty volume: for each of `methods` at each of `steps`
+/// ([`STEPS`] in the bench; at 1e-4 the march meets the reference's cap on most chords),
+/// the dusty march's error against [`REFERENCE_METHOD`] at [`REFERENCE_STEP`] (CPU,
+/// unquantised, in 1/255), and the GPU frame's median time and the CPU reference's time.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the study's knobs, each a plain value"
+)]
 pub fn accuracy_rows(
     ctx: &GpuContext,
     renderer: &FrameRenderer,
     bench: &DustyBench,
     size: [u32; 2],
     fov_rad: f64,
+    methods: &[Method],
     steps: &[f32],
     frames: usize,
 ) -> anyhow::Result<Vec<AccuracyRow>> {
     let camera = bench.camera(fov_rad);
     let placement = bench.placement();
-    let view_at = |step: f32| {
+    let view_at = |method: Method, step: f32| {
         let settings = RenderSettings {
             step: Some(step),
+            method,
             ..RenderSettings::default()
         };
         NebulaView::new(&camera, size, &placement, bench.lit.dims, &settings)
     };
-    let reference = to_255(&bench.reference(&view_at(REFERENCE_STEP)));
+    let reference = to_255(&bench.reference(&view_at(REFERENCE_METHOD, REFERENCE_STEP)));
     let target = OffscreenTarget::new(ctx, size)?;
-    // One warm-up frame at the coarsest step builds the pipeline.
     let coarsest = steps.iter().copied().fold(0.0, f32::max);
-    target.render_no_readback(
-        ctx,
-        renderer,
-        &[Draw {
-            volume: &bench.lit,
-            view: view_at(coarsest),
-        }],
-    )?;
     let mut rows = Vec::new();
-    for &step in steps {
-        let view = view_at(step);
-        let t = Instant::now();
-        let got = to_255(&bench.reference(&view));
-        let cpu_ms = t.elapsed().as_secs_f64() * 1e3;
-        let (rmse_255, max_255) = error_255(&got, &reference);
-        let draw = [Draw {
-            volume: &bench.lit,
-            view,
-        }];
-        let mut times = Vec::with_capacity(frames);
-        for _ in 0..frames.max(1) {
+    for &method in methods {
+        // One warm-up frame at the coarsest step builds the method's pipeline.
+        target.render_no_readback(
+            ctx,
+            renderer,
+            &[Draw {
+                volume: &bench.lit,
+                view: view_at(method, coarsest),
+            }],
+        )?;
+        for &step in steps {
+            let view = view_at(method, step);
             let t = Instant::now();
-            target.render_no_readback(ctx, renderer, &draw)?;
-            times.push(t.elapsed().as_secs_f64() * 1e3);
+            let got = to_255(&bench.reference(&view));
+            let cpu_ms = t.elapsed().as_secs_f64() * 1e3;
+            let (rmse_255, max_255) = error_255(&got, &reference);
+            let draw = [Draw {
+                volume: &bench.lit,
+                view,
+            }];
+            let mut times = Vec::with_capacity(frames);
+            for _ in 0..frames.max(1) {
+                let t = Instant::now();
+                target.render_no_readback(ctx, renderer, &draw)?;
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            rows.push(AccuracyRow {
+                volume: bench.name.clone(),
+                view: "outside".into(),
+                method: row_name(method),
+                step: Some(step),
+                level: 0,
+                gpu_ms: median(&mut times),
+                cpu_ms,
+                rmse_255,
+                max_255,
+                intensity: 1.0,
+            });
         }
-        rows.push(AccuracyRow {
-            volume: bench.name.clone(),
-            view: "outside".into(),
-            method: "dusty",
-            step: Some(step),
-            level: 0,
-            gpu_ms: median(&mut times),
-            cpu_ms,
-            rmse_255,
-            max_255,
-            intensity: 1.0,
-        });
     }
     Ok(rows)
 }

@@ -323,9 +323,9 @@ fn accuracy(args: &AccuracyArgs) -> anyhow::Result<bench::accuracy::AccuracyRepo
         args.frames.get(),
         args.frames.get().div_ceil(2),
     )?;
-    // Issue 28: the dusty march against itself at a very fine step, on a small image (the
-    // reference takes 8192 samples a ray, and so does the GPU at step 1e-4: seconds a frame
-    // on lavapipe) with at most 2 timed frames a step.
+    // Issue 28: each method's dusty march against the finest one at a very fine step, on a
+    // small image (the reference takes 8192 steps a ray, and so does the GPU at step 1e-4:
+    // seconds a frame on lavapipe) with at most 2 timed frames a step.
     let dusty = bench::dusty::dusty_volume(&ctx, &renderer, args.volume_size.get().min(32))?;
     report.rows.extend(bench::dusty::accuracy_rows(
         &ctx,
@@ -333,6 +333,7 @@ fn accuracy(args: &AccuracyArgs) -> anyhow::Result<bench::accuracy::AccuracyRepo
         &dusty,
         [args.size[0].min(64), args.size[1].min(36)],
         args.fov.radians(),
+        &Method::ALL,
         &bench::accuracy::STEPS,
         args.frames.get().min(2),
     )?);

@@ -27,13 +27,17 @@
 //! **Near a star** its irradiance is softened inside half a voxel of it (`r² ≥ r_min²`):
 //! a star inside a voxel of dense dust gives finite light, and softening only lowers it.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, UVec3, Vec3};
 
 use super::DustField;
 use super::optical_depth::{TauVolume, tau_segment};
 use super::phase::{Optics, henyey_greenstein};
-use crate::raymarch::cpu::{CpuVolume, intersect_box, shade_pixel};
-use crate::raymarch::gpu_data::NebulaView;
+use crate::raymarch::NebulaUniforms;
+use crate::raymarch::cpu::{CpuVolume, intersect_box, intersect_range, shade_pixel};
+use crate::raymarch::gpu_data::{
+    BIG, FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, METHOD_EXACT, METHOD_MIDPOINT, METHOD_RIEMANN,
+    METHOD_RIEMANN_LAST, NebulaView,
+};
 use crate::view::Pass;
 
 /// The per-ray sample cap of the dusty march: a longer span takes longer steps.
@@ -91,6 +95,8 @@ pub struct DustyVolume<'a> {
     /// Whether any κ is above 0 (the GPU pass's uniform flag): when not, the volume is
     /// drawn by the emission-only raymarcher.
     pub dusty: bool,
+    /// κ's occupied box ([`kappa_occupied`]), as the GPU's uniform block holds it.
+    pub kappa_box: ([f32; 3], [f32; 3]),
 }
 
 impl<'a> DustyVolume<'a> {
@@ -100,6 +106,9 @@ impl<'a> DustyVolume<'a> {
             dust,
             optics,
             dusty: dust.is_some_and(|f| f.max_kappa() > 0.0),
+            kappa_box: dust
+                .and_then(kappa_occupied)
+                .unwrap_or(([BIG; 3], [-BIG; 3])),
         }
     }
 }
@@ -139,10 +148,352 @@ pub fn starlight(
     sum
 }
 
+/// The dusty march's early exit (`EARLY_EXIT`): past this transmittance nothing further
+/// along the ray can change a byte of the pixel.
+pub const DUST_OPAQUE: f32 = 1.0e-6;
+
+/// Half the distance between the two Gauss–Legendre nodes of a unit step: `1 / (2√3)`.
+pub const GAUSS_HALF_GAP: f32 = 0.288_675_13;
+/// `√3`, `2/√3` and `√3/2` (the source's and κ's slopes per node difference).
+pub const SQRT_3: f32 = 1.732_050_8;
+pub const TWO_BY_SQRT_3: f32 = 1.154_700_5;
+pub const HALF_SQRT_3: f32 = 0.866_025_4;
+/// Below this optical depth per step `exact`'s moments are their series (their closed
+/// forms cancel there).
+pub const THIN_MOMENT: f32 = 0.1;
+/// The moments' series coefficients, `1/6`, `1/12`, `1/40`, `1/180`, `1/480`, named once so
+/// that the shader multiplies by the same `f32`s.
+pub const ONE_6TH: f32 = 0.166_666_67;
+pub const ONE_12TH: f32 = 0.083_333_336;
+pub const ONE_40TH: f32 = 0.025;
+pub const ONE_180TH: f32 = 0.005_555_555_5;
+pub const ONE_480TH: f32 = 0.002_083_333_4;
+
+/// κ's occupied box in its lattice: two voxels beyond the first and last voxel with κ > 0 on
+/// each axis (the trilinear field's support is one; the second keeps a sample that rounding
+/// puts on the box's face in a region where κ is exactly 0), open (±[`BIG`]) on a side
+/// that reaches the edge, where clamp-to-edge carries κ on to the face. `None`: κ is 0
+/// everywhere.
+pub fn kappa_occupied(field: &DustField) -> Option<([f32; 3], [f32; 3])> {
+    let [w, h, _] = field.dims.map(|d| d as usize);
+    let mut lo = [u32::MAX; 3];
+    let mut hi = [0u32; 3];
+    for (k, &kappa) in field.kappa.iter().enumerate() {
+        if kappa > 0.0 {
+            let i = [(k % w) as u32, (k / w % h) as u32, (k / (w * h)) as u32];
+            for a in 0..3 {
+                lo[a] = lo[a].min(i[a]);
+                hi[a] = hi[a].max(i[a]);
+            }
+        }
+    }
+    if lo[0] == u32::MAX {
+        return None;
+    }
+    let lo = std::array::from_fn(|a| if lo[a] <= 1 { -BIG } else { lo[a] as f32 - 2.0 });
+    let hi = std::array::from_fn(|a| {
+        if hi[a] + 2 >= field.dims[a] {
+            BIG
+        } else {
+            hi[a] as f32 + 2.0
+        }
+    });
+    Some((lo, hi))
+}
+
+/// What one dusty ray's march did, as the shader's `fs_dusty_stats` counts it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DustCounts {
+    /// Steps taken (skipped ones not counted).
+    pub steps: u32,
+    /// Of those, the steps where κ > 0 at a sample.
+    pub dusty: u32,
+    /// Texel loads: 8 per trilinear κ, emission or τ fetch.
+    pub loads: u32,
+}
+
+/// A dusty ray: its radiance (unscaled by intensity), the transmittance of its whole span
+/// (what is behind the box is dimmed by it), and what its march did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DustRay {
+    pub radiance: Vec3,
+    pub transmittance: f32,
+    pub counts: DustCounts,
+}
+
+/// The march's ray in the two lattices (the shader's locals of `march_dusty`).
+struct DustMarch {
+    origin: Vec3,
+    dir: Vec3,
+    s0: f32,
+    g0_e: Vec3,
+    dg_e: Vec3,
+    g0_d: Vec3,
+    dg_d: Vec3,
+    /// The ray's spans inside the emission's and the dust's occupied boxes.
+    e: [f32; 2],
+    d: [f32; 2],
+}
+
+/// One sample of the march: κ and the source `c + a·κ·starlight`.
+struct DustSample {
+    kappa: f32,
+    source: Vec3,
+    loads: u32,
+}
+
+// fn dust_sample: κ and the source at ray offset `s` from the span's start.
+fn dust_sample(
+    vol: &DustyVolume,
+    field: &DustField,
+    stars: &[LitStar],
+    m: &DustMarch,
+    s: f32,
+) -> DustSample {
+    let s = m.s0 + s;
+    let p = m.origin + m.dir * s;
+    let in_d = s >= m.d[0] && s <= m.d[1];
+    let in_e = s >= m.e[0] && s <= m.e[1];
+    let mut kappa = 0.0;
+    if in_d {
+        kappa = super::trilinear(field.dims, m.g0_d + s * m.dg_d, |i| {
+            let [w, h, _] = field.dims;
+            field.kappa[i.x as usize + w as usize * (i.y as usize + h as usize * i.z as usize)]
+        });
+    }
+    let mut c = Vec3::ZERO;
+    if in_e {
+        c = emission_at(vol.emission, m.g0_e + s * m.dg_e);
+    }
+    let mut light = Vec3::ZERO;
+    if kappa > 0.0 {
+        light = starlight(field, stars, vol.optics.anisotropy(), p, -m.dir)
+            * (vol.optics.albedo() * kappa);
+    }
+    let lit = if kappa > 0.0 {
+        stars.len().min(MAX_LIGHTS) as u32
+    } else {
+        0
+    };
+    DustSample {
+        kappa,
+        source: c + light,
+        loads: 8 * (u32::from(in_d) + u32::from(in_e) + lit),
+    }
+}
+
+/// The most stars the shader's uniform block holds (`MAX_DUST_STARS`).
+const MAX_LIGHTS: usize = 16;
+
+// fn uniform_step: a step of length h and uniform extinction κ: its weight
+// `(1 − e^{−κh})/κ` (h where κh is tiny) and its transmittance `e^{−κh}`.
+fn uniform_step(kappa: f32, h: f32) -> [f32; 2] {
+    let tau_step = kappa * h;
+    if tau_step < THIN_STEP {
+        [h * (1.0 - 0.5 * tau_step), 1.0 - tau_step]
+    } else {
+        let through = (-tau_step).exp();
+        [(1.0 - through) / kappa.max(1.0e-30), through]
+    }
+}
+
+// fn slope_moment: `√3/h · ∫₀ʰ (t − h/2) e^{−κt} dt`, the weight of the source's node
+// difference S₊ − S₋ in `exact`'s step (≤ 0: the near half counts more).
+fn slope_moment(kappa: f32, h: f32) -> f32 {
+    let x = kappa * h;
+    if x < THIN_MOMENT {
+        -SQRT_3 * h * (-0.5 * x).exp() * x * (ONE_12TH + x * x * ONE_480TH)
+    } else {
+        let through = (-x).exp();
+        SQRT_3 * ((1.0 - through) - 0.5 * x * (1.0 + through)) / (kappa * x)
+    }
+}
+
+// fn bend_moment: `(√3/2)/h · ∫₀ʰ t(h − t) e^{−κt} dt`, the weight of κ's node difference
+// κ₊ − κ₋ in `exact`'s step: within the step the optical depth of a linear κ falls short
+// of κ̄t by (κ'/2)·t(h − t), which lets more light through when κ grows along the ray.
+fn bend_moment(kappa: f32, h: f32) -> f32 {
+    let x = kappa * h;
+    if x < THIN_MOMENT {
+        HALF_SQRT_3 * h * h * (ONE_6TH - x * (ONE_12TH - x * (ONE_40TH - x * ONE_180TH)))
+    } else {
+        let through = (-x).exp();
+        HALF_SQRT_3 * ((x - 2.0) + (x + 2.0) * through) / (kappa * kappa * x)
+    }
+}
+
+// fn exact_step: `exact`'s step [a, a + h] (offsets from the span's start): κ and the
+// source at its two Gauss–Legendre nodes. The step passes `e^{−κ̄h}` with κ̄ the nodes'
+// mean (Gauss–Legendre: the step's optical depth is exact for a cubic κ); its light is
+// the source, linear through the nodes (its slope limited so that it stays ≥ 0 over the
+// step), integrated exactly against `e^{−κ̄t}`, plus the first-order term of κ's own slope
+// within the step ([`bend_moment`], limited to half the step's weight). Its light
+// (transmittance 1 at the step's start), its transmittance, whether κ > 0 at a node, and
+// its loads.
+fn exact_step(
+    vol: &DustyVolume,
+    field: &DustField,
+    stars: &[LitStar],
+    m: &DustMarch,
+    a: f32,
+    h: f32,
+) -> (Vec3, f32, bool, u32) {
+    let near = dust_sample(vol, field, stars, m, a + (0.5 - GAUSS_HALF_GAP) * h);
+    let far = dust_sample(vol, field, stars, m, a + (0.5 + GAUSS_HALF_GAP) * h);
+    let kappa = 0.5 * (near.kappa + far.kappa);
+    let [weight, through] = uniform_step(kappa, h);
+    let mean = 0.5 * (near.source + far.source);
+    let limit = mean * TWO_BY_SQRT_3;
+    let diff = (far.source - near.source).clamp(-limit, limit);
+    let bend =
+        ((far.kappa - near.kappa) * bend_moment(kappa, h)).clamp(-0.5 * weight, 0.5 * weight);
+    let light = mean * (weight + bend) + diff * slope_moment(kappa, h);
+    let dusty = near.kappa > 0.0 || far.kappa > 0.0;
+    (light, through, dusty, near.loads + far.loads)
+}
+
 // fn march_dusty
-/// The dusty march along the ray from box point `origin` along unit `dir`, unscaled by
-/// intensity: the radiance reaching `origin`, and the transmittance of the whole span
-/// (what is behind the box is dimmed by it).
+/// The dusty march along the ray from box point `origin` along unit `dir`, by the draw's
+/// method, step, cap and savings (`u.method`, `u.step`, `u.flags`, as the shader's
+/// `METHOD`, `SKIP_EMPTY`, `EARLY_EXIT`); unscaled by intensity. The span `L` inside the
+/// box has `n = ⌈L/Δ⌉` steps (at most [`MAX_DUST_SAMPLES`]; a longer span takes longer
+/// steps); each step of length h and uniform κ weighs `(1 − e^{−κh})/κ` and passes
+/// `e^{−κh}`:
+/// - `riemann`: steps of Δ from the span's start, each sampled at its start, the last one
+///   weighted as a whole step (the thesis's rule, like the emission's riemann);
+/// - `riemann-last`: the same samples, the last step by its true (partial) length;
+/// - `midpoint`: n equal steps of `L/n`, each sampled at its middle;
+/// - `exact`: the same n steps, each by [`exact_step`]'s two-node rule (no closed form
+///   exists with scattering; this is exact for a piecewise-constant κ and a piecewise-linear
+///   source).
+pub fn march_dusty(
+    vol: &DustyVolume,
+    field: &DustField,
+    stars: &[LitStar],
+    origin: Vec3,
+    dir: Vec3,
+    u: &NebulaUniforms,
+) -> DustRay {
+    let clear = DustRay {
+        radiance: Vec3::ZERO,
+        transmittance: 1.0,
+        counts: DustCounts::default(),
+    };
+    let span = intersect_box(origin, dir, field.half_extent());
+    if span[1].is_nan() || span[1] <= span[0] {
+        return clear;
+    }
+    let vpu_e = u.voxels_per_unit;
+    let dims_e = UVec3::from_array(u.dims).as_vec3();
+    let dims_d = UVec3::from_array(field.dims).as_vec3();
+    let mut m = DustMarch {
+        origin,
+        dir,
+        s0: span[0],
+        g0_e: origin * vpu_e + 0.5 * (dims_e - Vec3::ONE),
+        dg_e: dir * vpu_e,
+        g0_d: origin * field.voxels_per_unit + 0.5 * (dims_d - Vec3::ONE),
+        dg_d: dir * field.voxels_per_unit,
+        e: [-BIG, BIG],
+        d: [-BIG, BIG],
+    };
+    let finite = |v: Vec3| v.abs().cmplt(Vec3::splat(BIG)).all();
+    if !(finite(m.g0_e) && finite(m.dg_e) && finite(m.g0_d) && finite(m.dg_d)) {
+        return clear;
+    }
+    let span_len = span[1] - span[0];
+    // n = ⌈L/Δ⌉, settled by multiplication: the number of k with kΔ < L (a quotient one
+    // bit off an integer would add or drop a step; the shader's division may differ from
+    // this one in its last bit, its products do not).
+    let mut steps = (span_len / u.step)
+        .ceil()
+        .clamp(1.0, 2.0 * MAX_DUST_SAMPLES as f32);
+    if (steps - 1.0) * u.step >= span_len {
+        steps -= 1.0;
+    }
+    if steps * u.step < span_len {
+        steps += 1.0;
+    }
+    let n = steps.clamp(1.0, MAX_DUST_SAMPLES as f32) as u32;
+    let ds = span_len / n as f32;
+    let riemann = u.method == METHOD_RIEMANN || u.method == METHOD_RIEMANN_LAST;
+    let pitch = if riemann { u.step.max(ds) } else { ds };
+    let offset = if u.method == METHOD_MIDPOINT {
+        0.5
+    } else {
+        0.0
+    };
+    let (mut first, mut last) = (0u32, n);
+    if u.flags & FLAG_SKIP_EMPTY != 0 {
+        let occ = &vol.emission.occupied;
+        m.e = intersect_range(
+            m.g0_e,
+            m.dg_e,
+            Vec3::from_array(occ.lo),
+            Vec3::from_array(occ.hi),
+        );
+        let (lo_d, hi_d) = vol.kappa_box;
+        m.d = intersect_range(
+            m.g0_d,
+            m.dg_d,
+            Vec3::from_array(lo_d),
+            Vec3::from_array(hi_d),
+        );
+        let e_some = m.e[1] >= m.e[0];
+        let d_some = m.d[1] >= m.d[0];
+        let pick = |some: bool, a: f32, b: f32| if some { a } else { b };
+        let lo = pick(
+            e_some,
+            pick(d_some, m.e[0].min(m.d[0]), m.e[0]),
+            pick(d_some, m.d[0], BIG),
+        );
+        let hi = pick(
+            e_some,
+            pick(d_some, m.e[1].max(m.d[1]), m.e[1]),
+            pick(d_some, m.d[1], -BIG),
+        );
+        if hi < lo {
+            return clear;
+        }
+        // Step k's samples lie in [k, k + 1]·pitch; one step of margin each side, counted
+        // from the steps' centres (the occupied boxes' faces often fall on step boundaries,
+        // where a last-bit difference in the division would move a floor or ceil).
+        first = ((((lo - span[0]) / pitch - 0.5).floor() - 1.0).clamp(0.0, n as f32)) as u32;
+        last = ((((hi - span[0]) / pitch - 0.5).ceil() + 2.0).clamp(0.0, n as f32)) as u32;
+    }
+    let early_exit = u.flags & FLAG_EARLY_EXIT != 0;
+    let mut ray = clear;
+    for k in first..last {
+        let a = k as f32 * pitch;
+        let (through, dusty, loads) = if u.method == METHOD_EXACT {
+            let (light, through, dusty, loads) = exact_step(vol, field, stars, &m, a, pitch);
+            ray.radiance += light * ray.transmittance;
+            (through, dusty, loads)
+        } else {
+            let h = if u.method == METHOD_RIEMANN_LAST {
+                (a + pitch).min(span_len) - a
+            } else {
+                pitch
+            };
+            let x = dust_sample(vol, field, stars, &m, (k as f32 + offset) * pitch);
+            let [weight, through] = uniform_step(x.kappa, h);
+            ray.radiance += x.source * (ray.transmittance * weight);
+            (through, x.kappa > 0.0, x.loads)
+        };
+        ray.transmittance *= through;
+        ray.counts.steps += 1;
+        ray.counts.dusty += u32::from(dusty);
+        ray.counts.loads += loads;
+        let saturated = (ray.radiance * u.intensity).cmpge(Vec3::ONE).all();
+        if early_exit && (ray.transmittance < DUST_OPAQUE || saturated) {
+            break;
+        }
+    }
+    ray
+}
+
+/// The `midpoint` march at `step` with every step taken and no early exit: the radiance
+/// reaching `origin` (unscaled by intensity) and the transmittance of the whole span.
 pub fn march(
     vol: &DustyVolume,
     field: &DustField,
@@ -151,41 +502,14 @@ pub fn march(
     dir: Vec3,
     step: f32,
 ) -> (Vec3, f32) {
-    let span = intersect_box(origin, dir, field.half_extent());
-    if span[1].is_nan() || span[1] <= span[0] {
-        return (Vec3::ZERO, 1.0);
-    }
-    let length = span[1] - span[0];
-    let n = ((length / step).ceil() as u32).clamp(1, MAX_DUST_SAMPLES);
-    let ds = length / n as f32;
-    let albedo = vol.optics.albedo();
-    let g_hg = vol.optics.anisotropy();
-    let mut radiance = Vec3::ZERO;
-    let mut transmittance = 1.0f32;
-    for k in 0..n {
-        let p = origin + dir * (span[0] + (k as f32 + 0.5) * ds);
-        let g = field.grid_of(p);
-        let kappa = super::trilinear(field.dims, g, |i| {
-            let [w, h, _] = field.dims;
-            field.kappa[i.x as usize + w as usize * (i.y as usize + h as usize * i.z as usize)]
-        });
-        let c = emission_at(vol.emission, g);
-        let tau_step = kappa * ds;
-        let (weight, pass) = if tau_step < THIN_STEP {
-            (ds * (1.0 - 0.5 * tau_step), 1.0 - tau_step)
-        } else {
-            let pass = (-tau_step).exp();
-            ((1.0 - pass) / kappa, pass)
-        };
-        let light = if kappa > 0.0 && !stars.is_empty() {
-            starlight(field, stars, g_hg, p, -dir) * (albedo * kappa)
-        } else {
-            Vec3::ZERO
-        };
-        radiance += (c + light) * (transmittance * weight);
-        transmittance *= pass;
-    }
-    (radiance, transmittance)
+    let mut u: NebulaUniforms = bytemuck::Zeroable::zeroed();
+    u.voxels_per_unit = vol.emission.dims.into_iter().max().unwrap_or(1) as f32;
+    u.dims = vol.emission.dims;
+    u.step = step;
+    u.intensity = 1.0;
+    u.method = METHOD_MIDPOINT;
+    let ray = march_dusty(vol, field, stars, origin, dir, &u);
+    (ray.radiance, ray.transmittance)
 }
 
 // fn transmittance (dark nebulae)
@@ -217,9 +541,26 @@ pub fn shade_pixel_dusty(
         Some(f) if vol.dusty => f,
         _ => return (shade_pixel(view, vol.emission, pixel), 1.0),
     };
+    let ray = shade_pixel_dusty_counted(view, vol, field, stars, pixel);
+    (ray.radiance, ray.transmittance)
+}
+
+/// A dusty volume's pixel as the shader's `fs_dusty_stats` records it: the
+/// intensity-scaled radiance, the transmittance and what the march did.
+pub fn shade_pixel_dusty_counted(
+    view: &NebulaView,
+    vol: &DustyVolume,
+    field: &DustField,
+    stars: &[LitStar],
+    pixel: [f32; 2],
+) -> DustRay {
     let u = &view.uniforms;
     if view.pass == Pass::Front && view.camera_in_raster_box {
-        return (Vec3::ZERO, 1.0);
+        return DustRay {
+            radiance: Vec3::ZERO,
+            transmittance: 1.0,
+            counts: DustCounts::default(),
+        };
     }
     let x = (2.0 * pixel[0] / u.viewport_px[0] - 1.0) * u.tan_half_fov * u.aspect;
     let y = (1.0 - 2.0 * pixel[1] / u.viewport_px[1]) * u.tan_half_fov;
@@ -228,15 +569,9 @@ pub fn shade_pixel_dusty(
         .mul_vec4(view_dir.extend(0.0))
         .truncate()
         .normalize();
-    let (radiance, t) = march(
-        vol,
-        field,
-        stars,
-        Vec3::from_array(u.camera_box),
-        dir,
-        u.step,
-    );
-    (radiance * u.intensity, t)
+    let mut ray = march_dusty(vol, field, stars, Vec3::from_array(u.camera_box), dir, u);
+    ray.radiance *= u.intensity;
+    ray
 }
 
 /// The power one star's light gives the dust in scattered light, per channel: the sum over

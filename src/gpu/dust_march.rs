@@ -19,9 +19,7 @@ use crate::raymarch::gpu_data::BIG;
 /// The most stars that light one nebula (the uniform block's array).
 pub const MAX_DUST_STARS: usize = 16;
 
-/// The dusty march's early exit (`EARLY_EXIT`): past this transmittance nothing further
-/// along the ray can change a byte of the pixel.
-pub const DUST_OPAQUE: f32 = 1.0e-6;
+pub use crate::dust::scatter::{DUST_OPAQUE, kappa_occupied};
 
 /// One lighting star. Keep in sync with `struct DustStar` in shaders/raymarch.wgsl.
 #[repr(C)]
@@ -56,38 +54,6 @@ pub struct DustUniforms {
 }
 
 const _: () = assert!(std::mem::size_of::<DustUniforms>() == 592);
-
-/// κ's occupied box in its lattice: two voxels beyond the first and last voxel with κ > 0 on
-/// each axis (the trilinear field's support is one; the second keeps a sample that rounding
-/// puts on the box's face in a region where κ is exactly 0), open (±[`BIG`]) on a side
-/// that reaches the edge, where clamp-to-edge carries κ on to the face. `None`: κ is 0
-/// everywhere.
-pub fn kappa_occupied(field: &DustField) -> Option<([f32; 3], [f32; 3])> {
-    let [w, h, _] = field.dims.map(|d| d as usize);
-    let mut lo = [u32::MAX; 3];
-    let mut hi = [0u32; 3];
-    for (k, &kappa) in field.kappa.iter().enumerate() {
-        if kappa > 0.0 {
-            let i = [(k % w) as u32, (k / w % h) as u32, (k / (w * h)) as u32];
-            for a in 0..3 {
-                lo[a] = lo[a].min(i[a]);
-                hi[a] = hi[a].max(i[a]);
-            }
-        }
-    }
-    if lo[0] == u32::MAX {
-        return None;
-    }
-    let lo = std::array::from_fn(|a| if lo[a] <= 1 { -BIG } else { lo[a] as f32 - 2.0 });
-    let hi = std::array::from_fn(|a| {
-        if hi[a] + 2 >= field.dims[a] {
-            BIG
-        } else {
-            hi[a] as f32 + 2.0
-        }
-    });
-    Some((lo, hi))
-}
 
 impl DustUniforms {
     /// The block for `field` lit by `stars` (in the order of the atlas's slabs) through a

@@ -28,6 +28,7 @@ pub struct VolumeRenderer {
     pipelines: Pipelines<PipelineKey>,
     stats: EntryPipelines,
     dusty: EntryPipelines,
+    dusty_stats: EntryPipelines,
 }
 
 /// `dst·T + src` with the fragment's alpha `1 − T`, on colour and alpha alike: over a frame
@@ -64,7 +65,9 @@ const _: () = assert!(std::mem::size_of::<RayStats>() == 32);
 /// - `fs_stats` (tests and benches only): the per-pixel storage buffer as group 1, no blend;
 /// - `fs_dusty` (issue 28): the dust's group 2, premultiplied-over blending (what is behind
 ///   a dusty nebula is dimmed by its transmittance). A scene without dust never compiles
-///   one, and every emission-only volume draws through `pipelines` as before.
+///   one, and every emission-only volume draws through `pipelines` as before;
+/// - `fs_dusty_stats` (tests and benches only): `fs_dusty`'s march with the per-pixel
+///   storage buffer as group 1 beside the dust's group 2, no blend.
 #[derive(Debug)]
 struct EntryPipelines {
     shader: wgpu::ShaderModule,
@@ -212,8 +215,26 @@ impl VolumeRenderer {
             bind_group_layouts: &[Some(&pipelines.bind_group_layout), None, Some(&dust_layout)],
             immediate_size: 0,
         });
+        let dusty_stats_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("VolumeRenderer::dusty_stats_pipeline_layout"),
+            bind_group_layouts: &[
+                Some(&pipelines.bind_group_layout),
+                Some(&stats_layout),
+                Some(&dust_layout),
+            ],
+            immediate_size: 0,
+        });
         Self {
             pipelines,
+            dusty_stats: EntryPipelines {
+                shader: shader.clone(),
+                // The stats group; the dust's is `dusty`'s.
+                bind_group_layout: stats_layout.clone(),
+                layout: dusty_stats_layout,
+                entry_point: "fs_dusty_stats",
+                blend: None,
+                built: Mutex::new(HashMap::new()),
+            },
             stats: EntryPipelines {
                 shader: shader.clone(),
                 bind_group_layout: stats_layout,
@@ -250,10 +271,12 @@ impl VolumeRenderer {
         self.pipelines.get(device, key, || key.spec())
     }
 
-    /// Draws `draw` alone through the shader's statistics entry point (`fs_stats`) and
-    /// returns, for each pixel of its viewport (row-major from the top), the unclamped sum
-    /// and what its ray's march did. A pixel that no fragment covers stays zero. For tests
-    /// and benchmarks: the frame path never builds this pipeline.
+    /// Draws `draw` alone through the shader's statistics entry point (`fs_stats`; a dusty
+    /// draw, [`Draw::dusty`], through `fs_dusty_stats`) and returns, for each pixel of its
+    /// viewport (row-major from the top), the unclamped sum and what its ray's march did
+    /// (dusty: evaluated = steps taken, nonzero = those with κ > 0 at a sample, loads as
+    /// [`crate::dust::scatter::DustCounts`], bricks 0). A pixel that no fragment covers
+    /// stays zero. For tests and benchmarks: the frame path never builds these pipelines.
     pub fn ray_stats(
         &self,
         ctx: &GpuContext,
@@ -297,7 +320,11 @@ impl VolumeRenderer {
             method: draw.view.uniforms.method,
             flags: draw.view.uniforms.flags,
         };
-        let pipeline = self.stats.get(device, key);
+        let dusty = draw.dusty();
+        let pipeline = match dusty {
+            Some(_) => self.dusty_stats.get(device, key),
+            None => self.stats.get(device, key),
+        };
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("VolumeRenderer::stats_encoder"),
         });
@@ -318,6 +345,10 @@ impl VolumeRenderer {
             pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, &draw.level().bind_group, &[]);
             pass.set_bind_group(1, &group, &[]);
+            if let Some((dust, lighting)) = dusty {
+                let dust_group = lighting.bind_group(device, &self.dusty.bind_group_layout, dust);
+                pass.set_bind_group(2, dust_group, &[]);
+            }
             pass.draw(0..BOX_VERTICES, 0..1);
         }
         encoder.copy_buffer_to_buffer(&storage, 0, &readback, 0, bytes);

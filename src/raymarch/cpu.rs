@@ -615,7 +615,7 @@ fn range_slab(o: f32, d: f32, lo: f32, hi: f32) -> [f32; 2] {
 }
 
 // fn intersect_range
-fn intersect_range(g0: Vec3, dg: Vec3, lo: Vec3, hi: Vec3) -> [f32; 2] {
+pub(crate) fn intersect_range(g0: Vec3, dg: Vec3, lo: Vec3, hi: Vec3) -> [f32; 2] {
     let x = range_slab(g0.x, dg.x, lo.x, hi.x);
     let y = range_slab(g0.y, dg.y, lo.y, hi.y);
     let z = range_slab(g0.z, dg.z, lo.z, hi.z);
