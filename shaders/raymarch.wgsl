@@ -35,7 +35,8 @@
 //   each iteration of a loop adds at least one (a lattice point, a cell, a jump past an
 //   empty brick or a restart) or ends it;
 // - there is no integer division or modulo.
-// - the statistics entry point's one storage index (`fs_stats`) is clamped to the array.
+// - the statistics entry points' one storage index (`fs_stats`, `fs_dusty_stats`) is
+//   clamped to the array.
 // The CPU port (src/raymarch/cpu.rs) asserts the bounds on every load it mirrors
 // (`every_load_stays_inside_the_volume_and_the_brick_grid` drives it through the edge
 // cases).
@@ -46,7 +47,9 @@
 // dead arithmetic, and the colour is the same); `fs_stats`, a second fragment entry point
 // that only `VolumeRenderer::ray_stats` builds a pipeline for, writes them with the
 // unclamped sum into a storage buffer, one record per pixel, so that tests can show what
-// skipping and early exit save on the GPU itself.
+// skipping and early exit save on the GPU itself. The dusty march counts its own
+// (`DustRay::counts`: steps, steps with κ > 0, texel loads), which `fs_dusty_stats` writes
+// in the same records.
 
 struct Nebula {
     clip_from_box: mat4x4<f32>,

@@ -178,3 +178,102 @@ fn issue_28_each_dusty_method_converges_at_its_order_on_a_smooth_ray() {
         assert!(x * 3.0 < *m, "exact {x} is not well below midpoint {m}");
     }
 }
+
+/// `nebulon shot` of a dusty catalog nebula lit by a star inside it, with `--method`.
+fn shot_with(
+    dir: &common::TestDir,
+    catalogs: &[std::path::PathBuf],
+    method: &str,
+) -> image::RgbaImage {
+    let out = dir.join(format!("{method}.png"));
+    let mut cmd = common::nebulon_with_cache(&dir.join("cache"));
+    cmd.args(["shot", "--size", "48x36", "--no-galaxy", "--goto", "Dusty"]);
+    for c in catalogs {
+        cmd.arg("--catalog").arg(c);
+    }
+    let status = cmd
+        .args(["--method", method, "--out"])
+        .arg(&out)
+        .env("RUST_LOG", "error")
+        .status()
+        .expect("run nebulon shot");
+    assert!(status.success(), "nebulon shot --method {method}: {status}");
+    image::open(&out).expect("the shot").to_rgba8()
+}
+
+#[test]
+fn issue_28_shot_method_changes_a_dusty_nebulas_image() {
+    let dir = common::TestDir::new("dust-method-shot");
+    let n = 16u32;
+    let dims = [n; 3];
+    // A glowing core in clumpy dust.
+    let voxels = common::volume_from(dims, |i, j, k| {
+        let c = Vec3::new(i as f32, j as f32, k as f32) - Vec3::splat(7.5);
+        let v = (200.0 * (-c.length_squared() / 20.0).exp()) as u8;
+        [v, v / 2, v / 3]
+    });
+    let kappa: Vec<f32> = (0..n * n * n)
+        .map(|k| {
+            let (x, y) = ((k % n) as f32, (k / n % n) as f32);
+            1.5 + (0.9 * x).sin() * (0.7 * y).cos()
+        })
+        .collect();
+    nebulon::volume::format::write_dusty(&dir.join("d.vol"), dims, &voxels, &kappa)
+        .expect("dusty vol");
+    let stc = dir.join("lamp.stc");
+    std::fs::write(
+        &stc,
+        "\"Lamp\" { RA 90 Dec 0 Distance 400 AbsMag 1 SpectralType \"B5V\" }\n",
+    )
+    .expect("stc");
+    // The nebula's centre 0.3 ly from the star (RA 90°, Dec 0: SPEC §2 puts it on +x
+    // turned by the obliquity; the star lies inside the 1 ly box either way).
+    let dsc = dir.join("n.dsc");
+    std::fs::write(
+        &dsc,
+        "Nebula \"Dusty\" { Mesh \"d.vol\" RA 6 Dec 0 Distance 400.3 Radius 1 }\n",
+    )
+    .expect("dsc");
+    let catalogs = [stc, dsc];
+    let images: Vec<(&str, image::RgbaImage)> = ["riemann", "riemann-last", "midpoint", "exact"]
+        .into_iter()
+        .map(|m| (m, shot_with(&dir, &catalogs, m)))
+        .collect();
+    let lit = images[0].1.pixels().filter(|p| p[0] > 10).count();
+    assert!(lit > 100, "the nebula shows: {lit} lit pixels");
+    let (mut report, mut changes) = (Vec::new(), Vec::new());
+    for (i, (a, ia)) in images.iter().enumerate() {
+        for (b, ib) in &images[i + 1..] {
+            let changed = ia
+                .as_raw()
+                .iter()
+                .zip(ib.as_raw())
+                .filter(|(x, y)| x != y)
+                .count();
+            report.push(format!("{a}/{b}: {changed}"));
+            changes.push(changed);
+        }
+    }
+    println!(
+        "shot --method on a dusty nebula, bytes changed: {}",
+        report.join(", ")
+    );
+    // Midpoint and exact are both second order or better: at the default step (a voxel)
+    // they part by a few bytes of rounding only; riemann's first-order error shows widely.
+    assert!(
+        changes.iter().all(|&c| c > 0),
+        "two methods draw the same image: {report:?}"
+    );
+    assert!(changes[..5].iter().all(|&c| c > 50), "{report:?}");
+    // The control: the same method twice draws the same bytes.
+    let again = shot_with(&dir, &catalogs, "riemann");
+    assert_eq!(
+        again.as_raw(),
+        images[0].1.as_raw(),
+        "a shot is deterministic"
+    );
+    println!(
+        "shot --method on a dusty nebula, bytes changed: {}",
+        report.join(", ")
+    );
+}

@@ -33,7 +33,8 @@ pub struct AccuracyRow {
     pub volume: String,
     pub view: String,
     /// A method's name; `exact-lod` is `exact` at the level of detail a moving window
-    /// would pick (`Lod::PixelMatched`), measured against `exact` at full resolution.
+    /// would pick (`Lod::PixelMatched`), measured against `exact` at full resolution;
+    /// `dusty-` and a method's name, the dusty volume's rows ([`super::dusty::row_name`]).
     pub method: &'static str,
     /// `None` for `exact`, which has no step.
     pub step: Option<f32>,

@@ -10,12 +10,35 @@
 //! everywhere) is drawn by the emission-only raymarcher ([`crate::raymarch::cpu`]), so its
 //! pixels are exactly what they were, every method included.
 //!
-//! **The march** ([`march`]): the ray's span inside the box is split into `n = ceil(L /
-//! step)` equal steps (at most [`MAX_DUST_SAMPLES`]); each step takes κ, c and the starlight
-//! at its midpoint and treats the step as uniform: its radiance is `(c + S)·(1 − e^{−κΔ})/κ`
-//! (Δ where κΔ is tiny), then the transmittance is multiplied by `e^{−κΔ}`. So optical depth
-//! 1e4 in one step stays finite and a step never emits more than its source could; with κ
-//! = 0 a step weighs exactly Δ (the midpoint rule).
+//! **The march** ([`march_dusty`], by the draw's `--method`): the ray's span L inside the
+//! box has `n = ⌈L/Δ⌉` steps (at most [`MAX_DUST_SAMPLES`]; a longer span takes longer
+//! steps). A step of length h whose κ is taken as uniform weighs its source `(c + S)` by
+//! `(1 − e^{−κh})/κ` (h where κh is tiny) and multiplies the transmittance by `e^{−κh}`, so
+//! optical depth 1e4 in one step stays finite and a step never emits more than its source
+//! could; with κ = 0 a step weighs exactly h. The methods place the samples:
+//! - `riemann` (the thesis's rule, as for emission): samples at `s0 + kΔ` while `kΔ < L`,
+//!   each step Δ long, the last one too (it overshoots the span: first order in Δ);
+//! - `riemann-last`: the same samples, the last step by its true, partial length;
+//! - `midpoint`: n equal steps of `L/n`, each sampled at its middle (second order; the
+//!   march this file had before the methods);
+//! - `exact`: there is no closed form with scattering, so `exact` is the most accurate
+//!   cheap rule: the same n steps, each sampled at its two Gauss–Legendre nodes; the step
+//!   passes `e^{−κ̄h}` with κ̄ the nodes' mean (exact for a cubic κ), and its light is the
+//!   source, linear through the nodes, integrated exactly against `e^{−κ̄t}`, plus the
+//!   first-order term of κ's own slope within the step. Exact for a piecewise-constant κ
+//!   with a piecewise-linear source; the h² terms of midpoint's error (the source's slope
+//!   and curvature, κ's slope and curvature) are gone, so on a smooth ray it meets f32's
+//!   rounding floor where midpoint is still 1e-4 off (tests/dust_methods.rs), for twice
+//!   midpoint's loads. Both corrections are limited (the source stays ≥ 0 over the step,
+//!   the κ term within half the step's weight), so a stiff step stays bounded.
+//!
+//! With `SKIP_EMPTY` only the steps near the ray's span through the emission's and the
+//! dust's occupied boxes are taken (the sum is unchanged: elsewhere both fields are 0);
+//! with `EARLY_EXIT` the march stops once the transmittance is below [`DUST_OPAQUE`] or
+//! every channel of the pixel is saturated. [`DustCounts`] says what a ray's march did.
+//!
+//! A dust-free volume is drawn by the emission-only raymarcher, whose `exact` stays the
+//! exact integral of the trilinear field.
 //!
 //! **Photometric scale.** [`Star::power`] is a luminosity in the emission's units: the
 //! radiance a pixel sums, integrated over solid angle, is a flux on the same scale as the

@@ -5,7 +5,8 @@
 //! draw this frame, from one level. The uniforms themselves are built without a device in
 //! [`crate::raymarch::gpu_data`]. [`VolumeRenderer::ray_stats`] is the shader's debug
 //! output: each pixel's unclamped sum and what its ray's march did ([`RayStats`]), for
-//! the tests that show what skipping and early exit save.
+//! the tests that show what skipping and early exit save (a dusty draw's through
+//! `fs_dusty_stats`, counting the dusty march's steps).
 
 use std::collections::HashMap;
 use std::sync::{Mutex, PoisonError};

@@ -122,7 +122,10 @@ impl Step {
     }
 }
 
-/// Integration methods (SPEC §3), selectable by name with `--method`.
+/// Integration methods (SPEC §3), selectable by name with `--method`. A dusty volume
+/// (issue 28) marches with the same method: its analogue of each, in the same words, is
+/// documented in src/dust/scatter.rs (`exact` there is a two-node Gauss–Legendre rule
+/// per step, since with scattering there is no closed form).
 #[derive(
     Clone,
     Copy,
@@ -142,9 +145,11 @@ pub enum Method {
     Riemann,
     /// The same samples, the last one weighted by its true (partial) length.
     RiemannLast,
-    /// One sample in the middle of each step; the last at the middle of its partial step.
+    /// One sample in the middle of each step; the last at the middle of its partial step
+    /// (dusty volumes: ⌈L/Δ⌉ equal steps, each sampled at its middle).
     Midpoint,
-    /// The exact integral of the trilinear field: cell walk plus two-point Gauss–Legendre per cell.
+    /// The exact integral of the trilinear field: cell walk plus two-point Gauss–Legendre per cell
+    /// (dusty volumes, which have no closed form: two Gauss–Legendre nodes per midpoint step).
     Exact,
 }
 
