@@ -145,9 +145,12 @@ fn clumpy() -> Scene {
     }
 }
 
-/// The GPU-vs-reference tolerance of the dusty march. Measured on lavapipe: max 0, mean 0
-/// (the shader's f32 arithmetic follows the reference's order), so the tolerance is one
-/// byte of rounding (another GPU's `exp` may differ in the last bits) and a mean of 0.01.
+/// The GPU-vs-reference tolerance of the dusty march. Measured on lavapipe over the four
+/// methods: max 0 for `midpoint` and `exact`; max 1 for `riemann` and `riemann-last` in 1
+/// and 2 of 6912 pixels inside, each a rounding tie (the sums agree to ~1e-6 relative, the
+/// shader's f32 arithmetic following the reference's order, and lavapipe's `exp` differs
+/// from the CPU's in the last bits). So the tolerance is one byte of rounding and a mean of
+/// 0.01.
 const DUSTY_MAX_DIFF: u8 = 1;
 const DUSTY_MEAN_DIFF: f64 = 0.01;
 
