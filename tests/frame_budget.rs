@@ -1,7 +1,9 @@
 //! Issue 14: the frame budget's volume layer against the direct path (`nebulon shot`'s).
 //! A frame composited from the layer once refinement completes, and each refined tile on
 //! the way, is the direct frame within 1/255; a scaled frame is not (so the comparison can
-//! fail), and a scene cheap enough for scale 1 is exact at once.
+//! fail), and a scene cheap enough for scale 1 is exact at once. Issue 28: moving frames
+//! too costly at the smallest scale march a coarser step, and the scene at rest still
+//! refines to the direct frame.
 
 mod common;
 
@@ -11,7 +13,7 @@ use nebulon::gpu::points::{PointKind, sprite};
 use nebulon::gpu::target::OffscreenTarget;
 use nebulon::gpu::{Draw, GpuVolume, Sprites};
 use nebulon::raymarch::NebulaView;
-use nebulon::view::budget::{LayerPlan, TILE_PX, tile_grid};
+use nebulon::view::budget::{LayerPlan, MAX_STEP_FACTOR, MIN_SCALE, TILE_PX, tile_grid};
 use nebulon::view::{Camera, NebulaPlacement, RenderSettings};
 
 use common::{diff, gpu, renderer, unit_box, upload, volume_from};
@@ -176,7 +178,8 @@ fn issue_14_a_cheap_scene_is_drawn_at_full_resolution_and_exact() {
         layer.plan,
         LayerPlan::Scaled {
             scale: 1.0,
-            size: SIZE
+            size: SIZE,
+            step_factor: 1
         }
     );
     assert!(budgeted.status().complete());
@@ -186,4 +189,70 @@ fn issue_14_a_cheap_scene_is_drawn_at_full_resolution_and_exact() {
     let layer = still_frame(&mut budgeted);
     assert_eq!(layer.plan, LayerPlan::Full);
     assert!(diff(&target.read_back(gpu()).expect("read"), &direct).max <= 1);
+}
+
+#[test]
+fn issue_28_after_coarse_steps_the_resting_scene_is_still_exact() {
+    let scene = Scene::new();
+    let target = OffscreenTarget::new(gpu(), SIZE).expect("a frame target");
+    let draws = scene.draws(SIZE);
+    let direct = target.render(gpu(), renderer(), &draws).expect("direct");
+    let mut budgeted = BudgetedVolumes::new(33.0);
+    // A very slow renderer (5 s a frame) while the camera moves: past the first
+    // (uncalibrated) frame, the smallest scale and the coarsest step.
+    for i in 0..4 {
+        let mut camera = scene.camera;
+        camera.position_ly.x += 0.01 * f64::from(i + 1);
+        let draws = scene.draws_from(&camera, SIZE);
+        let scaled = |s| scene.draws_from(&camera, s);
+        let layer = target
+            .render_budgeted(gpu(), renderer(), &mut budgeted, (&draws, scaled), None)
+            .expect("frame");
+        budgeted.budget.observe(5000.0);
+        if i > 0 {
+            assert!(
+                matches!(layer.plan, LayerPlan::Scaled { scale, step_factor, .. }
+                    if (scale - MIN_SCALE).abs() < 1e-12 && step_factor == MAX_STEP_FACTOR),
+                "{:?}",
+                layer.plan
+            );
+            assert!(budgeted.status().line().ends_with("step ×8"));
+        }
+    }
+    // At rest: the true step, tile after tile, until the frame is the direct one.
+    let mut frames = 0;
+    loop {
+        let layer = target
+            .render_budgeted(
+                gpu(),
+                renderer(),
+                &mut budgeted,
+                (&draws, |s| scene.draws(s)),
+                None,
+            )
+            .expect("frame");
+        budgeted.budget.observe(5000.0);
+        frames += 1;
+        if frames == 1 {
+            // The first frame of the resting scene is a new scene: scaled, coarse.
+            assert_eq!(layer.plan.step_factor(), MAX_STEP_FACTOR);
+            continue;
+        }
+        assert!(
+            matches!(layer.plan, LayerPlan::Refine { .. } | LayerPlan::Full),
+            "{:?}",
+            layer.plan
+        );
+        if layer.plan == LayerPlan::Full {
+            break;
+        }
+        assert!(frames < 20, "refinement does not finish");
+    }
+    let d = diff(&target.read_back(gpu()).expect("read"), &direct);
+    assert!(
+        d.max <= 1,
+        "refined after coarse steps vs direct: max {} / 255",
+        d.max
+    );
+    assert_eq!(budgeted.status().line(), "budget 33 ms · full");
 }

@@ -5,7 +5,8 @@
 //! while the scene changes, volumes render at a scale of the frame into [`VolumeLayer`]'s
 //! scaled texture (drawn with a viewport of the scaled size, upsampled bilinearly); while
 //! it rests, full-resolution tiles (scissor rectangles) fill its full texture until the
-//! image is exact.
+//! image is exact. A scaled frame's rays march the plan's step factor (1 but at the
+//! smallest scale); refined tiles march the true step.
 //!
 //! Exactness: emission adds into `Rgba8Unorm`, whose blend rounds each sum to the 1/255
 //! grid and clamps to 1. Adding a grid value to a sum commutes with that rounding, and
@@ -270,12 +271,19 @@ impl BudgetedVolumes {
             _pad: 0,
         };
         match plan {
-            LayerPlan::Scaled { size: scaled, .. } => {
-                let scaled_draws = if scaled == size {
+            LayerPlan::Scaled {
+                size: scaled,
+                step_factor,
+                ..
+            } => {
+                let mut scaled_draws = if scaled == size {
                     draws.to_vec()
                 } else {
                     draws_at(scaled)
                 };
+                for d in &mut scaled_draws {
+                    d.view = d.view.with_step_factor(step_factor);
+                }
                 renderer.volumes.prepare(&ctx.queue, &scaled_draws);
                 let mut once = true;
                 let target = (&layer.scaled, true);

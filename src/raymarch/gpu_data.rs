@@ -7,7 +7,7 @@
 
 use glam::{DMat4, DVec3, Mat4, Vec4};
 
-use crate::view::budget::Footprint;
+use crate::view::budget::{Footprint, RAY_BASE_SAMPLES};
 use crate::view::{Camera, NebulaPlacement, Pass, PassMode, RenderSettings};
 use crate::volume::mip::level_dims;
 use crate::volume::occupancy::{BRICK, Occupancy};
@@ -191,9 +191,23 @@ impl NebulaView {
         };
         Footprint {
             rect_px,
-            samples_per_px: (chord * per_unit).min(f64::from(u.max_samples)) + 1.0,
+            samples_per_px: (chord * per_unit).min(f64::from(u.max_samples)) + RAY_BASE_SAMPLES,
             centred: !whole,
+            fixed_step: u.method != METHOD_EXACT,
         }
+    }
+
+    /// The same view marched with the step times `factor` (the frame budget's second knob,
+    /// [`crate::view::budget::MAX_STEP_FACTOR`]): the per-ray cap divides by it too
+    /// (rounded up), so a capped ray still stops after the same path length. `exact` walks
+    /// the cells whatever the step, and is left as it is.
+    pub fn with_step_factor(mut self, factor: u32) -> Self {
+        let u = &mut self.uniforms;
+        if factor > 1 && u.method != METHOD_EXACT {
+            u.step *= factor as f32;
+            u.max_samples = u.max_samples.div_ceil(factor).max(1);
+        }
+        self
     }
 
     /// Everything the GPU needs for `placement` seen by `camera` on a `size` viewport,
@@ -298,6 +312,7 @@ impl NebulaView {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::view::DEFAULT_MAX_SAMPLES;
     use glam::DQuat;
 
     fn view_from(position: DVec3) -> NebulaView {
@@ -336,5 +351,32 @@ mod tests {
         let inside = view_from(DVec3::new(0.0, 0.0, 0.2)).footprint();
         assert_eq!(inside.rect_px, [0.0, 0.0, 400.0, 200.0]);
         assert!(!inside.centred);
+    }
+
+    #[test]
+    fn issue_28_a_coarser_step_divides_the_samples_and_the_cap() {
+        let view = view_from(DVec3::new(0.0, 0.0, 20.0));
+        let coarse = view.with_step_factor(4);
+        assert_eq!(coarse.uniforms.step, 4.0 * view.uniforms.step);
+        assert_eq!(coarse.uniforms.max_samples, DEFAULT_MAX_SAMPLES / 4);
+        // A cube's mean chord (2/3) at 4 × its default step (SPEC §3: 1/64 clamped to
+        // 1e-2), plus one.
+        let steps = 2.0 / 3.0 / (4.0 * 1e-2) + 1.0;
+        let fp = coarse.footprint();
+        assert!((fp.samples_per_px - steps).abs() < 0.01, "{fp:?}");
+        // The budget's estimate of the coarser march agrees with the coarser view's own.
+        let estimate = view.footprint().coarsened(4).samples_per_px;
+        assert!((estimate - steps).abs() < 0.01, "{estimate}");
+        // A cap of 5 samples becomes 2 (a ray's path under the cap stays about the same).
+        let mut capped = view;
+        capped.uniforms.max_samples = 5;
+        assert_eq!(capped.with_step_factor(4).uniforms.max_samples, 2);
+        assert_eq!(view.with_step_factor(1), view);
+        // `exact` walks cells whatever the step: nothing to coarsen.
+        let mut exact = view;
+        exact.uniforms.method = METHOD_EXACT;
+        assert_eq!(exact.with_step_factor(8), exact);
+        assert!(!exact.footprint().fixed_step);
+        assert_eq!(exact.footprint().coarsened(8), exact.footprint());
     }
 }

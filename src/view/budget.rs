@@ -14,6 +14,12 @@
 //! size), the image refines: full-resolution tiles of [`TILE_PX`] in row-major order, as
 //! many per frame as the budget allows ([`LayerPlan::Refine`]), until every tile is exact
 //! ([`LayerPlan::Full`]).
+//!
+//! A scene too costly even at [`MIN_SCALE`] turns a second knob: the ray's step, coarsened
+//! by a power of two up to [`MAX_STEP_FACTOR`] (`step_factor` of [`LayerPlan::Scaled`]),
+//! chosen from the same model (a fixed-step ray's samples scale as 1 / step, see
+//! [`Footprint::coarsened`]). Only moving frames use it: refinement always marches the
+//! true step, so the image at rest is still exact.
 
 /// The default frame budget (30 frames a second).
 pub const DEFAULT_BUDGET_MS: f64 = 33.0;
@@ -21,6 +27,14 @@ pub const DEFAULT_BUDGET_MS: f64 = 33.0;
 pub const BUDGET_RANGE_MS: (f64, f64) = (5.0, 1000.0);
 /// The coarsest layer scale, per axis.
 pub const MIN_SCALE: f64 = 1.0 / 16.0;
+/// The coarsest step a moving frame marches, as a multiple of the true step. At
+/// [`MIN_SCALE`] a layer pixel covers 16 × 16 window pixels, so the volume is already seen
+/// through a 16-pixel blur; 8 steps per true step keep a ray through a 256-voxel box (its
+/// default step one voxel) at 32 samples, about the layer's own resolution across the box,
+/// and with the scale's 256 it cuts a frame's samples by up to 2048. A coarser step would
+/// show the lattice as bands (a sample per 16 voxels) for little more speed, since the
+/// fixed part of the frame then dominates.
+pub const MAX_STEP_FACTOR: u32 = 8;
 /// The edge of a refinement tile, in window pixels.
 pub const TILE_PX: u32 = 64;
 
@@ -46,9 +60,28 @@ pub struct Footprint {
     /// `u, v ∈ [-1, 1]` across the rectangle: chords through a box seen from outside are
     /// longest through its middle); else it is uniform (the camera is inside the box).
     pub centred: bool,
+    /// The ray marches a fixed step, so its samples scale as 1 / step (false for `exact`,
+    /// which walks the cells whatever the step).
+    pub fixed_step: bool,
 }
 
+/// The samples a ray takes whatever its length (entry, exit, the first sample): the part
+/// of [`Footprint::samples_per_px`] a coarser step does not divide.
+pub const RAY_BASE_SAMPLES: f64 = 1.0;
+
 impl Footprint {
+    /// The same footprint marched with the step times `factor` (≥ 1): a fixed-step ray's
+    /// samples beyond [`RAY_BASE_SAMPLES`] divide by `factor`.
+    pub fn coarsened(&self, factor: u32) -> Self {
+        let factor = f64::from(factor.max(1));
+        let mut out = *self;
+        if self.fixed_step && factor > 1.0 {
+            let base = self.samples_per_px.min(RAY_BASE_SAMPLES);
+            out.samples_per_px = base + (self.samples_per_px - base) / factor;
+        }
+        out
+    }
+
     /// The estimated samples of the pixels of `rect_px` (same viewport).
     pub fn samples_in(&self, rect_px: [f64; 4]) -> f64 {
         let [x0, y0, x1, y1] = self.rect_px;
@@ -109,6 +142,16 @@ pub fn samples_in(footprints: &[Footprint], rect_px: [f64; 4]) -> f64 {
     footprints.iter().map(|f| f.samples_in(rect_px)).sum()
 }
 
+/// The estimated samples of every footprint on a `size` viewport, its rays marched with
+/// the step times `step_factor`.
+fn samples_on(footprints: &[Footprint], size: [u32; 2], step_factor: u32) -> f64 {
+    let screen = [0.0, 0.0, f64::from(size[0]), f64::from(size[1])];
+    footprints
+        .iter()
+        .map(|f| f.coarsened(step_factor).samples_in(screen))
+        .sum()
+}
+
 /// Frame time ≈ `fixed_ms + ms_per_sample · samples`, the samples counting the
 /// composite's pixels too ([`COMPOSITE_SAMPLES_PER_PX`]). `fixed_ms` comes from frames
 /// without volumes, `ms_per_sample` from the others, as an exponential average in the log domain with each step clamped (one odd
@@ -167,15 +210,30 @@ impl CostModel {
 /// What the volume layer does this frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LayerPlan {
-    /// Render the volumes at `size` (`scale` of the window per axis) into the scaled
-    /// layer and composite it, upsampled.
-    Scaled { scale: f64, size: [u32; 2] },
+    /// Render the volumes at `size` (`scale` of the window per axis), their rays marched
+    /// with the step times `step_factor` (1, or a power of two up to [`MAX_STEP_FACTOR`]
+    /// at [`MIN_SCALE`]), into the scaled layer and composite it, upsampled.
+    Scaled {
+        scale: f64,
+        size: [u32; 2],
+        step_factor: u32,
+    },
     /// Render full-resolution tiles `from..to` (row-major, [`TILE_PX`]) of `total` into the
     /// full-resolution layer (tile 0 clears it); tiles `< to` show it, the rest the scaled
     /// layer.
     Refine { from: u32, to: u32, total: u32 },
     /// Every tile is exact: composite the full-resolution layer only.
     Full,
+}
+
+impl LayerPlan {
+    /// The step factor the plan's rays march with (1: the true step; refinement always).
+    pub fn step_factor(&self) -> u32 {
+        match *self {
+            Self::Scaled { step_factor, .. } => step_factor,
+            Self::Refine { .. } | Self::Full => 1,
+        }
+    }
 }
 
 /// The tiles of a `size` frame: (columns, rows).
@@ -215,6 +273,8 @@ pub struct BudgetStatus {
     pub budget_ms: f64,
     /// The scale of the last scaled frame (1 at rest once refined).
     pub scale: f64,
+    /// The step factor of the last scaled frame (1 at rest once refined).
+    pub step_factor: u32,
     /// (tiles refined, tiles) while the scene rests; `None` while it moves.
     pub refined: Option<(u32, u32)>,
 }
@@ -225,6 +285,9 @@ impl BudgetStatus {
         let state = match self.refined {
             Some((done, total)) if done >= total => "full".to_owned(),
             Some((done, total)) => format!("refining {} %", done * 100 / total.max(1)),
+            None if self.step_factor > 1 => {
+                format!("scale {:.2} step ×{}", self.scale, self.step_factor)
+            }
             None => format!("scale {:.2}", self.scale),
         };
         format!("budget {:.0} ms · {state}", self.budget_ms)
@@ -247,6 +310,7 @@ pub struct FrameBudget {
     /// Tiles refined of the resting scene (`None`: the scene moved).
     refined: Option<u32>,
     scale: f64,
+    step_factor: u32,
     /// Samples the last planned frame marches (what `observe` attributes its time to).
     planned_samples: f64,
 }
@@ -262,6 +326,7 @@ impl FrameBudget {
             scene: None,
             refined: None,
             scale: Self::FIRST_SCALE,
+            step_factor: 1,
             planned_samples: 0.0,
         }
     }
@@ -280,13 +345,11 @@ impl FrameBudget {
             let [c, r] = tile_grid(*s);
             c * r
         });
+        let complete = self.status_complete(total);
         BudgetStatus {
             budget_ms: self.budget_ms,
-            scale: if self.status_complete(total) {
-                1.0
-            } else {
-                self.scale
-            },
+            scale: if complete { 1.0 } else { self.scale },
+            step_factor: if complete { 1 } else { self.step_factor },
             refined: self.refined.map(|d| (d.min(total), total)),
         }
     }
@@ -349,24 +412,30 @@ impl FrameBudget {
     }
 
     fn plan_scaled(&mut self, size: [u32; 2], footprints: &[Footprint]) -> LayerPlan {
-        let full = samples_in(
-            footprints,
-            [0.0, 0.0, f64::from(size[0]), f64::from(size[1])],
-        );
+        let full = samples_on(footprints, size, 1);
         // The composite's share, at the margin of a scale of 1/2 (it varies little).
         let composite = composite_samples(composite_rect(footprints, size, 0.5));
-        let scale = if full <= 0.0 {
-            1.0
+        let allowance = (self.ray_allowance() - composite).max(0.0);
+        let (scale, step_factor) = if full <= 0.0 {
+            (1.0, 1)
         } else if self.model.ms_per_sample.is_none() {
-            Self::FIRST_SCALE
+            (Self::FIRST_SCALE, 1)
         } else {
-            ((self.ray_allowance() - composite).max(0.0) / full)
-                .sqrt()
-                .clamp(MIN_SCALE, 1.0)
+            let scale = (allowance / full).sqrt();
+            if scale >= MIN_SCALE {
+                (scale.min(1.0), 1)
+            } else {
+                (
+                    MIN_SCALE,
+                    Self::step_factor_for(footprints, size, allowance),
+                )
+            }
         };
         let scaled = size.map(|s| ((f64::from(s) * scale).round() as u32).clamp(1, s.max(1)));
         self.scale = scale;
-        self.planned_samples = full * scale * scale + composite;
+        self.step_factor = step_factor;
+        self.planned_samples =
+            samples_on(footprints, size, step_factor) * scale * scale + composite;
         if scaled == size {
             // A full-resolution frame is already exact: nothing to refine.
             let [c, r] = tile_grid(size);
@@ -375,7 +444,20 @@ impl FrameBudget {
         LayerPlan::Scaled {
             scale,
             size: scaled,
+            step_factor,
         }
+    }
+
+    /// The smallest power-of-two step factor whose samples at [`MIN_SCALE`] fit
+    /// `allowance`; [`MAX_STEP_FACTOR`] when none does, unless a coarser step saves nothing
+    /// (every ray walks cells), which leaves the true step.
+    fn step_factor_for(footprints: &[Footprint], size: [u32; 2], allowance: f64) -> u32 {
+        let at = |f| samples_on(footprints, size, f) * MIN_SCALE * MIN_SCALE;
+        let mut f = 1;
+        while f < MAX_STEP_FACTOR && at(f) > allowance {
+            f *= 2;
+        }
+        if at(f) < at(1) { f } else { 1 }
     }
 
     /// The measured time of the frame last planned.
@@ -390,13 +472,32 @@ mod tests {
 
     /// A synthetic renderer: 4 ms fixed plus 2e-6 ms per sample marched.
     fn true_ms(plan: &LayerPlan, footprints: &[Footprint], size: [u32; 2]) -> f64 {
-        let full = samples_in(
-            footprints,
-            [0.0, 0.0, f64::from(size[0]), f64::from(size[1])],
-        );
+        let screen = [0.0, 0.0, f64::from(size[0]), f64::from(size[1])];
         let samples = match *plan {
-            LayerPlan::Scaled { size: s, .. } => {
-                full * f64::from(s[0] * s[1]) / f64::from(size[0] * size[1])
+            LayerPlan::Scaled {
+                size: s,
+                step_factor,
+                ..
+            } => {
+                // A ray of n samples at the true step takes 1 + (n - 1) / f at f times it
+                // (exact rays walk cells: unchanged).
+                let marched: f64 = footprints
+                    .iter()
+                    .map(|fp| {
+                        let n = fp.samples_per_px;
+                        let spp = if fp.fixed_step {
+                            1.0 + (n - 1.0) / f64::from(step_factor)
+                        } else {
+                            n
+                        };
+                        Footprint {
+                            samples_per_px: spp,
+                            ..*fp
+                        }
+                        .samples_in(screen)
+                    })
+                    .sum();
+                marched * f64::from(s[0] * s[1]) / f64::from(size[0] * size[1])
             }
             LayerPlan::Refine { from, to, .. } => tile_rects(size, from, to)
                 .iter()
@@ -415,6 +516,7 @@ mod tests {
             rect_px: [100.0, 50.0, 1000.0, 650.0],
             samples_per_px,
             centred: true,
+            fixed_step: true,
         }]
     }
 
@@ -507,11 +609,128 @@ mod tests {
             b.plan(b"a", SIZE, &fp),
             LayerPlan::Scaled {
                 scale: 1.0,
-                size: SIZE
+                size: SIZE,
+                step_factor: 1
             }
         );
         assert!(b.status().complete(), "a full-resolution frame is exact");
         assert_eq!(b.plan(b"a", SIZE, &fp), LayerPlan::Full);
+    }
+
+    /// The camera inside a dense volume: every pixel marches `samples_per_px` at the true
+    /// step (a fixed-step method).
+    fn inside(samples_per_px: f64) -> Vec<Footprint> {
+        vec![Footprint {
+            rect_px: [0.0, 0.0, 1280.0, 720.0],
+            samples_per_px,
+            centred: false,
+            fixed_step: true,
+        }]
+    }
+
+    /// At MIN_SCALE (80 × 45 = 3600 px) a ray of n true-step samples takes
+    /// 1 + (n - 1) / f at f times the step: the true time of such a frame, by hand.
+    fn at_min_scale_ms(samples_per_px: f64, f: u32) -> f64 {
+        4.0 + 2e-6 * 3600.0 * (1.0 + (samples_per_px - 1.0) / f64::from(f))
+    }
+
+    #[test]
+    fn issue_28_a_scene_too_costly_at_min_scale_coarsens_the_step_on_its_first_frame() {
+        let mut b = FrameBudget::new(33.0);
+        for i in 0..20 {
+            moving(&mut b, i, &scene(30.0));
+        }
+        // 148 ms at MIN_SCALE with the true step, 4.5 budgets.
+        let costly = inside(20_000.0);
+        assert!(at_min_scale_ms(20_000.0, 1) > 4.0 * 33.0);
+        let (plan, ms) = moving(&mut b, 100, &costly);
+        let LayerPlan::Scaled {
+            scale, step_factor, ..
+        } = plan
+        else {
+            panic!("moving frames are scaled: {plan:?}");
+        };
+        assert_eq!(scale, MIN_SCALE);
+        assert!(ms < 33.0 * 1.2, "first costly frame took {ms} ms, {plan:?}");
+        // The smallest such factor: half of it would not hold the budget.
+        assert_eq!(step_factor, 8, "{plan:?}");
+        assert!((ms - at_min_scale_ms(20_000.0, 8)).abs() < 1e-9);
+        assert!(at_min_scale_ms(20_000.0, 4) > 33.0);
+        assert_eq!(b.status().step_factor, 8);
+        assert_eq!(b.status().line(), "budget 33 ms · scale 0.06 step ×8");
+
+        // 50 budgets at MIN_SCALE: the coarsest step, an eighth of the true step's time.
+        let hopeless = inside(230_000.0);
+        assert!(at_min_scale_ms(230_000.0, 1) > 50.0 * 33.0);
+        let (plan, ms) = moving(&mut b, 101, &hopeless);
+        assert_eq!(plan.step_factor(), MAX_STEP_FACTOR, "{plan:?}");
+        assert!((ms - at_min_scale_ms(230_000.0, MAX_STEP_FACTOR)).abs() < 1e-9);
+        assert!(ms < at_min_scale_ms(230_000.0, 1) / 7.0, "{ms} ms");
+    }
+
+    #[test]
+    fn issue_28_the_step_is_the_true_one_whenever_the_scale_suffices() {
+        let mut b = FrameBudget::new(33.0);
+        // Scenes that scale alone fits into the budget never coarsen the step.
+        for (i, spp) in [1.0, 30.0, 300.0, 2000.0]
+            .into_iter()
+            .cycle()
+            .take(24)
+            .enumerate()
+        {
+            let (plan, _) = moving(&mut b, i as u32, &scene(spp));
+            assert_eq!(plan.step_factor(), 1, "{spp} samples a pixel: {plan:?}");
+            assert!(!b.status().line().contains("step"), "{}", b.status().line());
+        }
+        // A costly scene coarsens it; the next frame that scale alone fits is back to 1.
+        for i in 100..105 {
+            let (plan, _) = moving(&mut b, i, &inside(20_000.0));
+            assert!(plan.step_factor() > 1, "{plan:?}");
+        }
+        let (plan, ms) = moving(&mut b, 200, &scene(300.0));
+        let LayerPlan::Scaled {
+            scale, step_factor, ..
+        } = plan
+        else {
+            panic!("moving frames are scaled: {plan:?}");
+        };
+        assert_eq!(step_factor, 1, "{plan:?}");
+        assert!(scale > MIN_SCALE && ms < 33.0 * 1.2, "{plan:?}, {ms} ms");
+        assert_eq!(b.status().step_factor, 1);
+    }
+
+    #[test]
+    fn issue_28_at_rest_the_step_is_the_true_one() {
+        let mut b = FrameBudget::new(33.0);
+        let costly = inside(20_000.0);
+        for i in 0..10 {
+            moving(&mut b, i, &costly);
+        }
+        assert_eq!(b.plan(b"rest", SIZE, &costly).step_factor(), 8);
+        for frame in 0..5 {
+            let plan = b.plan(b"rest", SIZE, &costly);
+            // One whole tile a frame (the least refinement does), at the true step: 64 × 64
+            // px of 20 000 samples, and the composite's 2 a pixel over the whole window.
+            assert_eq!(
+                plan,
+                LayerPlan::Refine {
+                    from: frame,
+                    to: frame + 1,
+                    total: 240
+                }
+            );
+            assert_eq!(plan.step_factor(), 1);
+            let tile = 64.0 * 64.0 * 20_000.0;
+            let composite = 1280.0 * 720.0 * 2.0;
+            assert!(
+                (b.planned_samples() - (tile + composite)).abs() < 1e-3 * tile,
+                "{}",
+                b.planned_samples()
+            );
+            b.observe(true_ms(&plan, &costly, SIZE));
+        }
+        assert!(!b.status().line().contains("step"), "{}", b.status().line());
+        assert_eq!(LayerPlan::Full.step_factor(), 1);
     }
 
     #[test]
@@ -542,6 +761,7 @@ mod tests {
             rect_px: [-50.0, 0.0, 150.0, 100.0],
             samples_per_px: 3.0,
             centred: true,
+            fixed_step: true,
         };
         let whole = f.samples_in([-1e9, -1e9, 1e9, 1e9]);
         assert!((whole - 200.0 * 100.0 * 3.0).abs() < 1e-6, "{whole}");
