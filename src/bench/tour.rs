@@ -110,14 +110,22 @@ pub struct AdaptiveTourReport {
     pub rest_max_diff_255: u8,
     /// The smallest scale any frame used.
     pub min_scale: f64,
+    /// The frames that marched a coarser step than the true one, and the coarsest factor.
+    pub coarse_step_frames: usize,
+    pub max_step_factor: u32,
 }
 
 impl AdaptiveTourReport {
     pub fn print_table(&self) {
         self.frames.print_table();
         eprintln!(
-            "adaptive, budget {:.0} ms: {} rest frames (max diff {} / 255 from the direct frame), smallest scale {:.3}",
-            self.budget_ms, self.rest_frames, self.rest_max_diff_255, self.min_scale
+            "adaptive, budget {:.0} ms: {} rest frames (max diff {} / 255 from the direct frame), smallest scale {:.3}, {} frames at a coarser step (up to ×{})",
+            self.budget_ms,
+            self.rest_frames,
+            self.rest_max_diff_255,
+            self.min_scale,
+            self.coarse_step_frames,
+            self.max_step_factor
         );
     }
 }
@@ -182,6 +190,7 @@ pub fn run_adaptive(
     let mut budgeted = BudgetedVolumes::new(budget_ms);
     let mut times = Vec::new();
     let (mut rest_frames, mut rest_max_diff_255, mut min_scale) = (0, 0u8, 1.0f64);
+    let (mut coarse_step_frames, mut max_step_factor) = (0, 1);
     let mut reference: Option<(String, image::RgbaImage)> = None;
     play(tour, timeline, fps, |t, rested| {
         let f = timeline.at(t);
@@ -199,6 +208,9 @@ pub fn run_adaptive(
         if let crate::view::budget::LayerPlan::Scaled { scale, .. } = layer.plan {
             min_scale = min_scale.min(scale);
         }
+        let step_factor = layer.plan.step_factor();
+        coarse_step_frames += usize::from(step_factor > 1);
+        max_step_factor = max_step_factor.max(step_factor);
         if let Some(image) = image {
             rest_frames += 1;
             let pose = format!("{:?} {:?}", f.camera, f.settings);
@@ -216,6 +228,8 @@ pub fn run_adaptive(
         rest_frames,
         rest_max_diff_255,
         min_scale,
+        coarse_step_frames,
+        max_step_factor,
     })
 }
 
