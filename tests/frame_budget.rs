@@ -13,7 +13,7 @@ use nebulon::gpu::points::{PointKind, sprite};
 use nebulon::gpu::target::OffscreenTarget;
 use nebulon::gpu::{Draw, GpuVolume, Sprites};
 use nebulon::raymarch::NebulaView;
-use nebulon::view::budget::{LayerPlan, MAX_STEP_FACTOR, MIN_SCALE, TILE_PX, tile_grid};
+use nebulon::view::budget::{LayerPlan, MAX_STEP_FACTOR, MIN_SCALE, TILE_SIZES_PX, tile_grid};
 use nebulon::view::{Camera, NebulaPlacement, RenderSettings};
 
 use common::{diff, gpu, renderer, unit_box, upload, volume_from};
@@ -111,18 +111,24 @@ fn issue_14_a_refined_layer_equals_the_direct_frame() {
         "a scaled frame is not the direct one"
     );
 
-    let [cols, rows] = tile_grid(SIZE);
     let mut refining = 0;
+    let mut tiles = None;
     loop {
         let (plan, img) = frame(&mut budgeted);
+        let tile = budgeted.budget.tile_px();
+        let [cols, rows] = tile_grid(SIZE, tile);
         let refined = match plan {
-            LayerPlan::Refine { to, .. } => to,
+            LayerPlan::Refine { to, tile: t, .. } => {
+                // One tile edge for the whole rest.
+                assert_eq!(*tiles.get_or_insert(t), t);
+                to
+            }
             LayerPlan::Full => cols * rows,
             LayerPlan::Scaled { .. } => panic!("the scene rests"),
         };
         // Every refined tile is the direct frame already.
         for (x, y, p) in img.enumerate_pixels() {
-            if (y / TILE_PX) * cols + x / TILE_PX < refined {
+            if (y / tile) * cols + x / tile < refined {
                 let q = direct.get_pixel(x, y);
                 let d = (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0);
                 assert!(d <= 1, "pixel {x},{y} of a refined tile: {p:?} vs {q:?}");
@@ -136,6 +142,10 @@ fn issue_14_a_refined_layer_equals_the_direct_frame() {
         refining += 1;
         assert!(refining <= cols * rows, "refinement does not finish");
     }
+    // No tile fits 33 ms on a renderer that takes 5 s a frame: the smallest, one a frame
+    // where the boxes are (the empty tiles around them cost nothing).
+    let smallest = TILE_SIZES_PX[TILE_SIZES_PX.len() - 1];
+    assert_eq!(tiles, Some(smallest));
     assert!(
         refining > 1,
         "the slow renderer refines over several frames"
@@ -246,7 +256,8 @@ fn issue_28_after_coarse_steps_the_resting_scene_is_still_exact() {
         if layer.plan == LayerPlan::Full {
             break;
         }
-        assert!(frames < 20, "refinement does not finish");
+        let [cols, rows] = tile_grid(SIZE, budgeted.budget.tile_px());
+        assert!(frames < cols * rows + 3, "refinement does not finish");
     }
     let d = diff(&target.read_back(gpu()).expect("read"), &direct);
     assert!(

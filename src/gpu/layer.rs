@@ -20,7 +20,7 @@ use std::hash::{DefaultHasher, Hash, Hasher};
 use super::binding::{bind_group, frame_texture, texture_entry, uniform_buffer, uniform_entry};
 use super::{Draw, FRAME_FORMAT, FrameRenderer, GpuContext, PipelineSpec, Pipelines};
 use crate::view::budget::{
-    BudgetStatus, Footprint, FrameBudget, LayerPlan, TILE_PX, composite_rect, tile_grid, tile_rects,
+    BudgetStatus, Footprint, FrameBudget, LayerPlan, composite_rect, tile_grid, tile_rects,
 };
 
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/composite.wgsl");
@@ -249,7 +249,14 @@ impl BudgetedVolumes {
         draws: &[Draw<'a>],
         draws_at: impl FnOnce([u32; 2]) -> Vec<Draw<'a>>,
     ) -> LayerFrame {
-        let footprints: Vec<Footprint> = draws.iter().map(|d| d.view.footprint()).collect();
+        // A dusty draw's samples weigh what they cost (its stars' τ loads).
+        let footprints: Vec<Footprint> = draws
+            .iter()
+            .map(|d| match d.dusty() {
+                Some((_, lighting)) => d.view.dusty_footprint(lighting.uniforms.star_count),
+                None => d.view.footprint(),
+            })
+            .collect();
         let plan = self.budget.plan(&scene_key(size, draws), size, &footprints);
         if draws.is_empty() {
             return LayerFrame {
@@ -261,11 +268,14 @@ impl BudgetedVolumes {
             self.layer = Some(VolumeLayer::new(ctx, &renderer.compositor, size));
         }
         let layer = self.layer.as_ref().expect("made above");
-        let [tiles_x, rows] = tile_grid(size);
+        // The resting scene's tile edge (what `refined` counts in); any covers the frame
+        // when every tile is refined.
+        let tile = self.budget.tile_px();
+        let [tiles_x, rows] = tile_grid(size, tile);
         let mut uniforms = CompositeUniforms {
             frame_size: size,
             src_size: size,
-            tile: TILE_PX,
+            tile,
             tiles_x,
             refined: tiles_x * rows,
             _pad: 0,
@@ -296,9 +306,9 @@ impl BudgetedVolumes {
                 self.scaled_size = scaled;
                 self.full_valid = false;
             }
-            LayerPlan::Refine { from, to, .. } => {
+            LayerPlan::Refine { from, to, tile, .. } => {
                 renderer.volumes.prepare(&ctx.queue, draws);
-                let mut rects = tile_rects(size, from, to).into_iter();
+                let mut rects = tile_rects(size, tile, from, to).into_iter();
                 let target = (&layer.full, from == 0);
                 VolumeLayer::volume_pass(ctx, renderer, encoder, target, draws, |p| {
                     rects.next().is_some_and(|[x, y, w, h]| {

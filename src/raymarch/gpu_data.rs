@@ -142,6 +142,18 @@ pub struct NebulaView {
     pub level: u32,
 }
 
+/// What one sample of the dusty march (`march_dusty` in shaders/raymarch.wgsl) lit by
+/// `stars` stars costs, in samples of the emission march (`take_points`: the eight texel
+/// loads of one trilinear emission lookup, the march's cost being its loads): a dusty
+/// sample in the dust loads the emission's 8 corners, κ's 8 and, per star, 8 of its τ
+/// atlas (with an `exp` and a Henyey–Greenstein phase), so (16 + 8 · stars) / 8 =
+/// 2 + stars. The count is clamped at the shader's `MAX_DUST_STARS` (16). The frame
+/// budget's model measures its own cost per weighted sample; this only makes a dusty and an
+/// emission draw commensurable.
+pub fn dusty_sample_cost(stars: u32) -> f64 {
+    2.0 + f64::from(stars.min(16))
+}
+
 /// Below this distance to the box (path units) the camera counts as touching it, and the
 /// back pass is used: the front faces would be cut by any usable near plane.
 const TOUCH_EPS: f64 = 1e-5;
@@ -194,6 +206,16 @@ impl NebulaView {
             samples_per_px: (chord * per_unit).min(f64::from(u.max_samples)) + RAY_BASE_SAMPLES,
             centred: !whole,
             fixed_step: u.method != METHOD_EXACT,
+            cost_per_sample: 1.0,
+        }
+    }
+
+    /// [`Self::footprint`] of the same view drawn by the dusty march (`fs_dusty`) lit by
+    /// `stars` stars: its samples cost [`dusty_sample_cost`] each.
+    pub fn dusty_footprint(&self, stars: u32) -> Footprint {
+        Footprint {
+            cost_per_sample: dusty_sample_cost(stars),
+            ..self.footprint()
         }
     }
 
@@ -378,5 +400,29 @@ mod tests {
         assert_eq!(exact.with_step_factor(8), exact);
         assert!(!exact.footprint().fixed_step);
         assert_eq!(exact.footprint().coarsened(8), exact.footprint());
+    }
+
+    #[test]
+    fn issue_28_a_dusty_sample_weighs_its_loads() {
+        // Per sample: the emission's 8 corners, κ's 8, 8 of each star's τ; over the
+        // emission march's 8. The Merope Nebula's 9 stars: 88 / 8.
+        assert_eq!(dusty_sample_cost(0), 2.0);
+        assert_eq!(dusty_sample_cost(9), 11.0);
+        assert_eq!(dusty_sample_cost(40), 18.0, "at most MAX_DUST_STARS, 16");
+        let view = view_from(DVec3::new(0.0, 0.0, 20.0));
+        let (plain, dusty) = (view.footprint(), view.dusty_footprint(9));
+        assert_eq!(plain.cost_per_sample, 1.0);
+        assert_eq!(
+            Footprint {
+                cost_per_sample: 1.0,
+                ..dusty
+            },
+            plain
+        );
+        let all = [-1e9, -1e9, 1e9, 1e9];
+        assert!(
+            (dusty.samples_in(all) - 11.0 * plain.samples_in(all)).abs()
+                < 1e-6 * dusty.samples_in(all)
+        );
     }
 }

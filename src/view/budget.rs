@@ -4,16 +4,19 @@
 //!
 //! It is predictive: each frame's draws give a [`Footprint`] each (their box's rectangle
 //! on screen and the samples a ray through it takes), so a frame's cost is known *before*
-//! it is drawn, up to the [`CostModel`]'s two constants (`fixed + k · samples`), which are
-//! calibrated online from measured frame times. A pose far from the last one (a tour
-//! sampled every 2 s) therefore gets a scale fitted to its own content on its first frame.
+//! it is drawn, up to the [`CostModel`]'s three constants (`fixed + k · (samples + r ·
+//! composite pixels)`, the samples each weighted by what one costs in its draw's shader,
+//! [`Footprint::cost_per_sample`]), which are learned online from measured frame times. A
+//! pose far from the last one (a tour sampled every 2 s) therefore gets a scale fitted to
+//! its own content on its first frame.
 //!
 //! While the scene changes, volumes render into a layer at a scale of the window's pixels
 //! per axis ([`LayerPlan::Scaled`], between [`MIN_SCALE`] and 1). When a frame's scene
 //! equals the last one (same bytes of every draw's uniforms and the same volumes, same
-//! size), the image refines: full-resolution tiles of [`TILE_PX`] in row-major order, as
-//! many per frame as the budget allows ([`LayerPlan::Refine`]), until every tile is exact
-//! ([`LayerPlan::Full`]).
+//! size), the image refines: full-resolution tiles in row-major order, as many per frame as
+//! the budget allows ([`LayerPlan::Refine`]), until every tile is exact ([`LayerPlan::Full`]).
+//! The tile's edge is chosen once at the start of a rest: the largest of [`TILE_SIZES_PX`]
+//! whose costliest tile fits the budget (a tile is the least a refining frame draws).
 //!
 //! A scene too costly even at [`MIN_SCALE`] turns a second knob: the ray's step, coarsened
 //! by a power of two up to [`MAX_STEP_FACTOR`] (`step_factor` of [`LayerPlan::Scaled`]),
@@ -35,8 +38,12 @@ pub const MIN_SCALE: f64 = 1.0 / 16.0;
 /// show the lattice as bands (a sample per 16 voxels) for little more speed, since the
 /// fixed part of the frame then dominates.
 pub const MAX_STEP_FACTOR: u32 = 8;
-/// The edge of a refinement tile, in window pixels.
+/// The edge of the largest refinement tile, in window pixels.
 pub const TILE_PX: u32 = 64;
+/// The refinement tile edges a rest may use, largest first: it takes the first whose
+/// costliest tile the model predicts to fit the budget, else the last. Below 8 px the
+/// per-tile work is a few hundred rays, and a frame's fixed part dominates anyway.
+pub const TILE_SIZES_PX: [u32; 4] = [TILE_PX, 32, 16, 8];
 
 /// A budget in milliseconds, clamped into [`BUDGET_RANGE_MS`]; a non-finite one gives the
 /// default.
@@ -63,6 +70,11 @@ pub struct Footprint {
     /// The ray marches a fixed step, so its samples scale as 1 / step (false for `exact`,
     /// which walks the cells whatever the step).
     pub fixed_step: bool,
+    /// What one sample costs in the draw's shader, in samples of the emission march (eight
+    /// texel loads and a trilinear blend): 1 there, more for the dusty march
+    /// ([`crate::raymarch::gpu_data::dusty_sample_cost`]). [`Self::samples_in`] counts
+    /// weighted samples, so one coefficient prices every draw.
+    pub cost_per_sample: f64,
 }
 
 /// The samples a ray takes whatever its length (entry, exit, the first sample): the part
@@ -82,10 +94,14 @@ impl Footprint {
         out
     }
 
-    /// The estimated samples of the pixels of `rect_px` (same viewport).
+    /// The estimated samples of the pixels of `rect_px` (same viewport), each weighted by
+    /// [`Self::cost_per_sample`].
     pub fn samples_in(&self, rect_px: [f64; 4]) -> f64 {
         let [x0, y0, x1, y1] = self.rect_px;
-        let total = (x1 - x0).max(0.0) * (y1 - y0).max(0.0) * self.samples_per_px;
+        let total = (x1 - x0).max(0.0)
+            * (y1 - y0).max(0.0)
+            * self.samples_per_px
+            * self.cost_per_sample.max(0.0);
         if total <= 0.0 {
             return 0.0;
         }
@@ -106,8 +122,10 @@ impl Footprint {
     }
 }
 
-/// What compositing one pixel of the layer costs, in ray samples (four texel reads).
-pub const COMPOSITE_SAMPLES_PER_PX: f64 = 2.0;
+/// What compositing one pixel of the layer costs, in emission samples, before the model
+/// has measured it ([`CostModel`] learns its own ratio): four texel loads, half of an
+/// emission sample's eight.
+pub const COMPOSITE_SAMPLES_PER_PX: f64 = 0.5;
 
 /// The pixels (`[x, y, w, h]`) of a `size` frame the layer can add to: the footprints'
 /// bounding rectangle, widened by two texels of a layer at `scale` for the bilinear
@@ -132,9 +150,9 @@ pub fn composite_rect(footprints: &[Footprint], size: [u32; 2], scale: f64) -> O
     (x1 > x0 && y1 > y0).then(|| [x0, y0, x1 - x0, y1 - y0].map(|v| v as u32))
 }
 
-/// The composite's cost of a rectangle, in samples.
-fn composite_samples(rect: Option<[u32; 4]>) -> f64 {
-    rect.map_or(0.0, |[_, _, w, h]| f64::from(w) * f64::from(h)) * COMPOSITE_SAMPLES_PER_PX
+/// The composite's pixels of a rectangle.
+fn composite_px(rect: Option<[u32; 4]>) -> f64 {
+    rect.map_or(0.0, |[_, _, w, h]| f64::from(w) * f64::from(h))
 }
 
 /// The estimated samples of every footprint inside `rect_px`.
@@ -152,16 +170,45 @@ fn samples_on(footprints: &[Footprint], size: [u32; 2], step_factor: u32) -> f64
         .sum()
 }
 
-/// Frame time ≈ `fixed_ms + ms_per_sample · samples`, the samples counting the
-/// composite's pixels too ([`COMPOSITE_SAMPLES_PER_PX`]). `fixed_ms` comes from frames
-/// without volumes, `ms_per_sample` from the others, as an exponential average in the log domain with each step clamped (one odd
-/// frame moves it by at most a factor of [`CostModel::MAX_STEP`]). Non-finite or negative
-/// measurements are ignored, so the model never holds NaN.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A frame's work in the two units [`CostModel`] prices apart.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Work {
+    /// Ray samples, weighted ([`Footprint::samples_in`]).
+    pub samples: f64,
+    /// Pixels the composite covers.
+    pub composite_px: f64,
+}
+
+impl Work {
+    pub fn rays(samples: f64) -> Self {
+        Self {
+            samples,
+            composite_px: 0.0,
+        }
+    }
+}
+
+/// Frame time ≈ `fixed_ms + ms_per_sample · (samples + composite_ratio · pixels)`: a
+/// composite pixel costs `composite_ratio` weighted samples. `fixed_ms` comes from frames
+/// without work (and is bounded by every frame's time). `ms_per_sample` follows the frames
+/// with work as an exponential average in the log domain with each step clamped (one odd
+/// frame moves it by at most the square root of [`CostModel::MAX_STEP`]). The ratio is
+/// learned from how the relative error varies with the composite's share of a frame's
+/// work (a common error moves `ms_per_sample`, one that grows with the share moves the
+/// ratio), within [`CostModel::RATIO_RANGE`]: frames whose share does not vary leave it
+/// alone, so neither coefficient drifts where the frames cannot tell them apart, and a
+/// costly ray is never priced at nothing. Non-finite or negative measurements are ignored,
+/// so the model never holds NaN.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct CostModel {
     pub fixed_ms: f64,
-    /// `None` until a frame that marched rays was measured.
+    /// `None` until a frame with work was measured.
     pub ms_per_sample: Option<f64>,
+    /// Weighted samples a composite pixel costs.
+    pub composite_ratio: f64,
+    /// The running mean and variance of the composite's share of a frame's work.
+    share_mean: f64,
+    share_var: f64,
 }
 
 impl Default for CostModel {
@@ -169,41 +216,75 @@ impl Default for CostModel {
         Self {
             fixed_ms: 0.0,
             ms_per_sample: None,
+            composite_ratio: COMPOSITE_SAMPLES_PER_PX,
+            share_mean: 0.0,
+            share_var: 0.0,
         }
     }
 }
 
 impl CostModel {
-    /// The largest factor one measurement moves `ms_per_sample` by.
+    /// The largest factor one measurement counts for against the prediction (its square
+    /// root: the largest factor one step moves `ms_per_sample` by).
     pub const MAX_STEP: f64 = 4.0;
-    /// Below this many samples a frame counts as ray-free (it measures `fixed_ms`).
-    const RAY_FREE_SAMPLES: f64 = 1.0;
+    /// The composite ratios the model allows: a composite pixel (four texel loads, no
+    /// march) from 1/256 of an emission sample to 4.
+    pub const RATIO_RANGE: (f64, f64) = (1.0 / 256.0, 4.0);
+    /// The largest factor one step moves the ratio by.
+    const RATIO_STEP: f64 = 2.0;
+    /// Below this much work a frame counts as empty (it measures `fixed_ms`).
+    const EMPTY: f64 = 1.0;
 
-    pub fn predict_ms(&self, samples: f64) -> Option<f64> {
-        Some(self.fixed_ms + self.ms_per_sample? * samples)
+    /// What a composite pixel costs, in ms.
+    pub fn ms_per_composite_px(&self) -> f64 {
+        self.ms_per_sample.unwrap_or(0.0) * self.composite_ratio
     }
 
-    /// Learns from one frame that marched `samples` and took `ms`.
-    pub fn observe(&mut self, samples: f64, ms: f64) {
-        if !(ms.is_finite() && ms >= 0.0 && samples.is_finite() && samples >= 0.0) {
+    pub fn predict_ms(&self, work: Work) -> Option<f64> {
+        Some(self.fixed_ms + self.ms_per_sample? * self.weighted(work))
+    }
+
+    fn weighted(&self, work: Work) -> f64 {
+        work.samples + self.composite_ratio * work.composite_px
+    }
+
+    /// Learns from one frame that did `work` and took `ms`.
+    pub fn observe(&mut self, work: Work, ms: f64) {
+        let finite = |v: f64| v.is_finite() && v >= 0.0;
+        if !(finite(ms) && finite(work.samples) && finite(work.composite_px)) {
             return;
         }
-        if samples < Self::RAY_FREE_SAMPLES {
+        if work.samples + work.composite_px < Self::EMPTY {
             self.fixed_ms = 0.7 * self.fixed_ms + 0.3 * ms;
             return;
         }
-        // Any frame bounds the fixed part: one odd ray-free frame cannot hold it high.
+        // Any frame bounds the fixed part: one odd empty frame cannot hold it high.
         self.fixed_ms = self.fixed_ms.min(ms);
-        // At least a tenth of the frame is attributed to its rays: an overestimated
-        // fixed part must not make rays look free.
-        let k = (ms - self.fixed_ms).max(0.1 * ms).max(1e-9) / samples;
-        self.ms_per_sample = Some(match self.ms_per_sample {
-            None => k,
-            Some(old) => {
-                let step = (k / old).clamp(1.0 / Self::MAX_STEP, Self::MAX_STEP);
-                old * step.sqrt()
-            }
-        });
+        // At least a tenth of the frame is attributed to its work: an overestimated fixed
+        // part must not make the work look free.
+        let y = (ms - self.fixed_ms).max(0.1 * ms).max(1e-9);
+        let weighted = self.weighted(work).max(1e-9);
+        let share = self.composite_ratio * work.composite_px / weighted;
+        let Some(old) = self.ms_per_sample else {
+            self.ms_per_sample = Some(y / weighted);
+            self.share_mean = share;
+            return;
+        };
+        // The ratio: the log error's regression on the share's deviation from its mean.
+        let error = (y / (old * weighted))
+            .ln()
+            .clamp(-Self::MAX_STEP.ln(), Self::MAX_STEP.ln());
+        let d = share - self.share_mean;
+        self.share_mean = 0.8 * self.share_mean + 0.2 * share;
+        self.share_var = 0.8 * self.share_var + 0.2 * d * d;
+        let step = (error * d / (self.share_var + 0.05)).clamp(-1.0, 1.0) * Self::RATIO_STEP.ln();
+        if step.is_finite() {
+            let (lo, hi) = Self::RATIO_RANGE;
+            self.composite_ratio = (self.composite_ratio * step.exp()).clamp(lo, hi);
+        }
+        let k = y / self.weighted(work).max(1e-9);
+        let step = (k / old).clamp(1.0 / Self::MAX_STEP, Self::MAX_STEP);
+        self.ms_per_sample = Some(old * step.sqrt());
     }
 }
 
@@ -218,10 +299,15 @@ pub enum LayerPlan {
         size: [u32; 2],
         step_factor: u32,
     },
-    /// Render full-resolution tiles `from..to` (row-major, [`TILE_PX`]) of `total` into the
-    /// full-resolution layer (tile 0 clears it); tiles `< to` show it, the rest the scaled
-    /// layer.
-    Refine { from: u32, to: u32, total: u32 },
+    /// Render full-resolution tiles `from..to` (row-major, `tile` px, one of
+    /// [`TILE_SIZES_PX`], the same for the whole rest) of `total` into the full-resolution
+    /// layer (tile 0 clears it); tiles `< to` show it, the rest the scaled layer.
+    Refine {
+        from: u32,
+        to: u32,
+        total: u32,
+        tile: u32,
+    },
     /// Every tile is exact: composite the full-resolution layer only.
     Full,
 }
@@ -236,15 +322,17 @@ impl LayerPlan {
     }
 }
 
-/// The tiles of a `size` frame: (columns, rows).
-pub fn tile_grid(size: [u32; 2]) -> [u32; 2] {
-    size.map(|s| s.max(1).div_ceil(TILE_PX))
+/// The `tile`-px tiles of a `size` frame: (columns, rows).
+pub fn tile_grid(size: [u32; 2], tile: u32) -> [u32; 2] {
+    size.map(|s| s.max(1).div_ceil(tile.max(1)))
 }
 
-/// The pixel rectangles (`[x, y, w, h]`) covering tiles `from..to` of a `size` frame, in
-/// row-major order: at most three (a partial first row, whole rows, a partial last row).
-pub fn tile_rects(size: [u32; 2], from: u32, to: u32) -> Vec<[u32; 4]> {
-    let [cols, _] = tile_grid(size);
+/// The pixel rectangles (`[x, y, w, h]`) covering `tile`-px tiles `from..to` of a `size`
+/// frame, in row-major order: at most three (a partial first row, whole rows, a partial
+/// last row).
+pub fn tile_rects(size: [u32; 2], tile: u32, from: u32, to: u32) -> Vec<[u32; 4]> {
+    let tile = tile.max(1);
+    let [cols, _] = tile_grid(size, tile);
     let mut out = Vec::new();
     let mut t = from;
     while t < to {
@@ -256,10 +344,10 @@ pub fn tile_rects(size: [u32; 2], from: u32, to: u32) -> Vec<[u32; 4]> {
             to.min((row + 1) * cols)
         };
         let (end_row, end_col) = ((end - 1) / cols, (end - 1) % cols);
-        let x0 = col * TILE_PX;
-        let x1 = ((end_col + 1) * TILE_PX).min(size[0]);
-        let y0 = row * TILE_PX;
-        let y1 = ((end_row + 1) * TILE_PX).min(size[1]);
+        let x0 = col * tile;
+        let x1 = ((end_col + 1) * tile).min(size[0]);
+        let y0 = row * tile;
+        let y1 = ((end_row + 1) * tile).min(size[1]);
         let x1 = if end_row > row { size[0] } else { x1 };
         out.push([x0, y0, x1 - x0, y1 - y0]);
         t = end;
@@ -311,8 +399,12 @@ pub struct FrameBudget {
     refined: Option<u32>,
     scale: f64,
     step_factor: u32,
-    /// Samples the last planned frame marches (what `observe` attributes its time to).
-    planned_samples: f64,
+    /// The resting scene's tile edge (chosen on its first refining frame).
+    tile_px: u32,
+    /// The work of the last planned frame (what `observe` attributes its time to), and
+    /// the model's prediction of its time when it was planned.
+    planned: Work,
+    predicted_ms: Option<f64>,
 }
 
 impl FrameBudget {
@@ -327,7 +419,9 @@ impl FrameBudget {
             refined: None,
             scale: Self::FIRST_SCALE,
             step_factor: 1,
-            planned_samples: 0.0,
+            tile_px: TILE_PX,
+            planned: Work::default(),
+            predicted_ms: None,
         }
     }
 
@@ -335,14 +429,31 @@ impl FrameBudget {
         self.budget_ms
     }
 
-    /// The samples the last planned frame marches, by the estimate.
-    pub fn planned_samples(&self) -> f64 {
-        self.planned_samples
+    /// The work of the last planned frame, by the estimate.
+    pub fn planned(&self) -> Work {
+        self.planned
+    }
+
+    /// The model's prediction of the last planned frame's time, made when it was planned
+    /// (`None` before calibration).
+    pub fn predicted_ms(&self) -> Option<f64> {
+        self.predicted_ms
+    }
+
+    /// The edge of the refinement tiles of the resting scene (the last rest's while the
+    /// scene moves).
+    pub fn tile_px(&self) -> u32 {
+        self.tile_px
+    }
+
+    fn set_planned(&mut self, work: Work) {
+        self.planned = work;
+        self.predicted_ms = self.model.predict_ms(work);
     }
 
     pub fn status(&self) -> BudgetStatus {
         let total = self.scene.as_ref().map_or(1, |(_, s)| {
-            let [c, r] = tile_grid(*s);
+            let [c, r] = tile_grid(*s, self.tile_px);
             c * r
         });
         let complete = self.status_complete(total);
@@ -370,25 +481,28 @@ impl FrameBudget {
             self.refined = None;
             return self.plan_scaled(size, footprints);
         }
-        let [cols, rows] = tile_grid(size);
+        let composite = composite_px(composite_rect(footprints, size, self.scale));
+        if self.refined.is_none() {
+            // The rest starts: its tile edge, kept until the scene moves.
+            self.tile_px = self.tile_for(footprints, size, composite);
+        }
+        let tile = self.tile_px;
+        let [cols, rows] = tile_grid(size, tile);
         let total = cols * rows;
         let from = *self.refined.get_or_insert(0);
-        let composite = composite_samples(composite_rect(footprints, size, self.scale));
         if from >= total {
-            self.planned_samples = composite;
+            self.set_planned(Work {
+                samples: 0.0,
+                composite_px: composite,
+            });
             return LayerPlan::Full;
         }
         // As many tiles as the budget holds, at least one.
-        let allowance = self.ray_allowance() - composite;
-        let tile_samples = |t: u32| {
-            let (x, y) = (f64::from(t % cols * TILE_PX), f64::from(t / cols * TILE_PX));
-            let s = f64::from(TILE_PX);
-            samples_in(footprints, [x, y, x + s, y + s])
-        };
+        let allowance = self.ray_allowance(composite);
         let mut to = from;
         let mut samples = 0.0;
         while to < total {
-            let next = tile_samples(to);
+            let next = tile_samples(footprints, cols, tile, to);
             if to > from && samples + next > allowance {
                 break;
             }
@@ -396,26 +510,55 @@ impl FrameBudget {
             to += 1;
         }
         self.refined = Some(to);
-        self.planned_samples = samples + composite;
-        LayerPlan::Refine { from, to, total }
+        self.set_planned(Work {
+            samples,
+            composite_px: composite,
+        });
+        LayerPlan::Refine {
+            from,
+            to,
+            total,
+            tile,
+        }
     }
 
-    /// The samples a frame may march within the budget (`None` before calibration: a
-    /// quarter of a frame's worth is a guess the first measurement corrects).
-    fn ray_allowance(&self) -> f64 {
+    /// The largest of [`TILE_SIZES_PX`] whose costliest tile fits the budget beside a
+    /// composite of `composite` pixels; the smallest when none does, [`TILE_PX`] before
+    /// calibration.
+    fn tile_for(&self, footprints: &[Footprint], size: [u32; 2], composite: f64) -> u32 {
+        if self.model.ms_per_sample.is_none() {
+            return TILE_PX;
+        }
+        let allowance = self.ray_allowance(composite);
+        let fits = |tile: u32| {
+            let [cols, rows] = tile_grid(size, tile);
+            (0..cols * rows).all(|t| tile_samples(footprints, cols, tile, t) <= allowance)
+        };
+        let smallest = TILE_SIZES_PX[TILE_SIZES_PX.len() - 1];
+        TILE_SIZES_PX
+            .into_iter()
+            .find(|&t| fits(t))
+            .unwrap_or(smallest)
+    }
+
+    /// The weighted samples a frame may march within the budget beside a composite of
+    /// `composite` pixels (0 before calibration: a quarter of a frame's worth is a guess
+    /// the first measurement corrects).
+    fn ray_allowance(&self, composite: f64) -> f64 {
         let Some(k) = self.model.ms_per_sample else {
             return 0.0;
         };
         // Never less than a quarter of the budget: a fixed part near the budget must not
         // stall refinement.
-        (self.budget_ms - self.model.fixed_ms).max(0.25 * self.budget_ms) / k
+        let ms = (self.budget_ms - self.model.fixed_ms).max(0.25 * self.budget_ms);
+        ((ms - self.model.ms_per_composite_px() * composite) / k).max(0.0)
     }
 
     fn plan_scaled(&mut self, size: [u32; 2], footprints: &[Footprint]) -> LayerPlan {
         let full = samples_on(footprints, size, 1);
-        // The composite's share, at the margin of a scale of 1/2 (it varies little).
-        let composite = composite_samples(composite_rect(footprints, size, 0.5));
-        let allowance = (self.ray_allowance() - composite).max(0.0);
+        // The composite's pixels, at the margin of a scale of 1/2 (they vary little).
+        let composite = composite_px(composite_rect(footprints, size, 0.5));
+        let allowance = self.ray_allowance(composite);
         let (scale, step_factor) = if full <= 0.0 {
             (1.0, 1)
         } else if self.model.ms_per_sample.is_none() {
@@ -434,11 +577,14 @@ impl FrameBudget {
         let scaled = size.map(|s| ((f64::from(s) * scale).round() as u32).clamp(1, s.max(1)));
         self.scale = scale;
         self.step_factor = step_factor;
-        self.planned_samples =
-            samples_on(footprints, size, step_factor) * scale * scale + composite;
+        self.set_planned(Work {
+            samples: samples_on(footprints, size, step_factor) * scale * scale,
+            composite_px: composite_px(composite_rect(footprints, size, scale)),
+        });
         if scaled == size {
             // A full-resolution frame is already exact: nothing to refine.
-            let [c, r] = tile_grid(size);
+            self.tile_px = TILE_PX;
+            let [c, r] = tile_grid(size, TILE_PX);
             self.refined = Some(c * r);
         }
         LayerPlan::Scaled {
@@ -462,16 +608,44 @@ impl FrameBudget {
 
     /// The measured time of the frame last planned.
     pub fn observe(&mut self, ms: f64) {
-        self.model.observe(self.planned_samples, ms);
+        self.model.observe(self.planned, ms);
     }
+}
+
+/// The weighted samples of tile `t` (row-major, `tile` px, `cols` a row).
+fn tile_samples(footprints: &[Footprint], cols: u32, tile: u32, t: u32) -> f64 {
+    let (x, y) = (f64::from(t % cols * tile), f64::from(t / cols * tile));
+    let s = f64::from(tile);
+    samples_in(footprints, [x, y, x + s, y + s])
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A synthetic renderer: 4 ms fixed plus 2e-6 ms per sample marched.
+    /// A synthetic renderer: `fixed` ms, `per_sample` ms per sample marched (each weighted
+    /// by its draw's `cost_per_sample`, the renderer's truth), `per_px` ms per pixel of the
+    /// footprints' bounding rectangle on screen (its composite; the model's rectangle has
+    /// a margin, so the two differ a little).
+    #[derive(Clone, Copy)]
+    struct Renderer {
+        fixed: f64,
+        per_sample: f64,
+        per_px: f64,
+    }
+
+    /// 4 ms fixed plus 2e-6 ms per sample marched; a free composite.
+    const RENDERER: Renderer = Renderer {
+        fixed: 4.0,
+        per_sample: 2e-6,
+        per_px: 0.0,
+    };
+
     fn true_ms(plan: &LayerPlan, footprints: &[Footprint], size: [u32; 2]) -> f64 {
+        true_ms_of(RENDERER, plan, footprints, size)
+    }
+
+    fn true_ms_of(r: Renderer, plan: &LayerPlan, footprints: &[Footprint], size: [u32; 2]) -> f64 {
         let screen = [0.0, 0.0, f64::from(size[0]), f64::from(size[1])];
         let samples = match *plan {
             LayerPlan::Scaled {
@@ -499,7 +673,7 @@ mod tests {
                     .sum();
                 marched * f64::from(s[0] * s[1]) / f64::from(size[0] * size[1])
             }
-            LayerPlan::Refine { from, to, .. } => tile_rects(size, from, to)
+            LayerPlan::Refine { from, to, tile, .. } => tile_rects(size, tile, from, to)
                 .iter()
                 .map(|r| {
                     let r = r.map(f64::from);
@@ -508,7 +682,21 @@ mod tests {
                 .sum(),
             LayerPlan::Full => 0.0,
         };
-        4.0 + 2e-6 * samples
+        let bounds = footprints
+            .iter()
+            .fold([f64::MAX, f64::MAX, 0.0, 0.0], |b, f| {
+                let q = f.rect_px;
+                [
+                    b[0].min(q[0]),
+                    b[1].min(q[1]),
+                    b[2].max(q[2]),
+                    b[3].max(q[3]),
+                ]
+            });
+        let clip = |v: f64, hi: u32| v.clamp(0.0, f64::from(hi));
+        let px = (clip(bounds[2], size[0]) - clip(bounds[0], size[0])).max(0.0)
+            * (clip(bounds[3], size[1]) - clip(bounds[1], size[1])).max(0.0);
+        r.fixed + r.per_sample * samples + r.per_px * px
     }
 
     fn scene(samples_per_px: f64) -> Vec<Footprint> {
@@ -517,6 +705,7 @@ mod tests {
             samples_per_px,
             centred: true,
             fixed_step: true,
+            cost_per_sample: 1.0,
         }]
     }
 
@@ -524,8 +713,12 @@ mod tests {
 
     /// One moving frame (a new scene key each time); its plan and true time.
     fn moving(b: &mut FrameBudget, i: u32, fp: &[Footprint]) -> (LayerPlan, f64) {
+        moving_on(RENDERER, b, i, fp)
+    }
+
+    fn moving_on(r: Renderer, b: &mut FrameBudget, i: u32, fp: &[Footprint]) -> (LayerPlan, f64) {
         let plan = b.plan(&i.to_le_bytes(), SIZE, fp);
-        let ms = true_ms(&plan, fp, SIZE);
+        let ms = true_ms_of(r, &plan, fp, SIZE);
         b.observe(ms);
         (plan, ms)
     }
@@ -574,10 +767,16 @@ mod tests {
             let ms = true_ms(&plan, &fp, SIZE);
             b.observe(ms);
             match plan {
-                LayerPlan::Refine { from, to, total } => {
+                LayerPlan::Refine {
+                    from,
+                    to,
+                    total,
+                    tile,
+                } => {
                     assert_eq!(from, covered, "tiles follow on");
                     covered = to;
-                    assert_eq!(total, 20 * 12);
+                    // A 64-px tile of this scene fits the budget several times over.
+                    assert_eq!((total, tile), (20 * 12, TILE_PX));
                     assert!(ms < 33.0 * 1.2, "refining frame {frames}: {ms} ms");
                 }
                 LayerPlan::Full => break,
@@ -625,6 +824,7 @@ mod tests {
             samples_per_px,
             centred: false,
             fixed_step: true,
+            cost_per_sample: 1.0,
         }]
     }
 
@@ -709,47 +909,220 @@ mod tests {
         assert_eq!(b.plan(b"rest", SIZE, &costly).step_factor(), 8);
         for frame in 0..5 {
             let plan = b.plan(b"rest", SIZE, &costly);
-            // One whole tile a frame (the least refinement does), at the true step: 64 × 64
-            // px of 20 000 samples, and the composite's 2 a pixel over the whole window.
+            // At the true step a 64-px tile is 82M samples (164 ms), a 32-px one 20.5M (41
+            // ms): the rest refines in 16-px tiles of 5.1M samples (10 ms), two a frame
+            // within the 14.5M samples of the 29 ms left by the fixed 4 ms (three are
+            // 15.4M). The composite is free here.
             assert_eq!(
                 plan,
                 LayerPlan::Refine {
-                    from: frame,
-                    to: frame + 1,
-                    total: 240
+                    from: 2 * frame,
+                    to: 2 * frame + 2,
+                    total: 80 * 45,
+                    tile: 16,
                 }
             );
             assert_eq!(plan.step_factor(), 1);
-            let tile = 64.0 * 64.0 * 20_000.0;
-            let composite = 1280.0 * 720.0 * 2.0;
-            assert!(
-                (b.planned_samples() - (tile + composite)).abs() < 1e-3 * tile,
-                "{}",
-                b.planned_samples()
-            );
-            b.observe(true_ms(&plan, &costly, SIZE));
+            let tiles = 2.0 * 16.0 * 16.0 * 20_000.0;
+            let work = b.planned();
+            assert!((work.samples - tiles).abs() < 1e-6 * tiles, "{work:?}");
+            assert_eq!(work.composite_px, 1280.0 * 720.0);
+            let ms = true_ms(&plan, &costly, SIZE);
+            assert!(ms < 33.0, "{ms} ms");
+            b.observe(ms);
         }
+        assert_eq!(b.tile_px(), 16);
         assert!(!b.status().line().contains("step"), "{}", b.status().line());
         assert_eq!(LayerPlan::Full.step_factor(), 1);
+    }
+
+    /// Dusty samples that cost 1e-4 ms each (50 emission samples' worth of this
+    /// renderer), a composite of 1e-6 ms a pixel (under a millisecond for the window).
+    const DUSTY: Renderer = Renderer {
+        fixed: 4.0,
+        per_sample: 1e-4,
+        per_px: 1e-6,
+    };
+
+    /// At MIN_SCALE (3600 px) inside `inside(400.0)` under [`DUSTY`], by hand: a ray of 1
+    /// + 399 / f samples, the composite the whole window.
+    fn dusty_inside_ms(f: u32) -> f64 {
+        4.0 + 1e-4 * 3600.0 * (1.0 + 399.0 / f64::from(f)) + 1e-6 * 1280.0 * 720.0
+    }
+
+    #[test]
+    fn issue_28_costly_rays_and_a_cheap_composite_keep_a_steady_step() {
+        // ×8 fits (23.2 ms), ×4 does not (41.2 ms).
+        assert!(dusty_inside_ms(8) < 33.0 && dusty_inside_ms(4) > 1.2 * 33.0);
+        let mut b = FrameBudget::new(33.0);
+        // Outside the box, at varying distances (the box fills more or less of the
+        // window): the model tells the rays from the composite.
+        for i in 0..30 {
+            let w = 300.0 + 30.0 * f64::from(i % 10);
+            let fp = vec![Footprint {
+                rect_px: [640.0 - w, 360.0 - 0.5 * w, 640.0 + w, 360.0 + 0.5 * w],
+                samples_per_px: 40.0,
+                ..scene(1.0)[0]
+            }];
+            moving_on(DUSTY, &mut b, i, &fp);
+        }
+        // Inside: every frame at ×8, within the budget. The single-constant model, which
+        // counted the composite as 2 samples a pixel, read ×4 as fitting (the composite's
+        // 1.84M "samples" beside the rays' 0.18M at ×8) and flipped between ×8 and ×4.
+        let costly = inside(400.0);
+        for i in 100..130 {
+            let (plan, ms) = moving_on(DUSTY, &mut b, i, &costly);
+            assert_eq!(plan.step_factor(), 8, "frame {i}: {plan:?}, {ms} ms");
+            assert!((ms - dusty_inside_ms(8)).abs() < 1e-9, "frame {i}: {ms} ms");
+        }
+        // The fit predicts what ×4 would cost (the rays' share), within 10 %.
+        let at4 = Work {
+            samples: 3600.0 * (1.0 + 399.0 / 4.0),
+            composite_px: 1280.0 * 720.0,
+        };
+        let predicted = b.model.predict_ms(at4).expect("calibrated");
+        assert!(
+            (predicted / dusty_inside_ms(4) - 1.0).abs() < 0.1,
+            "{predicted} ms, {:?}",
+            b.model
+        );
+    }
+
+    #[test]
+    fn issue_28_a_mixed_frame_of_an_emission_and_a_dusty_draw_is_predicted() {
+        // The renderer's dusty samples cost 11 emission samples (a dusty draw lit by 9
+        // stars, `dusty_sample_cost`); the footprint says so.
+        let r = Renderer {
+            per_px: 2e-7,
+            ..RENDERER
+        };
+        let emission = Footprint {
+            rect_px: [100.0, 50.0, 700.0, 450.0],
+            samples_per_px: 300.0,
+            centred: true,
+            fixed_step: true,
+            cost_per_sample: 1.0,
+        };
+        let dusty = Footprint {
+            rect_px: [600.0, 300.0, 1200.0, 700.0],
+            samples_per_px: 200.0,
+            cost_per_sample: 11.0,
+            ..emission
+        };
+        let mut b = FrameBudget::new(33.0);
+        // Calibrated on the emission draw alone.
+        for i in 0..20 {
+            moving_on(r, &mut b, i, &[emission]);
+        }
+        // The mixed frame's first: predicted within 10 %, and within the budget. Without
+        // the weight the dusty draw would count for an eleventh of its cost: the frame
+        // would take 3.3 budgets.
+        let both = [emission, dusty];
+        let (plan, ms) = moving_on(r, &mut b, 100, &both);
+        let predicted = b.predicted_ms().expect("calibrated");
+        assert!(
+            (predicted / ms - 1.0).abs() < 0.1,
+            "{predicted} vs {ms} ms, {plan:?}"
+        );
+        assert!(ms < 1.2 * 33.0, "{ms} ms, {plan:?}");
+    }
+
+    #[test]
+    fn issue_28_the_rest_refines_in_tiles_that_fit() {
+        // A costly flat scene (20 000 samples a pixel, 2e-6 ms each): tiles of 64 px take
+        // 164 ms, of 32 px 41 ms, of 16 px 10 ms; the budget leaves 29 ms beside the fixed
+        // 4 ms.
+        let costly = inside(20_000.0);
+        let mut b = FrameBudget::new(33.0);
+        for i in 0..10 {
+            moving(&mut b, i, &costly);
+        }
+        b.plan(b"rest", SIZE, &costly);
+        let mut covered = 0;
+        let mut frames = 0;
+        loop {
+            let plan = b.plan(b"rest", SIZE, &costly);
+            let ms = true_ms(&plan, &costly, SIZE);
+            b.observe(ms);
+            frames += 1;
+            match plan {
+                LayerPlan::Refine {
+                    from,
+                    to,
+                    total,
+                    tile,
+                } => {
+                    assert_eq!((from, tile, total), (covered, 16, 80 * 45));
+                    covered = to;
+                    assert!(ms < 33.0, "refining frame {frames}: {ms} ms, {plan:?}");
+                }
+                LayerPlan::Full => break,
+                LayerPlan::Scaled { .. } => panic!("the scene rests"),
+            }
+            assert_eq!(b.status().refined, Some((covered, 80 * 45)));
+        }
+        assert_eq!(covered, 80 * 45);
+        assert!(b.status().complete());
+        // Each frame drew two tiles (three would not fit): 1800 frames and the last.
+        assert_eq!(frames, 1801);
+        // A scene whose costliest tile fits nowhere gets the smallest tile; a cheap one
+        // the largest.
+        let hopeless = inside(2e6);
+        b.plan(b"moved", SIZE, &hopeless);
+        assert!(matches!(
+            b.plan(b"moved", SIZE, &hopeless),
+            LayerPlan::Refine { tile: 8, total, .. } if total == 160 * 90
+        ));
+        let cheap = scene(30.0);
+        b.plan(b"cheap", SIZE, &cheap);
+        assert!(matches!(
+            b.plan(b"cheap", SIZE, &cheap),
+            LayerPlan::Refine { tile: TILE_PX, .. }
+        ));
     }
 
     #[test]
     fn bad_measurements_never_poison_the_model() {
         let mut m = CostModel::default();
-        m.observe(1e6, 10.0);
+        let rays = Work::rays(1e6);
+        m.observe(rays, 10.0);
         for bad in [f64::NAN, f64::INFINITY, -1.0] {
-            m.observe(1e6, bad);
-            m.observe(bad, 10.0);
+            m.observe(rays, bad);
+            m.observe(Work::rays(bad), 10.0);
+            m.observe(
+                Work {
+                    samples: 1e6,
+                    composite_px: bad,
+                },
+                10.0,
+            );
         }
-        assert_eq!(m.predict_ms(1e6), Some(10.0));
-        // One absurd frame moves k by at most MAX_STEP (here its square root).
-        m.observe(1e6, 1e9);
+        assert_eq!(m.predict_ms(rays), Some(10.0));
+        // One absurd frame moves k by at most MAX_STEP (here its square root), and the
+        // composite's coefficient stays finite and non-negative.
+        let mixed = Work {
+            samples: 1e6,
+            composite_px: 1e6,
+        };
+        m.observe(rays, 1e9);
+        m.observe(mixed, 1e-9);
+        m.observe(mixed, 1e9);
+        let k = m.ms_per_sample.expect("calibrated");
+        assert!(k <= 1e-5 * CostModel::MAX_STEP.powf(1.5) * 1.0001, "{k}");
+        let (lo, hi) = CostModel::RATIO_RANGE;
+        assert!(
+            k > 0.0 && m.composite_ratio >= lo && m.composite_ratio <= hi,
+            "{m:?}"
+        );
+        let mut m = CostModel::default();
+        m.observe(rays, 10.0);
+        m.observe(rays, 1e9);
         let k = m.ms_per_sample.expect("calibrated");
         assert!(k <= 1e-5 * CostModel::MAX_STEP.sqrt() * 1.0001, "{k}");
         // A slow frame without rays (the window's first) is forgotten by the next one.
         let mut m = CostModel::default();
-        m.observe(0.0, 2000.0);
-        m.observe(1e6, 10.0);
+        m.observe(Work::default(), 2000.0);
+        m.observe(rays, 10.0);
         assert_eq!(m.fixed_ms, 10.0);
         assert_eq!(clamp_budget_ms(f64::NAN), DEFAULT_BUDGET_MS);
         assert_eq!(clamp_budget_ms(1.0), 5.0);
@@ -762,6 +1135,7 @@ mod tests {
             samples_per_px: 3.0,
             centred: true,
             fixed_step: true,
+            cost_per_sample: 1.0,
         };
         let whole = f.samples_in([-1e9, -1e9, 1e9, 1e9]);
         assert!((whole - 200.0 * 100.0 * 3.0).abs() < 1e-6, "{whole}");
@@ -782,31 +1156,42 @@ mod tests {
             ..f
         };
         assert!((flat.samples_in([40.0, 0.0, 60.0, 100.0]) - whole / 10.0).abs() < 1e-6);
+        // A dusty draw's samples weigh what they cost.
+        let dusty = Footprint {
+            cost_per_sample: 11.0,
+            ..f
+        };
+        assert!((dusty.samples_in([-1e9, -1e9, 1e9, 1e9]) - 11.0 * whole).abs() < 1e-6);
     }
 
     #[test]
     fn tile_rects_cover_exactly_the_tiles() {
-        let size = [200, 130]; // 4 × 3 tiles, the last column and row partial
-        for from in 0..12 {
-            for to in from..=12 {
-                let mut hit = vec![0u8; 200 * 130];
-                for [x, y, w, h] in tile_rects(size, from, to) {
-                    for j in y..y + h {
-                        for i in x..x + w {
-                            hit[(j * 200 + i) as usize] += 1;
+        // 4 × 3 tiles of 64 px and 7 × 5 of 32, the last column and row partial.
+        let size = [200, 130];
+        for (tile, cols, rows) in [(TILE_PX, 4, 3), (32, 7, 5)] {
+            assert_eq!(tile_grid(size, tile), [cols, rows]);
+            let total = cols * rows;
+            for from in 0..total {
+                for to in from..=total {
+                    let mut hit = vec![0u8; 200 * 130];
+                    for [x, y, w, h] in tile_rects(size, tile, from, to) {
+                        for j in y..y + h {
+                            for i in x..x + w {
+                                hit[(j * 200 + i) as usize] += 1;
+                            }
                         }
                     }
+                    for (p, &n) in hit.iter().enumerate() {
+                        let (i, j) = (p as u32 % 200, p as u32 / 200);
+                        let t = j / tile * cols + i / tile;
+                        assert_eq!(
+                            n,
+                            u8::from((from..to).contains(&t)),
+                            "{tile} px, {from}..{to} at {i},{j}"
+                        );
+                    }
+                    assert!(tile_rects(size, tile, from, to).len() <= 3);
                 }
-                for (p, &n) in hit.iter().enumerate() {
-                    let (i, j) = (p as u32 % 200, p as u32 / 200);
-                    let t = j / TILE_PX * 4 + i / TILE_PX;
-                    assert_eq!(
-                        n,
-                        u8::from((from..to).contains(&t)),
-                        "{from}..{to} at {i},{j}"
-                    );
-                }
-                assert!(tile_rects(size, from, to).len() <= 3);
             }
         }
     }
