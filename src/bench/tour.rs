@@ -113,19 +113,42 @@ pub struct AdaptiveTourReport {
     /// The frames that marched a coarser step than the true one, and the coarsest factor.
     pub coarse_step_frames: usize,
     pub max_step_factor: u32,
+    /// How well the cost model predicted the frames it planned: the median and the 90th
+    /// percentile over frames of |measured / predicted − 1| (the first, uncalibrated
+    /// frame left out), and the model at the end.
+    pub prediction_error_p50: f64,
+    pub prediction_error_p90: f64,
+    pub model: crate::view::budget::CostModel,
+    /// The refinement tile edges the rests used.
+    pub tiles_px: Vec<u32>,
+    /// The rest frames whose refinement had completed, and their largest channel
+    /// difference from the direct frame (the others still show scaled tiles).
+    pub rest_complete_frames: usize,
+    pub rest_complete_max_diff_255: u8,
 }
 
 impl AdaptiveTourReport {
     pub fn print_table(&self) {
         self.frames.print_table();
         eprintln!(
-            "adaptive, budget {:.0} ms: {} rest frames (max diff {} / 255 from the direct frame), smallest scale {:.3}, {} frames at a coarser step (up to ×{})",
+            "adaptive, budget {:.0} ms: {} rest frames (max diff {} / 255 from the direct frame; {} complete, max diff {} / 255), smallest scale {:.3}, {} frames at a coarser step (up to ×{}), tiles {:?} px",
             self.budget_ms,
             self.rest_frames,
             self.rest_max_diff_255,
+            self.rest_complete_frames,
+            self.rest_complete_max_diff_255,
             self.min_scale,
             self.coarse_step_frames,
-            self.max_step_factor
+            self.max_step_factor,
+            self.tiles_px
+        );
+        eprintln!(
+            "cost model: |measured / predicted - 1| p50 {:.2}, p90 {:.2}; fixed {:.2} ms, {:.3e} ms per weighted sample, a composite pixel {:.4} samples",
+            self.prediction_error_p50,
+            self.prediction_error_p90,
+            self.model.fixed_ms,
+            self.model.ms_per_sample.unwrap_or(f64::NAN),
+            self.model.composite_ratio
         );
     }
 }
@@ -191,6 +214,8 @@ pub fn run_adaptive(
     let mut times = Vec::new();
     let (mut rest_frames, mut rest_max_diff_255, mut min_scale) = (0, 0u8, 1.0f64);
     let (mut coarse_step_frames, mut max_step_factor) = (0, 1);
+    let (mut errors, mut tiles_px) = (Vec::new(), Vec::new());
+    let (mut rest_complete_frames, mut rest_complete_max_diff_255) = (0, 0u8);
     let mut reference: Option<(String, image::RgbaImage)> = None;
     play(tour, timeline, fps, |t, rested| {
         let f = timeline.at(t);
@@ -200,11 +225,18 @@ pub fn run_adaptive(
             headless.budgeted_frame(&mut budgeted, &f.camera, settings, rest)?;
         times.push(ms);
         log::debug!(
-            "t {t:.3} s, rested {rested:?}: {:?}, {ms:.1} ms, {:.3e} samples, {:?}",
+            "t {t:.3} s, rested {rested:?}: {:?}, {ms:.1} ms (predicted {:?}), {:?}, {:?}",
             layer.plan,
-            budgeted.budget.planned_samples(),
+            budgeted.budget.predicted_ms(),
+            budgeted.budget.planned(),
             budgeted.budget.model
         );
+        if let Some(p) = budgeted.budget.predicted_ms().filter(|p| *p > 0.0) {
+            errors.push((ms / p - 1.0).abs());
+        }
+        if let crate::view::budget::LayerPlan::Refine { from: 0, tile, .. } = layer.plan {
+            tiles_px.push(tile);
+        }
         if let crate::view::budget::LayerPlan::Scaled { scale, .. } = layer.plan {
             min_scale = min_scale.min(scale);
         }
@@ -218,10 +250,20 @@ pub fn run_adaptive(
                 reference = Some((pose, headless.render(&f.camera, settings, false)?));
             }
             let (_, direct) = reference.as_ref().expect("set above");
-            rest_max_diff_255 = rest_max_diff_255.max(max_diff(&image, direct));
+            let d = max_diff(&image, direct);
+            log::debug!(
+                "rest frame at t {t:.3} s: {:?}, max diff {d} / 255",
+                layer.plan
+            );
+            rest_max_diff_255 = rest_max_diff_255.max(d);
+            if budgeted.status().complete() {
+                rest_complete_frames += 1;
+                rest_complete_max_diff_255 = rest_complete_max_diff_255.max(d);
+            }
         }
         Ok(ms)
     })?;
+    errors.sort_by(f64::total_cmp);
     Ok(AdaptiveTourReport {
         frames: TourBenchReport::of(name, ctx, size, times, &headless),
         budget_ms: budgeted.budget.budget_ms(),
@@ -230,6 +272,12 @@ pub fn run_adaptive(
         min_scale,
         coarse_step_frames,
         max_step_factor,
+        prediction_error_p50: percentile(&errors, 0.5),
+        prediction_error_p90: percentile(&errors, 0.9),
+        model: budgeted.budget.model,
+        tiles_px,
+        rest_complete_frames,
+        rest_complete_max_diff_255,
     })
 }
 
