@@ -102,8 +102,12 @@ mod tests {
                 extension: String::new()
             }
         );
-        // The bundled demo's missing volumes are generated from presets: no warning.
-        let demo = crate::bundled::catalog_dir().join("m2-9.vol");
+        // The bundled demo's missing volumes are generated from presets: no warning. (A
+        // copy of the bundled files in the test's own folder: the process's cache folder
+        // is the user's.)
+        let bundled = dir.join("bundled");
+        crate::bundled::write_out(&bundled).expect("bundled files written");
+        let demo = bundled.join("catalogs").join("m2-9.vol");
         assert_eq!(classify(&demo), MeshKind::Volume);
         assert!(warning("m2-9.vol", &demo).is_none());
         let w = warning("gone.vol", &dir.join("gone.vol")).expect("warned");
@@ -123,5 +127,6 @@ mod tests {
         assert!(w.contains("photograph file not found"), "{w}");
         let w = warning("m.3ds", &dir.join("m.3ds")).expect("warned");
         assert!(w.contains("not a volume (.3ds): drawn as a point"), "{w}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
