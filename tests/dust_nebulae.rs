@@ -8,6 +8,8 @@
 //! window's test and the Iris Nebula's outline). Each test prints what it measured
 //! (`--nocapture`).
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -354,6 +356,8 @@ const NEBULA_FILE: &str = "reflection-and-dark-nebulae.dsc";
 const STAR_FILE: &str = "stars-nebulae.stc";
 
 fn bundled() -> Catalog {
+    // The bundled catalogs as this test binary's own cache holds them (never the user's).
+    common::in_process_cache();
     let mut catalog = Catalog::new();
     let reports = catalog
         .load_path(&nebulon::bundled::catalog_dir())
