@@ -23,66 +23,6 @@ fn dark(dims: [u32; 3]) -> CpuVolume {
     )
 }
 
-/// The test's own trilinear κ in f64 (clamp-to-edge, 0 outside the box), written from
-/// SPEC §1.4, not from the crate's code.
-fn kappa_f64(f: &DustField, p: DVec3) -> f64 {
-    let dims = DVec3::new(f.dims[0] as f64, f.dims[1] as f64, f.dims[2] as f64);
-    let vpu = f.voxels_per_unit as f64;
-    let h = dims / vpu * 0.5;
-    if p.x.abs() > h.x || p.y.abs() > h.y || p.z.abs() > h.z {
-        return 0.0;
-    }
-    let g = (p * vpu + 0.5 * (dims - DVec3::ONE)).clamp(DVec3::ZERO, dims - DVec3::ONE);
-    let b = g.floor();
-    let w = g - b;
-    let at = |x: f64, y: f64, z: f64| {
-        let x = (x as u32).min(f.dims[0] - 1) as usize;
-        let y = (y as u32).min(f.dims[1] - 1) as usize;
-        let z = (z as u32).min(f.dims[2] - 1) as usize;
-        f.kappa[x + f.dims[0] as usize * (y + f.dims[1] as usize * z)] as f64
-    };
-    let mut sum = 0.0;
-    for k in 0..8 {
-        let (fx, fy, fz) = (k & 1, (k >> 1) & 1, (k >> 2) & 1);
-        let wt = (if fx == 1 { w.x } else { 1.0 - w.x })
-            * (if fy == 1 { w.y } else { 1.0 - w.y })
-            * (if fz == 1 { w.z } else { 1.0 - w.z });
-        if wt > 0.0 {
-            sum += wt * at(b.x + fx as f64, b.y + fy as f64, b.z + fz as f64);
-        }
-    }
-    sum
-}
-
-/// τ between two points by a fine midpoint rule in f64, over the part of the segment
-/// inside the box (clipped by the slab test, so the step straddles no face).
-fn tau_f64(f: &DustField, a: DVec3, b: DVec3, steps: u32) -> f64 {
-    let h = DVec3::new(f.dims[0] as f64, f.dims[1] as f64, f.dims[2] as f64)
-        / f.voxels_per_unit as f64
-        * 0.5;
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for ax in 0..3 {
-        let d = b[ax] - a[ax];
-        if d == 0.0 {
-            if a[ax].abs() > h[ax] {
-                return 0.0;
-            }
-            continue;
-        }
-        let (u, v) = ((-h[ax] - a[ax]) / d, (h[ax] - a[ax]) / d);
-        t0 = t0.max(u.min(v));
-        t1 = t1.min(u.max(v));
-    }
-    if t1 <= t0 {
-        return 0.0;
-    }
-    let (a, b) = (a.lerp(b, t0), a.lerp(b, t1));
-    let ds = (b - a).length() / steps as f64;
-    (0..steps)
-        .map(|k| kappa_f64(f, a.lerp(b, (k as f64 + 0.5) / steps as f64)) * ds)
-        .sum()
-}
-
 fn dv(v: Vec3) -> DVec3 {
     v.as_dvec3()
 }
@@ -120,7 +60,7 @@ fn issue_28_optical_depth_volume_matches_an_independent_quadrature_to_random_vox
                 tau_to_voxel(&field, star, i),
                 "the volume is the kernel's"
             );
-            let want = tau_f64(&field, dv(star), dv(field.centre_of(i)), 40_000);
+            let want = common::tau_f64(&field, dv(star), dv(field.centre_of(i)), 40_000);
             let err = (got - want).abs() / want.max(1e-3);
             worst = worst.max(err);
             assert!(
@@ -142,7 +82,7 @@ fn issue_28_optical_depth_volume_matches_an_independent_quadrature_to_random_vox
         let i = UVec3::new(rnd(8), rnd(7), rnd(5));
         let c = ((i.as_dvec3() + 0.5) * 3.0 / 24.0 - h).clamp(-h, h);
         let got = coarse.tau[(i.x + 8 * (i.y + 7 * i.z)) as usize] as f64;
-        let want = tau_f64(&field, dv(star), c, 40_000);
+        let want = common::tau_f64(&field, dv(star), c, 40_000);
         let err = (got - want).abs() / want.max(1e-3);
         worst = worst.max(err);
         assert!(err < 1e-5, "coarse voxel {i}: τ {got} vs quadrature {want}");
@@ -164,7 +104,7 @@ fn issue_28_optical_depth_volume_matches_an_independent_quadrature_to_random_vox
             o = field.point_of(g);
         }
         let got = nebulon::dust::optical_depth::tau_to_point(&field, star, o) as f64;
-        let want = tau_f64(&field, dv(star), dv(o), 40_000);
+        let want = common::tau_f64(&field, dv(star), dv(o), 40_000);
         let err = (got - want).abs() / want.max(1e-3);
         worst = worst.max(err);
         assert!(
@@ -332,7 +272,8 @@ fn issue_28_scattered_light_never_exceeds_albedo_times_intercepted_starlight() {
             * dirs
                 .iter()
                 .map(|d| {
-                    1.0 - (-tau_f64(&field, dv(star.pos_box), dv(star.pos_box) + *d, 4000)).exp()
+                    1.0 - (-common::tau_f64(&field, dv(star.pos_box), dv(star.pos_box) + *d, 4000))
+                        .exp()
                 })
                 .sum::<f64>();
         let bound = albedo * intercepted;

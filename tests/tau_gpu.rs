@@ -138,48 +138,6 @@ fn gpu_atlas_matches_the_cpu_reference() {
     }
 }
 
-/// The test's own trilinear κ in f64 (clamp-to-edge, 0 outside the box), written from
-/// SPEC §2's texture coordinates, not from the crate's code.
-fn kappa_f64(f: &DustField, p: DVec3) -> f64 {
-    let dims = DVec3::new(f.dims[0] as f64, f.dims[1] as f64, f.dims[2] as f64);
-    let vpu = f.voxels_per_unit as f64;
-    let h = dims / vpu * 0.5;
-    if p.x.abs() > h.x || p.y.abs() > h.y || p.z.abs() > h.z {
-        return 0.0;
-    }
-    let g = (p * vpu + 0.5 * (dims - DVec3::ONE)).clamp(DVec3::ZERO, dims - DVec3::ONE);
-    let b = g.floor();
-    let w = g - b;
-    let at = |x: f64, y: f64, z: f64| {
-        let i = x.min(dims.x - 1.0) as usize;
-        let j = y.min(dims.y - 1.0) as usize;
-        let k = z.min(dims.z - 1.0) as usize;
-        f.kappa[i + f.dims[0] as usize * (j + f.dims[1] as usize * k)] as f64
-    };
-    let mut sum = 0.0;
-    for c in 0..8 {
-        let (dx, dy, dz) = ((c & 1) as f64, ((c >> 1) & 1) as f64, ((c >> 2) & 1) as f64);
-        let weight = (if dx > 0.0 { w.x } else { 1.0 - w.x })
-            * (if dy > 0.0 { w.y } else { 1.0 - w.y })
-            * (if dz > 0.0 { w.z } else { 1.0 - w.z });
-        sum += weight * at(b.x + dx, b.y + dy, b.z + dz);
-    }
-    sum
-}
-
-/// τ from `a` to `b` by the midpoint rule with `steps` steps over the part inside the box
-/// (κ is 0 outside it, and its jump at a face would cost the rule an error of one step).
-fn brute_tau(f: &DustField, a: DVec3, b: DVec3, steps: u32) -> f64 {
-    let Some((t0, t1)) = span_inside(a, b, f.half_extent().as_dvec3()) else {
-        return 0.0;
-    };
-    let (a, b) = (a.lerp(b, t0), a.lerp(b, t1));
-    let ds = a.distance(b) / steps as f64;
-    (0..steps)
-        .map(|k| kappa_f64(f, a.lerp(b, (k as f64 + 0.5) / steps as f64)) * ds)
-        .sum()
-}
-
 #[test]
 fn gpu_atlas_matches_optical_depth_integrated_along_rays_to_random_voxels() {
     let dims = [24, 20, 28];
@@ -201,7 +159,7 @@ fn gpu_atlas_matches_optical_depth_integrated_along_rays_to_random_voxels() {
             let gpu_tau = atlas[k * per + idx as usize] as f64;
             // The midpoint rule's error on the kinks of the trilinear field at cell faces
             // falls as 1/steps²: 20,000 steps over at most ~1.7 box lengths is ≪ 1e-5.
-            let reference = brute_tau(&field, c, star.as_dvec3(), 20_000);
+            let reference = common::tau_f64(&field, c, star.as_dvec3(), 20_000);
             let err = (gpu_tau - reference).abs() / reference.max(1.0);
             worst = worst.max(err);
         }
@@ -210,28 +168,9 @@ fn gpu_atlas_matches_optical_depth_integrated_along_rays_to_random_voxels() {
     assert!(worst < 1e-5, "worst relative error {worst:e}");
 }
 
-/// The part `t0 ..= t1` (fractions of `a → b`) of the segment inside the box `[-h, h]`,
-/// by a slab test in f64.
-fn span_inside(a: DVec3, b: DVec3, h: DVec3) -> Option<(f64, f64)> {
-    let d = b - a;
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for k in 0..3 {
-        if d[k] == 0.0 {
-            if a[k].abs() > h[k] {
-                return None;
-            }
-            continue;
-        }
-        let (u, v) = ((-h[k] - a[k]) / d[k], (h[k] - a[k]) / d[k]);
-        t0 = t0.max(u.min(v));
-        t1 = t1.min(u.max(v));
-    }
-    (t1 > t0).then_some((t0, t1))
-}
-
 /// The length of the segment `a → b` inside the box `[-h, h]`.
 fn length_inside(a: DVec3, b: DVec3, h: DVec3) -> f64 {
-    span_inside(a, b, h).map_or(0.0, |(t0, t1)| (t1 - t0) * a.distance(b))
+    common::span_inside(a, b, h).map_or(0.0, |(t0, t1)| (t1 - t0) * a.distance(b))
 }
 
 #[test]

@@ -370,3 +370,65 @@ pub fn optics(albedo: f64, g: f64) -> nebulon::dust::phase::Optics {
     };
     nebulon::dust::phase::Optics::new(albedo, g, &at).expect("valid optics")
 }
+
+/// The dust tests' own trilinear κ in f64 (clamp-to-edge, 0 outside the box), written from
+/// SPEC §2's texture coordinates, not from the crate's code: the independent reference of
+/// the optical-depth pass and of the dusty march.
+pub fn kappa_f64(f: &nebulon::dust::DustField, p: DVec3) -> f64 {
+    let dims = DVec3::new(f.dims[0] as f64, f.dims[1] as f64, f.dims[2] as f64);
+    let vpu = f.voxels_per_unit as f64;
+    let h = dims / vpu * 0.5;
+    if p.x.abs() > h.x || p.y.abs() > h.y || p.z.abs() > h.z {
+        return 0.0;
+    }
+    let g = (p * vpu + 0.5 * (dims - DVec3::ONE)).clamp(DVec3::ZERO, dims - DVec3::ONE);
+    let b = g.floor();
+    let w = g - b;
+    let at = |x: f64, y: f64, z: f64| {
+        let i = x.min(dims.x - 1.0) as usize;
+        let j = y.min(dims.y - 1.0) as usize;
+        let k = z.min(dims.z - 1.0) as usize;
+        f.kappa[i + f.dims[0] as usize * (j + f.dims[1] as usize * k)] as f64
+    };
+    let mut sum = 0.0;
+    for c in 0..8 {
+        let (dx, dy, dz) = ((c & 1) as f64, ((c >> 1) & 1) as f64, ((c >> 2) & 1) as f64);
+        let weight = (if dx > 0.0 { w.x } else { 1.0 - w.x })
+            * (if dy > 0.0 { w.y } else { 1.0 - w.y })
+            * (if dz > 0.0 { w.z } else { 1.0 - w.z });
+        sum += weight * at(b.x + dx, b.y + dy, b.z + dz);
+    }
+    sum
+}
+
+/// The parameters `[t0, t1]` of the part of the segment `a → b` inside the box `[-h, h]`
+/// (slab test), if any.
+pub fn span_inside(a: DVec3, b: DVec3, h: DVec3) -> Option<(f64, f64)> {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..3 {
+        if d[k] == 0.0 {
+            if a[k].abs() > h[k] {
+                return None;
+            }
+            continue;
+        }
+        let (u, v) = ((-h[k] - a[k]) / d[k], (h[k] - a[k]) / d[k]);
+        t0 = t0.max(u.min(v));
+        t1 = t1.min(u.max(v));
+    }
+    (t1 > t0).then_some((t0, t1))
+}
+
+/// τ from `a` to `b` by the midpoint rule in f64 with `steps` steps over the part inside
+/// the box (κ is 0 outside it, and its jump at a face would cost the rule a step's error).
+pub fn tau_f64(f: &nebulon::dust::DustField, a: DVec3, b: DVec3, steps: u32) -> f64 {
+    let Some((t0, t1)) = span_inside(a, b, f.half_extent().as_dvec3()) else {
+        return 0.0;
+    };
+    let (a, b) = (a.lerp(b, t0), a.lerp(b, t1));
+    let ds = a.distance(b) / steps as f64;
+    (0..steps)
+        .map(|k| kappa_f64(f, a.lerp(b, (k as f64 + 0.5) / steps as f64)) * ds)
+        .sum()
+}
