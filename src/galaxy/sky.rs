@@ -163,16 +163,7 @@ pub fn integrate(
         let faint_from =
             faintest_mag.map(|m| m - 5.0 * (t.max(1e-9) / 10.0).log10() - MAG_PER_TAU * tau[1]);
         let s = medium.sample(q, faint_from);
-        for (c, tau_c) in tau.iter_mut().enumerate() {
-            let kd = s.kappa_bvr[c] * dt;
-            let w = if kd > 1e-7 {
-                (1.0 - (-kd).exp()) / s.kappa_bvr[c]
-            } else {
-                dt * (1.0 - 0.5 * kd)
-            };
-            out.column_bvr[c] += s.emission_bvr[c] * (-*tau_c).exp() * w;
-            *tau_c += kd;
-        }
+        add_step(&mut out, &mut tau, &s, dt);
     }
     out.tau_bvr = tau;
     out
