@@ -723,6 +723,27 @@ mod tests {
         (plan, ms)
     }
 
+    /// Plays the resting scene `fp` until its plan is `Full`, each frame observed at its
+    /// true time; `each` sees every frame before that (its index from 0, the plan, its ms,
+    /// the budget after it). Returns the frames played, the `Full` one included.
+    fn rest_until_full(
+        b: &mut FrameBudget,
+        fp: &[Footprint],
+        max_frames: u32,
+        mut each: impl FnMut(u32, &LayerPlan, f64, &FrameBudget),
+    ) -> u32 {
+        for frame in 0..max_frames {
+            let plan = b.plan(b"rest", SIZE, fp);
+            let ms = true_ms(&plan, fp, SIZE);
+            b.observe(ms);
+            if plan == LayerPlan::Full {
+                return frame + 1;
+            }
+            each(frame, &plan, ms, b);
+        }
+        panic!("not refined after {max_frames} frames");
+    }
+
     #[test]
     fn converges_to_the_budget_while_moving() {
         let mut b = FrameBudget::new(33.0);
@@ -760,31 +781,23 @@ mod tests {
         for i in 0..10 {
             moving(&mut b, i, &fp);
         }
-        let mut frames = 0;
         let mut covered = 0;
-        loop {
-            let plan = b.plan(b"rest", SIZE, &fp);
-            let ms = true_ms(&plan, &fp, SIZE);
-            b.observe(ms);
-            match plan {
-                LayerPlan::Refine {
-                    from,
-                    to,
-                    total,
-                    tile,
-                } => {
-                    assert_eq!(from, covered, "tiles follow on");
-                    covered = to;
-                    // A 64-px tile of this scene fits the budget several times over.
-                    assert_eq!((total, tile), (20 * 12, TILE_PX));
-                    assert!(ms < 33.0 * 1.2, "refining frame {frames}: {ms} ms");
-                }
-                LayerPlan::Full => break,
-                LayerPlan::Scaled { .. } => assert_eq!(frames, 0, "only the first is scaled"),
+        rest_until_full(&mut b, &fp, 60, |frame, plan, ms, _| match *plan {
+            LayerPlan::Refine {
+                from,
+                to,
+                total,
+                tile,
+            } => {
+                assert_eq!(from, covered, "tiles follow on");
+                covered = to;
+                // A 64-px tile of this scene fits the budget several times over.
+                assert_eq!((total, tile), (20 * 12, TILE_PX));
+                assert!(ms < 33.0 * 1.2, "refining frame {frame}: {ms} ms");
             }
-            frames += 1;
-            assert!(frames < 60, "not refined after {frames} frames");
-        }
+            LayerPlan::Full => unreachable!("rest_until_full stops there"),
+            LayerPlan::Scaled { .. } => assert_eq!(frame, 0, "only the first is scaled"),
+        });
         assert_eq!(covered, 240);
         assert!(b.status().complete());
         assert_eq!(b.status().line(), "budget 33 ms · full");
@@ -1039,13 +1052,8 @@ mod tests {
         }
         b.plan(b"rest", SIZE, &costly);
         let mut covered = 0;
-        let mut frames = 0;
-        loop {
-            let plan = b.plan(b"rest", SIZE, &costly);
-            let ms = true_ms(&plan, &costly, SIZE);
-            b.observe(ms);
-            frames += 1;
-            match plan {
+        let frames = rest_until_full(&mut b, &costly, 4000, |frame, plan, ms, b| {
+            match *plan {
                 LayerPlan::Refine {
                     from,
                     to,
@@ -1054,13 +1062,14 @@ mod tests {
                 } => {
                     assert_eq!((from, tile, total), (covered, 16, 80 * 45));
                     covered = to;
-                    assert!(ms < 33.0, "refining frame {frames}: {ms} ms, {plan:?}");
+                    let n = frame + 1;
+                    assert!(ms < 33.0, "refining frame {n}: {ms} ms, {plan:?}");
                 }
-                LayerPlan::Full => break,
+                LayerPlan::Full => unreachable!("rest_until_full stops there"),
                 LayerPlan::Scaled { .. } => panic!("the scene rests"),
             }
             assert_eq!(b.status().refined, Some((covered, 80 * 45)));
-        }
+        });
         assert_eq!(covered, 80 * 45);
         assert!(b.status().complete());
         // Each frame drew two tiles (three would not fit): 1800 frames and the last.
