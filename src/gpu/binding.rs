@@ -92,3 +92,17 @@ pub fn frame_texture(
         view_formats: &[],
     })
 }
+
+/// A pipeline layout of one bind group (group 0), no immediates: every galaxy and
+/// optical-depth pass has this shape.
+pub fn one_group_layout(
+    device: &wgpu::Device,
+    label: &str,
+    group: &wgpu::BindGroupLayout,
+) -> wgpu::PipelineLayout {
+    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(group)],
+        immediate_size: 0,
+    })
+}

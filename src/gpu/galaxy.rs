@@ -46,7 +46,7 @@ use std::sync::Mutex;
 use glam::{DMat3, DVec3};
 
 use super::GpuContext;
-use super::binding::{bind_group, uniform_buffer, uniform_entry};
+use super::binding::{bind_group, one_group_layout, uniform_buffer, uniform_entry};
 use crate::galaxy::constants::{
     ARM_CONTRAST_AF, ARM_CONTRAST_DUST, ARM_CONTRAST_YOUNG, ARM_COUNT, ARM_CROSSING_RADIUS_PC,
     ARM_PITCH_DEG, ARM_PROFILE_EXPONENT, BAR_ANGLE_DEG, BAR_SCALE_X_PC, BAR_SCALE_Y_PC,
@@ -425,11 +425,8 @@ impl GalaxyRenderer {
                 },
             ],
         });
-        let cube_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("GalaxyRenderer::cube_pipeline_layout"),
-            bind_group_layouts: &[Some(&cube_bgl)],
-            immediate_size: 0,
-        });
+        let cube_layout =
+            one_group_layout(device, "GalaxyRenderer::cube_pipeline_layout", &cube_bgl);
         let cube_pipeline = pipeline(
             device,
             "GalaxyRenderer::cube_pipeline",
@@ -452,11 +449,11 @@ impl GalaxyRenderer {
                 },
             ],
         });
-        let background_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("GalaxyRenderer::background_pipeline_layout"),
-            bind_group_layouts: &[Some(&background_bgl)],
-            immediate_size: 0,
-        });
+        let background_layout = one_group_layout(
+            device,
+            "GalaxyRenderer::background_pipeline_layout",
+            &background_bgl,
+        );
         let (cubes, face_views, cube_views) = cube_textures(device, face_size);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("GalaxyRenderer::sampler"),
@@ -1153,11 +1150,8 @@ impl ScreenPipelines {
                 },
             ],
         });
-        let tone_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("GalaxyRenderer::tone_pipeline_layout"),
-            bind_group_layouts: &[Some(&tone_bgl)],
-            immediate_size: 0,
-        });
+        let tone_layout =
+            one_group_layout(device, "GalaxyRenderer::tone_pipeline_layout", &tone_bgl);
         let tone_pipeline = pipeline(
             device,
             "GalaxyRenderer::tone_pipeline",
@@ -1170,11 +1164,8 @@ impl ScreenPipelines {
             label: Some("GalaxyRenderer::blit_bind_group_layout"),
             entries: &[texture_entry(9)],
         });
-        let blit_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("GalaxyRenderer::blit_pipeline_layout"),
-            bind_group_layouts: &[Some(&blit_bgl)],
-            immediate_size: 0,
-        });
+        let blit_layout =
+            one_group_layout(device, "GalaxyRenderer::blit_pipeline_layout", &blit_bgl);
         let light_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("GalaxyRenderer::light_sampler"),
             mag_filter: wgpu::FilterMode::Linear,

@@ -19,6 +19,7 @@
 
 use glam::Vec3;
 
+use super::binding::one_group_layout;
 use super::dust::{DUST_FORMAT, GpuDust, dust_texture};
 use super::{GpuContext, RenderError};
 use crate::dust::DustField;
@@ -154,11 +155,7 @@ impl TauPass {
                 },
             ],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("TauPass::pipeline_layout"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
+        let pipeline_layout = one_group_layout(device, "TauPass::pipeline_layout", &layout);
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("TauPass::pipeline"),
             layout: Some(&pipeline_layout),
