@@ -9,6 +9,8 @@
 //! (the brightest bin, M_V −7.5, is drawn to V 6.5 only within 6.3 kpc); the `Milky Way`
 //! entry is invisible, so its sprite does not cover the star.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -25,10 +27,6 @@ fn out_dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("nebulon-dust-shot-{}", std::process::id()));
     std::fs::create_dir_all(&d).expect("temp dir");
     d
-}
-
-fn arg(v: DVec3) -> String {
-    format!("{},{},{}", v.x, v.y, v.z)
 }
 
 /// RA (degrees, as `.stc` has it), Dec (degrees) and distance (ly) of a universe point: the
@@ -86,18 +84,9 @@ fn shot(
     } else {
         cmd.arg("--no-galaxy");
     }
-    let status = cmd
-        .arg(format!("--camera={}", arg(eye)))
-        .arg(format!("--target={}", arg(target)))
-        .arg(format!("--up={}", arg(up)))
-        .arg("--out")
-        .arg(&out)
-        .env("NEBULON_CACHE_DIR", dir.join("cache"))
-        .env("RUST_LOG", "error")
-        .status()
-        .expect("run nebulon shot");
-    assert!(status.success(), "nebulon shot failed: {status}");
-    image::open(&out).expect("the shot").to_rgba8()
+    cmd.args(common::pose_args(eye, target, up))
+        .env("NEBULON_CACHE_DIR", dir.join("cache"));
+    common::run_shot(&mut cmd, &out)
 }
 
 /// Σ max(r, g, b): the star's light whatever the dust did to its colour (a reddened colour

@@ -4,6 +4,8 @@
 //! 6.5), and the brightest generated stars peak where `StarGenerator::for_each_visible`
 //! puts them, projected here with a pinhole written out independently (as tests/sky.rs).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -20,10 +22,6 @@ fn out_dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("nebulon-galaxy-shot-{}", std::process::id()));
     std::fs::create_dir_all(&d).expect("temp dir");
     d
-}
-
-fn arg(v: DVec3) -> String {
-    format!("{},{},{}", v.x, v.y, v.z)
 }
 
 /// The bundled star catalogs and the bundled `Milky Way` entry alone (no nebulae, whose
@@ -67,18 +65,9 @@ fn shot(eye: DVec3, target: DVec3, up: DVec3, galaxy: bool, name: &str) -> image
     } else {
         cmd.arg("--no-galaxy");
     }
-    let status = cmd
-        .arg(format!("--camera={}", arg(eye)))
-        .arg(format!("--target={}", arg(target)))
-        .arg(format!("--up={}", arg(up)))
-        .arg("--out")
-        .arg(&out)
-        .env("NEBULON_CACHE_DIR", dir.join("cache"))
-        .env("RUST_LOG", "error")
-        .status()
-        .expect("run nebulon shot");
-    assert!(status.success(), "nebulon shot failed: {status}");
-    image::open(&out).expect("the shot").to_rgba8()
+    cmd.args(common::pose_args(eye, target, up))
+        .env("NEBULON_CACHE_DIR", dir.join("cache"));
+    common::run_shot(&mut cmd, &out)
 }
 
 fn lit(p: &image::Rgba<u8>) -> bool {

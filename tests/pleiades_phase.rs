@@ -23,20 +23,15 @@ use nebulon::catalog::Catalog;
 /// (ly, universe frame) towards `target`, with only the nebulae drawn.
 fn light_from(dir: &common::TestDir, name: &str, camera: DVec3, target: DVec3) -> u64 {
     let out = dir.join(format!("{name}.png"));
-    let xyz = |v: DVec3| format!("{},{},{}", v.x, v.y, v.z);
-    let status = common::nebulon_with_cache(&dir.join("cache"))
-        .args(["shot", "--size", "160x120", "--no-galaxy", "--no-stars"])
+    let mut cmd = common::nebulon_with_cache(&dir.join("cache"));
+    cmd.args(["shot", "--size", "160x120", "--no-galaxy", "--no-stars"])
         .args(["--goto", "Merope Nebula", "--intensity", "30"])
-        .arg(format!("--camera={}", xyz(camera)))
-        .arg(format!("--target={}", xyz(target)))
-        .arg("--out")
-        .arg(&out)
-        .env("RUST_LOG", "error")
-        .status()
-        .expect("run nebulon shot");
-    assert!(status.success(), "nebulon shot from the {name}: {status}");
-    let img = image::open(&out).expect("the shot").to_rgb8();
-    img.pixels().flat_map(|p| p.0).map(u64::from).sum::<u64>()
+        .args(&common::pose_args(camera, target, DVec3::Z)[..2]);
+    let img = common::run_shot(&mut cmd, &out);
+    img.pixels()
+        .flat_map(|p| [p.0[0], p.0[1], p.0[2]])
+        .map(u64::from)
+        .sum::<u64>()
 }
 
 #[test]

@@ -432,3 +432,27 @@ pub fn tau_f64(f: &nebulon::dust::DustField, a: DVec3, b: DVec3, steps: u32) -> 
         .map(|k| kappa_f64(f, a.lerp(b, (k as f64 + 0.5) / steps as f64)) * ds)
         .sum()
 }
+
+/// `--camera=…`, `--target=…` and `--up=…` for `nebulon shot` (ly, universe frame; f64's
+/// shortest round-trip form, so the pose is exact).
+pub fn pose_args(eye: DVec3, target: DVec3, up: DVec3) -> [String; 3] {
+    let xyz = |v: DVec3| format!("{},{},{}", v.x, v.y, v.z);
+    [
+        format!("--camera={}", xyz(eye)),
+        format!("--target={}", xyz(target)),
+        format!("--up={}", xyz(up)),
+    ]
+}
+
+/// Runs a prepared `nebulon shot` command that writes `out` (with a quiet log), asserts
+/// that it succeeded, and reads the image.
+pub fn run_shot(cmd: &mut Command, out: &Path) -> image::RgbaImage {
+    let status = cmd
+        .arg("--out")
+        .arg(out)
+        .env("RUST_LOG", "error")
+        .status()
+        .expect("run nebulon shot");
+    assert!(status.success(), "nebulon shot failed: {status}");
+    image::open(out).expect("the shot").to_rgba8()
+}
