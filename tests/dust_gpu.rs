@@ -342,25 +342,38 @@ fn issue_28_gpu_hg_forward_backward_ratio_on_a_thin_half_shell() {
     );
 }
 
-#[test]
-fn issue_28_a_dark_slab_dims_a_star_and_a_volume_behind_it_by_exp_minus_tau() {
-    let size = [64u32, 48];
-    let cam = camera([0.0, 0.0, 3.0], [0.0; 3], 40.0);
-    // A bright emission volume well behind the slab, and a star further still.
-    let glow = upload(
-        [8, 8, 8],
-        &common::volume_from([8, 8, 8], |_, _, _| [90, 150, 200]),
-    );
+/// What the dark-slab tests put behind the slab (the unit box at the origin, seen from +z):
+/// an 8³ glow of colour `rgb` 3 ly behind it (radius 0.6 ly), and a 9,000 K star of
+/// absolute magnitude `abs_mag` 30 ly behind it.
+fn behind_the_slab(
+    cam: &Camera,
+    size: [u32; 2],
+    rgb: [u8; 3],
+    abs_mag: f64,
+) -> (
+    GpuVolume,
+    NebulaPlacement,
+    nebulon::view::starlight::StarInstance,
+) {
+    let glow = upload([8, 8, 8], &common::volume_from([8, 8, 8], |_, _, _| rgb));
     let glow_at = NebulaPlacement {
         center_ly: DVec3::new(0.0, 0.0, -3.0),
         orientation: DQuat::IDENTITY,
         radius_ly: 0.6,
     };
-    let glow_view = NebulaView::new(&cam, size, &glow_at, glow.dims, &RenderSettings::default());
-    let stars = StarView::new(&cam, size, StarLight::default());
-    let star = stars
-        .star(DVec3::new(0.25, 0.2, -30.0), -2.2, 9000.0)
+    let star = StarView::new(cam, size, StarLight::default())
+        .star(DVec3::new(0.25, 0.2, -30.0), abs_mag, 9000.0)
         .expect("a visible star");
+    (glow, glow_at, star)
+}
+
+#[test]
+fn issue_28_a_dark_slab_dims_a_star_and_a_volume_behind_it_by_exp_minus_tau() {
+    let size = [64u32, 48];
+    let cam = camera([0.0, 0.0, 3.0], [0.0; 3], 40.0);
+    // A bright emission volume well behind the slab, and a star further still.
+    let (glow, glow_at, star) = behind_the_slab(&cam, size, [90, 150, 200], -2.2);
+    let glow_view = NebulaView::new(&cam, size, &glow_at, glow.dims, &RenderSettings::default());
     let sprites = Some(Sprites {
         camera: &cam,
         size,
@@ -564,22 +577,10 @@ fn issue_28_a_dark_slab_dims_what_is_behind_it_through_the_frame_budgets_layer_t
     use nebulon::gpu::layer::BudgetedVolumes;
     let size = [64u32, 48];
     let cam = camera([0.0, 0.0, 3.0], [0.0; 3], 40.0);
-    let glow = upload(
-        [8, 8, 8],
-        // Dim, with a faint star: nothing behind the slab saturates. (Where star and glow
-        // together pass 1, the direct path clamps their sum before the slab dims it, and the
-        // layer, which holds the volumes apart from the stars, keeps more of it.)
-        &common::volume_from([8, 8, 8], |_, _, _| [6, 10, 14]),
-    );
-    let glow_at = NebulaPlacement {
-        center_ly: DVec3::new(0.0, 0.0, -3.0),
-        orientation: DQuat::IDENTITY,
-        radius_ly: 0.6,
-    };
-    let stars = StarView::new(&cam, size, StarLight::default());
-    let star = stars
-        .star(DVec3::new(0.25, 0.2, -30.0), 3.0, 9000.0)
-        .expect("a visible star");
+    // Dim, with a faint star: nothing behind the slab saturates. (Where star and glow
+    // together pass 1, the direct path clamps their sum before the slab dims it, and the
+    // layer, which holds the volumes apart from the stars, keeps more of it.)
+    let (glow, glow_at, star) = behind_the_slab(&cam, size, [6, 10, 14], 3.0);
     let sprites = Some(Sprites {
         camera: &cam,
         size,
