@@ -1,6 +1,12 @@
 //! Deep-sky objects as sprites (`shaders/points.wgsl`): every catalog object in the view
 //! frustum without a resident volume, sized by its angular radius, coloured by type. The
 //! CPU subtracts the camera position in `f64` and hands the GPU view-space `f32`.
+//!
+//! A sprite is an object seen from outside. As the camera comes within
+//! [`FADE_START_RADII`] of an object's centre its sprite fades out, and inside the object's
+//! radius it has none: from inside the Milky Way's catalog entry (the Sun is 27,720 ly
+//! from its centre, well inside its 50,000 ly radius) a disc of [`MAX_RADIUS_PX`] used to
+//! hang towards Sagittarius whenever the glow that replaces it was off (`--no-galaxy`).
 
 use glam::DVec3;
 
@@ -11,6 +17,20 @@ use crate::view::Camera;
 pub const MIN_RADIUS_PX: f32 = 1.5;
 /// Nor grow beyond this: a galaxy filling the view is not drawn as a giant disc.
 pub const MAX_RADIUS_PX: f32 = 64.0;
+/// A sprite is whole beyond this many radii from its object's centre, and fades to nothing
+/// at one radius (a smoothstep in the distance): the camera flying into an object does not
+/// see a full-strength disc vanish at once.
+pub const FADE_START_RADII: f64 = 2.0;
+
+/// How much of a sprite shows with the camera `distance_ly` from the centre of an object
+/// of `radius_ly`: 1 from [`FADE_START_RADII`] radii out, 0 at one radius and inside.
+pub fn outside_fade(distance_ly: f64, radius_ly: f64) -> f32 {
+    if !(radius_ly > 0.0) {
+        return 1.0;
+    }
+    let t = ((distance_ly / radius_ly - 1.0) / (FADE_START_RADII - 1.0)).clamp(0.0, 1.0);
+    (t * t * (3.0 - 2.0 * t)) as f32
+}
 
 /// One sprite. Keep in sync with `Instance` in points.wgsl.
 #[repr(C)]
@@ -52,7 +72,8 @@ impl PointKind {
 }
 
 /// The sprite of an object at `pos_ly` with `radius_ly` seen by `camera` on a viewport of
-/// `height_px` pixels, or `None` when it is behind the camera.
+/// `height_px` pixels, its alpha faded by [`outside_fade`]; `None` when it is behind the
+/// camera or the camera is inside the object.
 pub fn sprite(
     camera: &Camera,
     height_px: u32,
@@ -62,7 +83,8 @@ pub fn sprite(
 ) -> Option<PointInstance> {
     let rel = camera.view_from_world(pos_ly);
     let depth = -rel.z;
-    if depth <= 0.0 {
+    let fade = outside_fade(rel.length(), radius_ly);
+    if depth <= 0.0 || fade <= 0.0 {
         return None;
     }
     let focal_px = camera.projection([1, height_px]).focal_px();
@@ -77,7 +99,10 @@ pub fn sprite(
             rel_unit.z as f32,
             radius_px.clamp(MIN_RADIUS_PX, MAX_RADIUS_PX),
         ],
-        colour: kind.colour(),
+        colour: {
+            let [r, g, b, a] = kind.colour();
+            [r, g, b, a * fade]
+        },
     })
 }
 
@@ -145,5 +170,34 @@ impl PointRenderer {
 
     pub fn pipelines_built(&self) -> usize {
         self.pass.pipelines_built()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera_at_origin_looking_down_z() -> Camera {
+        Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y, 45f64.to_radians())
+    }
+
+    #[test]
+    fn a_sprite_fades_from_two_radii_to_none_inside_its_object() {
+        assert_eq!(outside_fade(30.0, 10.0), 1.0);
+        assert_eq!(outside_fade(20.0, 10.0), 1.0);
+        // Half-way between one radius and two, the smoothstep is one half.
+        assert!((outside_fade(15.0, 10.0) - 0.5).abs() < 1e-6);
+        assert_eq!(outside_fade(10.0, 10.0), 0.0);
+        assert_eq!(outside_fade(2.0, 10.0), 0.0);
+        // An object without a radius is a point: always seen from outside.
+        assert_eq!(outside_fade(1.0, 0.0), 1.0);
+
+        let cam = camera_at_origin_looking_down_z();
+        let alpha = PointKind::Galaxy.colour()[3];
+        let at = |d: f64| sprite(&cam, 120, DVec3::new(0.0, 0.0, -d), 10.0, PointKind::Galaxy);
+        assert_eq!(at(50.0).expect("outside").colour[3], alpha);
+        let half = at(15.0).expect("fading").colour[3];
+        assert!((half - 0.5 * alpha).abs() < 1e-6, "{half}");
+        assert_eq!(at(9.0), None, "the camera is inside the object");
     }
 }

@@ -527,8 +527,10 @@ impl Universe {
                     faintest_mag: FaintestMag::clamped(faintest_mag),
                     ..StarLight::default()
                 };
-                // The sprite's colour has its largest channel 1, as a star's.
-                nebula_point_brightness(m + dust_v, d, s.position_radius[3], &light)
+                // The sprite's colour has its largest channel 1, as a star's; its alpha
+                // holds the fade near the nebula ([`crate::gpu::points::outside_fade`]).
+                let fade = crate::gpu::points::outside_fade(d, o.radius_ly);
+                (nebula_point_brightness(m + dust_v, d, s.position_radius[3], &light) * fade)
                     .min(s.colour[3])
             }
             (PointKind::Galaxy, Some(m)) => {
@@ -786,8 +788,36 @@ fn dso_app_mag(abs_mag: f32, distance_ly: f64) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use super::{dso_app_mag, dso_brightness, nebula_point_brightness};
+    use super::{Universe, dso_app_mag, dso_brightness, nebula_point_brightness};
+    use crate::catalog::Catalog;
+    use crate::view::Camera;
     use crate::view::starlight::{FaintestMag, StarLight};
+    use glam::DVec3;
+
+    /// The Sun lies inside the Milky Way's catalog entry (Celestia's `galaxies.dsc`: 27,720
+    /// ly from its centre, radius 50,000 ly), so looking towards Sagittarius with the glow off
+    /// shows no sprite for it; M 31, seen from the same place, keeps its own.
+    #[test]
+    fn no_sprite_for_a_galaxy_the_camera_is_inside() {
+        let mut catalog = Catalog::new();
+        let text = r#"
+Galaxy "Milky Way" { Type "SBc" RA 17.760278 Dec -28.936111 Distance 2.772e+04
+    Radius 5e+04 AbsMag -20.6 }
+Galaxy "M 31" { Type "Sb" RA 0.7123 Dec 41.2689 Distance 2.5e+06 Radius 7.0e+04
+    AbsMag -21.5 }
+"#;
+        let report = catalog.load_str(text, std::path::Path::new("two-galaxies.dsc"));
+        assert!(report.diagnostics.is_empty(), "{:?}", report.diagnostics);
+        let universe = Universe::from_catalog(catalog, Vec::new(), 16);
+        let sprite_from_sun = |name: &str| {
+            let id = universe.catalog.find(name).expect("loaded");
+            let at = universe.catalog.get(id).expect("an object").position_ly;
+            let camera = Camera::look_at(DVec3::ZERO, at, DVec3::Z, 45f64.to_radians());
+            universe.sprite_of(id, &camera, [160, 120], 6.5)
+        };
+        assert_eq!(sprite_from_sun("Milky Way"), None);
+        assert!(sprite_from_sun("M 31").is_some());
+    }
 
     /// A nebula of V 8.8 seen as a 1.5 px point: its light is a V 8.8 star's, worked out by
     /// hand from Celestia's linear law (faintest − m) / max(faintest − 1, 6) on a 2.5 px core.
