@@ -31,18 +31,19 @@
 # NGC 1435, the Merope Nebula: the Pleiades' dust, a sheet of interstellar dust the cluster
 # drifts through, lying just in front of the stars as seen from the Sun (Gibson & Nordsieck
 # 2003, ApJ 589, 362; White & Bally 1993, ApJ 409, 234), lit by Merope, Alcyone, Electra,
-# Maia and the rest. The box is centred among the four brightest lit stars at Merope's
-# Hipparcos 2 distance (380.1 ly): 1.36° across (4.5 ly at 380 ly), the densest dust south
-# of Merope; the sheet lies 0.9 to 2 ly in front of Merope.
+# Maia and the rest. The box is centred among the cluster's bright stars at its VLBI
+# distance (444.2 ly, Melis et al. 2014, Science 345, 1029; stars-nebulae.stc puts the
+# members there): 1.36° across (a radius of 5.26 ly at 444.2 ly), the densest dust south
+# of Merope; the sheet lies 0.9 to 2.4 ly in front of the stars.
 Nebula "NGC 1435:Merope Nebula"
 {
 	Type      "Reflection"
 	Mesh      "ngc1435.vol"
-	Intensity 200       # exposure (file head): Merope's own nebula just saturates
+	Intensity 60        # exposure (file head): the nebulosity round Merope and Alcyone just saturates
 	RA        3.7700000
 	Dec       24.130000
-	Distance  380.0
-	Radius    4.5       # half of 1.36° at 380 ly
+	Distance  444.2
+	Radius    5.26      # half of 1.36° at 444.2 ly
 	Axis      [0.02005499 -0.91488374 0.40321897]   # box +z to the Sun, +y north
 	Angle     33.456927
 	InfoURL   "https://en.wikipedia.org/wiki/Merope_Nebula"

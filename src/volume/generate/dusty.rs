@@ -250,9 +250,9 @@ pub(super) fn fill_dust_row(preset: Preset, dims: [u32; 3], j: u32, k: u32, row:
 // ---------------------------------------------------------------------------------------
 // The nebulae.
 
-/// Merope in the NGC 1435 box (catalog placement: RA 56.55°, Dec +24.13°, 380 ly, Radius
-/// 4.5 ly): Hipparcos 2 puts it 380.1 ly away, just behind the box centre.
-const MEROPE: Vec3 = Vec3::new(-0.043, -0.268, -0.030);
+/// Merope in the NGC 1435 box (catalog placement: RA 56.55°, Dec +24.13°, 444.2 ly, Radius
+/// 5.26 ly), at the cluster's distance as the box centre is (`catalogs/stars-nebulae.stc`).
+const MEROPE: Vec3 = Vec3::new(-0.043, -0.268, 0.0);
 
 /// NGC 1435, the Pleiades' dust around Merope: a thin, clumpy sheet of unrelated
 /// interstellar dust that the cluster is drifting through, lying in front of the stars as
@@ -261,8 +261,8 @@ const MEROPE: Vec3 = Vec3::new(-0.043, -0.268, -0.030);
 /// the nebulosity's brightness and colour need the dust mostly in front of the stars, in
 /// layers a fraction of a parsec to about a parsec from them; White & Bally 1993 (ApJ 409,
 /// 234) show the gas meeting the cluster from the south-west at ≈ 11 km/s, which combs it
-/// into the parallel striations the photographs show. Here: a sheet 0.9 to 2 ly in front of
-/// Merope (z = 0.2 to 0.45 box units at Radius 4.5 ly), warped and streaked, densest in
+/// into the parallel striations the photographs show. Here: a sheet 0.9 to 2.4 ly in front
+/// of the stars (z = 0.18 to 0.46 of the Radius, 5.26 ly), warped and streaked, densest in
 /// the Merope nebula south of the star, thinning to the box's edges.
 fn ngc1435(p: Vec3) -> (Vec3, f32) {
     const NOISE: Noise = Noise::new(0x0E1E_1435);
