@@ -226,7 +226,11 @@ fn issue_28_after_coarse_steps_the_resting_scene_is_still_exact() {
                 "{:?}",
                 layer.plan
             );
-            assert!(budgeted.status().line().ends_with("step ×8"));
+            let line = budgeted.status().line();
+            assert!(
+                line.ends_with(&format!("step ×{MAX_STEP_FACTOR}")),
+                "{line}"
+            );
         }
     }
     // At rest: the true step, tile after tile, until the frame is the direct one.

@@ -32,12 +32,13 @@ pub const BUDGET_RANGE_MS: (f64, f64) = (5.0, 1000.0);
 pub const MIN_SCALE: f64 = 1.0 / 16.0;
 /// The coarsest step a moving frame marches, as a multiple of the true step. At
 /// [`MIN_SCALE`] a layer pixel covers 16 × 16 window pixels, so the volume is already seen
-/// through a 16-pixel blur; 8 steps per true step keep a ray through a 256-voxel box (its
-/// default step one voxel) at 32 samples, about the layer's own resolution across the box,
-/// and with the scale's 256 it cuts a frame's samples by up to 2048. A coarser step would
-/// show the lattice as bands (a sample per 16 voxels) for little more speed, since the
-/// fixed part of the frame then dominates.
-pub const MAX_STEP_FACTOR: u32 = 8;
+/// through a 16-pixel blur; 16 steps per true step keep a ray through a 256-voxel box (its
+/// default step one voxel) at 16 samples, one per layer pixel's width across the box, and
+/// with the scale's 256 a frame's samples drop by up to 4096. ×8 was the limit until the
+/// Merope Nebula was lit by all 12 of its Pleiades (issue 28): inside its box at ×8 and
+/// 1/16 a frame took 60–71 ms on lavapipe, over twice the budget, since a dusty sample
+/// there reads 12 stars' optical depths; at ×16 the same frames take 50–56 ms.
+pub const MAX_STEP_FACTOR: u32 = 16;
 /// The edge of the largest refinement tile, in window pixels.
 pub const TILE_PX: u32 = 64;
 /// The refinement tile edges a rest may use, largest first: it takes the first whose
