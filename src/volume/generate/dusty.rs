@@ -430,8 +430,14 @@ fn ic2118(p: Vec3) -> (Vec3, f32) {
     let rho_axis = (p.y * p.y + p.z * p.z).sqrt();
     let width = 0.2 + 0.22 * t.clamp(0.0, 1.0).powf(0.7);
     let warp = 0.05 * NOISE.fbm(p * 3.0, 3);
-    let tail = if (0.0..1.0).contains(&t) {
-        bump(rho_axis + warp, width) * (1.0 - t).powf(0.8) * (0.4 + 0.6 * (-2.0 * t).exp())
+    // The tail starts inside the head, smoothly: begun at full density on the head's
+    // centre plane (t = 0) it drew that plane as a bright straight edge across the head.
+    let tail = if (-0.15..1.0).contains(&t) {
+        let tc = t.max(0.0);
+        bump(rho_axis + warp, width)
+            * smoothstep(-0.15, 0.1, t)
+            * (1.0 - tc).powf(0.8)
+            * (0.4 + 0.6 * (-2.0 * tc).exp())
     } else {
         0.0
     };
