@@ -129,7 +129,7 @@ Nebula "Horsehead Nebula:Barnard 33:IC 434"
 {
 	Type      "Dark"
 	Mesh      "horsehead.vol"
-	Intensity 4          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
+	Intensity 8          # Nebulon extension: starting intensity (Shift / Ctrl tune it)
 	RA        5.6830533
 	Dec       -2.458300
 	Distance  1350

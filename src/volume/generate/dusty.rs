@@ -534,15 +534,15 @@ fn horsehead(p: Vec3) -> (Vec3, f32) {
     // a low-frequency noise moves by up to ±0.6, and its faces are warped.
     let thin = 0.6 * NOISE.fbm(p * 1.4 + Vec3::splat(8.0), 2);
     let fade = |beyond: f32| (-beyond.max(0.0) / L1630_FADE).exp();
-    let lateral = fade(p.y.abs() + thin - 0.3);
-    let eastward = fade(-0.35 - (p.x - thin));
+    let lateral = fade(p.y.abs() + thin - 0.7);
+    let eastward = fade(-0.8 - (p.x - thin));
     let slab = fade((p.z + 0.12 * NOISE.fbm(p * 1.8 - Vec3::splat(3.0), 2)).abs() - 0.15);
     let cloud = smoothstep(front + 0.03, front - 0.08, p.x) * slab * lateral * eastward;
-    // The neck from the front to the head, and the head leaning north-west.
+    // The neck, rising north-westwards from the front to the head, and the head.
     let neck_t = ((p.x - front) / (HORSE_HEAD.x - front)).clamp(0.0, 1.0);
     let neck_c = Vec3::new(
         front + neck_t * (HORSE_HEAD.x - front),
-        -0.05 + neck_t * (HORSE_HEAD.y + 0.05) - 0.08 * neck_t * (1.0 - neck_t),
+        -0.3 + neck_t * (HORSE_HEAD.y + 0.3) - 0.08 * neck_t * (1.0 - neck_t),
         HORSE_HEAD.z,
     );
     let neck = bump((p - neck_c).length(), 0.15 + 0.06 * (1.0 - neck_t));
@@ -551,7 +551,7 @@ fn horsehead(p: Vec3) -> (Vec3, f32) {
     let head = ball(head_q, Vec3::ZERO, 1.0);
     // The snout, pointing south-west, and the ears, up.
     let snout = ball(p, HORSE_HEAD + Vec3::new(0.15, -0.17, 0.0), 0.1);
-    let ears = ball(p, HORSE_HEAD + Vec3::new(-0.05, 0.27, 0.0), 0.07);
+    let ears = ball(p, HORSE_HEAD + Vec3::new(-0.05, 0.21, 0.0), 0.08);
     let horse = neck.max(head).max(snout).max(ears);
     // IC 434 behind, west of the front, brightest at the front and fading westwards.
     // IC 434 goes on beyond the box: it fades out north, south and west inside it, so that
