@@ -25,7 +25,7 @@ pub const FADE_START_RADII: f64 = 2.0;
 /// How much of a sprite shows with the camera `distance_ly` from the centre of an object
 /// of `radius_ly`: 1 from [`FADE_START_RADII`] radii out, 0 at one radius and inside.
 pub fn outside_fade(distance_ly: f64, radius_ly: f64) -> f32 {
-    if !(radius_ly > 0.0) {
+    if radius_ly.is_nan() || radius_ly <= 0.0 {
         return 1.0;
     }
     let t = ((distance_ly / radius_ly - 1.0) / (FADE_START_RADII - 1.0)).clamp(0.0, 1.0);
