@@ -37,8 +37,13 @@ use crate::view::starlight::{
 pub const REACH_RADII: f64 = 3.0;
 /// ... when it delivers at least this fraction of the brightest lighting star's light.
 pub const LIGHT_FRACTION: f64 = 0.01;
-/// The most stars that light one nebula.
-pub const MAX_LIGHTS: usize = 16;
+/// The most stars that light one nebula, brightest first. Each costs an optical-depth
+/// volume and 8 texel loads per dusty sample, so this bounds a lit nebula's frame. The
+/// shader holds up to 16 (`MAX_DUST_STARS`); 12 is what the Merope Nebula's tour affords
+/// on lavapipe: the Pleiades at their cluster's distance put 21 stars in its reach, and
+/// lit by the brightest 16 its tour's p99 was 71–72.5 ms, against 53–65 ms by 12, which
+/// give about 92 % of the 21's light.
+pub const MAX_LIGHTS: usize = 12;
 
 /// The flux of magnitude 0 in pixel values × steradians (see the module docs): the star
 /// pass's saturated core, ∫(1 − (r/R)²)² dA = πR²/3 pixels with R half the default disc
