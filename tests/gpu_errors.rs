@@ -249,6 +249,43 @@ fn issue_29_shot_beyond_the_devices_size_limit_exits_1_naming_it() {
 }
 
 #[test]
+fn shot_cpu_beyond_its_size_limit_exits_1_naming_it_before_drawing() {
+    let dir = temp_dir("cpu-size");
+    let vol = small_vol(&dir);
+    for size in ["100000x10", "10000x10000"] {
+        let out = nebulon(&dir)
+            .args(["shot", "--cpu", "--size", size, "--vol"])
+            .arg(&vol)
+            .arg("--out")
+            .arg(dir.join("x.png"))
+            .output()
+            .expect("run nebulon shot");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{size}: {stderr}");
+        assert!(stderr.contains(size), "{stderr}");
+        assert!(
+            stderr.contains("16384") && stderr.contains("67108864"),
+            "{stderr}"
+        );
+        assert!(!dir.join("x.png").exists());
+    }
+    // Within the limits it draws.
+    let out = nebulon(&dir)
+        .args(["shot", "--cpu", "--size", "16x12", "--vol"])
+        .arg(&vol)
+        .arg("--out")
+        .arg(dir.join("x.png"))
+        .output()
+        .expect("run nebulon shot");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn issue_29_shot_exits_1_when_the_real_loader_panics() {
     let dir = temp_dir("panic");
     small_vol(&dir);

@@ -284,7 +284,30 @@ fn settings_of(args: &ShotArgs) -> anyhow::Result<RenderSettings> {
     })
 }
 
+/// The largest side `shot --cpu` draws: lavapipe's own 2-D texture limit, the largest the
+/// GPU path draws here.
+const CPU_MAX_SIDE: u32 = 16_384;
+/// The most pixels `shot --cpu` draws: 64 Mpx, 256 MiB of RGBA. The CPU reference takes
+/// seconds per megapixel on a small volume and minutes on a large one, so a larger image is
+/// a mistake, refused with a message before anything is allocated.
+const CPU_MAX_PIXELS: u64 = 1 << 26;
+
+/// Refuses a `shot --cpu` size beyond [`CPU_MAX_SIDE`] or [`CPU_MAX_PIXELS`], naming both.
+fn check_cpu_size([w, h]: [u32; 2]) -> anyhow::Result<()> {
+    let pixels = u64::from(w) * u64::from(h);
+    if w.max(h) > CPU_MAX_SIDE || pixels > CPU_MAX_PIXELS {
+        anyhow::bail!(
+            "shot --cpu draws at most {CPU_MAX_SIDE} pixels a side and {CPU_MAX_PIXELS} pixels \
+             in all; {w}x{h} is {pixels} (the GPU path takes what the device allows)"
+        );
+    }
+    Ok(())
+}
+
 pub(super) fn shot(args: ShotArgs) -> anyhow::Result<ExitCode> {
+    if args.cpu {
+        check_cpu_size(args.size)?;
+    }
     let settings = settings_of(&args)?;
     let fov = args.pose.fov_rad();
     if let Some(vol_path) = &args.vol {
