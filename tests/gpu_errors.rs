@@ -226,19 +226,29 @@ fn limit_value(text: &str, limit: &str) -> Option<u64> {
     digits.parse().ok()
 }
 
-#[test]
-fn issue_29_shot_beyond_the_devices_size_limit_exits_1_naming_it() {
-    let dir = temp_dir("size");
-    let vol = small_vol(&dir);
-    let out = nebulon(&dir)
-        .args(["shot", "--size", "100000x10", "--vol"])
-        .arg(&vol)
+/// `nebulon shot --vol vol --out dir/x.png` with `args` before `--vol`: its exit and stderr.
+fn shot_vol(dir: &Path, vol: &Path, args: &[&str]) -> (Option<i32>, String) {
+    let out = nebulon(dir)
+        .arg("shot")
+        .args(args)
+        .arg("--vol")
+        .arg(vol)
         .arg("--out")
         .arg(dir.join("x.png"))
         .output()
         .expect("run nebulon shot");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn issue_29_shot_beyond_the_devices_size_limit_exits_1_naming_it() {
+    let dir = temp_dir("size");
+    let vol = small_vol(&dir);
+    let (code, stderr) = shot_vol(&dir, &vol, &["--size", "100000x10"]);
+    assert_eq!(code, Some(1), "{stderr}");
     let value = limit_value(&stderr, "max_texture_dimension_2d")
         .unwrap_or_else(|| panic!("the message names the limit and its value: {stderr}"));
     assert!(value < 100_000, "{stderr}");
@@ -253,15 +263,8 @@ fn shot_cpu_beyond_its_size_limit_exits_1_naming_it_before_drawing() {
     let dir = temp_dir("cpu-size");
     let vol = small_vol(&dir);
     for size in ["100000x10", "10000x10000"] {
-        let out = nebulon(&dir)
-            .args(["shot", "--cpu", "--size", size, "--vol"])
-            .arg(&vol)
-            .arg("--out")
-            .arg(dir.join("x.png"))
-            .output()
-            .expect("run nebulon shot");
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{size}: {stderr}");
+        let (code, stderr) = shot_vol(&dir, &vol, &["--cpu", "--size", size]);
+        assert_eq!(code, Some(1), "{size}: {stderr}");
         assert!(stderr.contains(size), "{stderr}");
         assert!(
             stderr.contains("16384") && stderr.contains("67108864"),
@@ -270,18 +273,9 @@ fn shot_cpu_beyond_its_size_limit_exits_1_naming_it_before_drawing() {
         assert!(!dir.join("x.png").exists());
     }
     // Within the limits it draws.
-    let out = nebulon(&dir)
-        .args(["shot", "--cpu", "--size", "16x12", "--vol"])
-        .arg(&vol)
-        .arg("--out")
-        .arg(dir.join("x.png"))
-        .output()
-        .expect("run nebulon shot");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (code, stderr) = shot_vol(&dir, &vol, &["--cpu", "--size", "16x12"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(dir.join("x.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
