@@ -35,7 +35,7 @@ pub const MIN_SCALE: f64 = 1.0 / 16.0;
 /// through a 16-pixel blur; 16 steps per true step keep a ray through a 256-voxel box (its
 /// default step one voxel) at 16 samples, one per layer pixel's width across the box, and
 /// with the scale's 256 a frame's samples drop by up to 4096. ×8 was the limit until the
-/// Merope Nebula was lit by all 12 of its Pleiades (issue 28): inside its box at ×8 and
+/// Merope Nebula was lit by 12 of the Pleiades (issue 28): inside its box at ×8 and
 /// 1/16 a frame took 60–71 ms on lavapipe, over twice the budget, since a dusty sample
 /// there reads 12 stars' optical depths; at ×16 the same frames take 50–56 ms.
 pub const MAX_STEP_FACTOR: u32 = 16;
