@@ -58,8 +58,8 @@ use super::phase::{Optics, henyey_greenstein};
 use crate::raymarch::NebulaUniforms;
 use crate::raymarch::cpu::{CpuVolume, intersect_box, intersect_range, shade_pixel};
 use crate::raymarch::gpu_data::{
-    BIG, FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, METHOD_EXACT, METHOD_MIDPOINT, METHOD_RIEMANN,
-    METHOD_RIEMANN_LAST, NebulaView,
+    BIG, FLAG_EARLY_EXIT, FLAG_SKIP_EMPTY, MAX_DUST_STARS, METHOD_EXACT, METHOD_MIDPOINT,
+    METHOD_RIEMANN, METHOD_RIEMANN_LAST, NebulaView,
 };
 use crate::view::Pass;
 
@@ -294,7 +294,7 @@ fn dust_sample(
             * (vol.optics.albedo() * kappa);
     }
     let lit = if kappa > 0.0 {
-        stars.len().min(MAX_LIGHTS) as u32
+        stars.len().min(MAX_DUST_STARS) as u32
     } else {
         0
     };
@@ -304,9 +304,6 @@ fn dust_sample(
         loads: 8 * (u32::from(in_d) + u32::from(in_e) + lit),
     }
 }
-
-/// The most stars the shader's uniform block holds (`MAX_DUST_STARS`).
-const MAX_LIGHTS: usize = 16;
 
 // fn uniform_step: a step of length h and uniform extinction κ: its weight
 // `(1 − e^{−κh})/κ` (h where κh is tiny) and its transmittance `e^{−κh}`.

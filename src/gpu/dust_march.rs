@@ -16,8 +16,8 @@ use crate::dust::phase::Optics;
 use crate::dust::scatter::Star;
 use crate::raymarch::gpu_data::BIG;
 
-/// The most stars that light one nebula (the uniform block's array).
-pub const MAX_DUST_STARS: usize = 16;
+/// The most stars that light one nebula's dust on the device (the uniform block's array).
+pub use crate::raymarch::gpu_data::MAX_DUST_STARS;
 
 pub use crate::dust::scatter::{DUST_OPAQUE, kappa_occupied};
 

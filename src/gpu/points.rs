@@ -61,6 +61,12 @@ pub enum PointKind {
 }
 
 impl PointKind {
+    /// The sprite's full alpha, outside its object: the most light a sprite of this kind
+    /// carries.
+    pub fn alpha(self) -> f32 {
+        self.colour()[3]
+    }
+
     fn colour(self) -> [f32; 4] {
         match self {
             PointKind::Galaxy => [0.75, 0.8, 1.0, 0.55],
@@ -193,7 +199,7 @@ mod tests {
         assert_eq!(outside_fade(1.0, 0.0), 1.0);
 
         let cam = camera_at_origin_looking_down_z();
-        let alpha = PointKind::Galaxy.colour()[3];
+        let alpha = PointKind::Galaxy.alpha();
         let at = |d: f64| sprite(&cam, 120, DVec3::new(0.0, 0.0, -d), 10.0, PointKind::Galaxy);
         assert_eq!(at(50.0).expect("outside").colour[3], alpha);
         let half = at(15.0).expect("fading").colour[3];

@@ -54,6 +54,8 @@ pub const METHOD_MIDPOINT: u32 = 2;
 pub const METHOD_EXACT: u32 = 3;
 pub const FLAG_SKIP_EMPTY: u32 = 1;
 pub const FLAG_EARLY_EXIT: u32 = 2;
+/// The most stars the dusty march's uniform block holds (`struct Dust` in the shader).
+pub const MAX_DUST_STARS: usize = 16;
 /// "Infinity" for slab tests and exits.
 pub const BIG: f32 = 3.0e38;
 /// A direction component below this is parallel to the slab.
@@ -147,11 +149,11 @@ pub struct NebulaView {
 /// loads of one trilinear emission lookup, the march's cost being its loads): a dusty
 /// sample in the dust loads the emission's 8 corners, κ's 8 and, per star, 8 of its τ
 /// atlas (with an `exp` and a Henyey–Greenstein phase), so (16 + 8 · stars) / 8 =
-/// 2 + stars. The count is clamped at the shader's `MAX_DUST_STARS` (16). The frame
+/// 2 + stars. The count is clamped at [`MAX_DUST_STARS`]. The frame
 /// budget's model measures its own cost per weighted sample; this only makes a dusty and an
 /// emission draw commensurable.
 pub fn dusty_sample_cost(stars: u32) -> f64 {
-    2.0 + f64::from(stars.min(16))
+    2.0 + f64::from(stars.min(MAX_DUST_STARS as u32))
 }
 
 /// Below this distance to the box (path units) the camera counts as touching it, and the

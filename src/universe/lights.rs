@@ -44,6 +44,7 @@ pub const LIGHT_FRACTION: f64 = 0.01;
 /// lit by the brightest 16 its tour's p99 was 71–72.5 ms, against 53–65 ms by 12, which
 /// give about 92 % of the 21's light.
 pub const MAX_LIGHTS: usize = 12;
+const _: () = assert!(MAX_LIGHTS <= crate::raymarch::gpu_data::MAX_DUST_STARS);
 
 /// The flux of magnitude 0 in pixel values × steradians (see the module docs): the star
 /// pass's saturated core, ∫(1 − (r/R)²)² dA = πR²/3 pixels with R half the default disc

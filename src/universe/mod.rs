@@ -521,33 +521,32 @@ impl Universe {
         let d = (o.position_ly - camera.position_ly).length();
         // The dust between here and it, less what its magnitude already holds ([`dimming`]).
         let dust_v = self.dust_dimming().map_or(0.0, |c| c.object_v(id));
-        let peak = match (kind, abs_mag) {
+        // The share of the sprite's full alpha (its kind's, faded near the object by
+        // [`crate::gpu::points::outside_fade`]) its light gives it.
+        let share = match (kind, abs_mag) {
             (PointKind::Nebula, Some(m)) => {
                 let light = StarLight {
                     faintest_mag: FaintestMag::clamped(faintest_mag),
                     ..StarLight::default()
                 };
-                // The sprite's colour has its largest channel 1, as a star's; its alpha
-                // holds the fade near the nebula ([`crate::gpu::points::outside_fade`]).
-                let fade = crate::gpu::points::outside_fade(d, o.radius_ly);
-                (nebula_point_brightness(m + dust_v, d, s.position_radius[3], &light) * fade)
-                    .min(s.colour[3])
+                // A star's light (the sprite's colour has its largest channel 1, as a
+                // star's), at most the kind's full alpha.
+                let b = nebula_point_brightness(m + dust_v, d, s.position_radius[3], &light);
+                (b / kind.alpha()).min(1.0)
             }
             (PointKind::Galaxy, Some(m)) => {
-                s.colour[3]
-                    * dso_brightness_through(GALAXY_AVERAGE_ABS_MAG, m, d, faintest_mag, dust_v)
+                dso_brightness_through(GALAXY_AVERAGE_ABS_MAG, m, d, faintest_mag, dust_v)
             }
             (PointKind::Globular, Some(m)) => {
-                s.colour[3]
-                    * dso_brightness_through(GLOBULAR_AVERAGE_ABS_MAG, m, d, faintest_mag, dust_v)
+                dso_brightness_through(GLOBULAR_AVERAGE_ABS_MAG, m, d, faintest_mag, dust_v)
             }
             // No magnitude and no volume: drawn as it always was.
-            _ => s.colour[3],
+            _ => 1.0,
         };
-        if peak <= 0.0 {
+        if share <= 0.0 {
             return None;
         }
-        s.colour[3] = peak;
+        s.colour[3] *= share;
         if dust_v != 0.0 {
             let [r, g, b, _] = s.colour;
             let ext = crate::galaxy::dimming::bvr_of_v(f64::from(dust_v)).map(|e| e as f32);
