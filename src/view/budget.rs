@@ -724,6 +724,15 @@ mod tests {
         (plan, ms)
     }
 
+    /// A 33 ms budget calibrated by ten moving frames of `fp` at their true times.
+    fn calibrated(fp: &[Footprint]) -> FrameBudget {
+        let mut b = FrameBudget::new(33.0);
+        for i in 0..10 {
+            moving(&mut b, i, fp);
+        }
+        b
+    }
+
     /// Plays the resting scene `fp` until its plan is `Full`, each frame observed at its
     /// true time; `each` sees every frame before that (its index from 0, the plan, its ms,
     /// the budget after it). Returns the frames played, the `Full` one included.
@@ -777,11 +786,8 @@ mod tests {
 
     #[test]
     fn at_rest_refines_to_full_resolution_within_the_budget() {
-        let mut b = FrameBudget::new(33.0);
         let fp = scene(300.0);
-        for i in 0..10 {
-            moving(&mut b, i, &fp);
-        }
+        let mut b = calibrated(&fp);
         let mut covered = 0;
         rest_until_full(&mut b, &fp, 60, |frame, plan, ms, _| match *plan {
             LayerPlan::Refine {
@@ -915,11 +921,8 @@ mod tests {
 
     #[test]
     fn issue_28_at_rest_the_step_is_the_true_one() {
-        let mut b = FrameBudget::new(33.0);
         let costly = inside(20_000.0);
-        for i in 0..10 {
-            moving(&mut b, i, &costly);
-        }
+        let mut b = calibrated(&costly);
         assert_eq!(b.plan(b"rest", SIZE, &costly).step_factor(), 8);
         for frame in 0..5 {
             let plan = b.plan(b"rest", SIZE, &costly);
@@ -1047,10 +1050,7 @@ mod tests {
         // 164 ms, of 32 px 41 ms, of 16 px 10 ms; the budget leaves 29 ms beside the fixed
         // 4 ms.
         let costly = inside(20_000.0);
-        let mut b = FrameBudget::new(33.0);
-        for i in 0..10 {
-            moving(&mut b, i, &costly);
-        }
+        let mut b = calibrated(&costly);
         b.plan(b"rest", SIZE, &costly);
         let mut covered = 0;
         let frames = rest_until_full(&mut b, &costly, 4000, |frame, plan, ms, b| {
