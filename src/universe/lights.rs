@@ -37,13 +37,13 @@ use crate::view::starlight::{
 pub const REACH_RADII: f64 = 3.0;
 /// ... when it delivers at least this fraction of the brightest lighting star's light.
 pub const LIGHT_FRACTION: f64 = 0.01;
-/// The most stars that light one nebula, brightest first. Each costs an optical-depth
-/// volume and 8 texel loads per dusty sample, so this bounds a lit nebula's frame. The
-/// shader holds up to 16 (`MAX_DUST_STARS`); 12 is what the Merope Nebula's tour affords
-/// on lavapipe: the Pleiades at their cluster's distance put 21 stars in its reach, and
-/// lit by the brightest 16 its tour's p99 was 71–72.5 ms, against 53–65 ms by 12, which
-/// give about 92 % of the 21's light.
-pub const MAX_LIGHTS: usize = 12;
+/// The most stars that light one nebula, brightest first: all the shader holds
+/// (`MAX_DUST_STARS`). Each costs an optical-depth volume and 8 texel loads per dusty
+/// sample, which the frame budget weighs. The Pleiades at their cluster's distance put 21
+/// stars in the Merope Nebula's reach; its brightest 16 give about 95 % of their light.
+/// Lit by 16 or by 12, six interleaved runs of its tour each gave p99 within 44.9–65.3 ms
+/// (medians 59.3 and 57.4 ms): the budget absorbs the extra stars.
+pub const MAX_LIGHTS: usize = 16;
 const _: () = assert!(MAX_LIGHTS <= crate::raymarch::gpu_data::MAX_DUST_STARS);
 
 /// The flux of magnitude 0 in pixel values × steradians (see the module docs): the star

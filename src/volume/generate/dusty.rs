@@ -430,8 +430,9 @@ fn ic2118(p: Vec3) -> (Vec3, f32) {
     let rho_axis = (p.y * p.y + p.z * p.z).sqrt();
     let width = 0.2 + 0.22 * t.clamp(0.0, 1.0).powf(0.7);
     let warp = 0.05 * NOISE.fbm(p * 3.0, 3);
-    // The tail starts inside the head, smoothly: begun at full density on the head's
-    // centre plane (t = 0) it drew that plane as a bright straight edge across the head.
+    // The tail starts inside the head, smoothly (over t from −0.15 to 0.1, this model's
+    // choice): begun at full density on the head's centre plane (t = 0) it drew that plane
+    // as a bright straight edge across the head.
     let tail = if (-0.15..1.0).contains(&t) {
         let tc = t.max(0.0);
         bump(rho_axis + warp, width)
@@ -531,14 +532,17 @@ fn horsehead(p: Vec3) -> (Vec3, f32) {
     // as the window's ellipse or its faces as straight edges against the Milky Way's glow,
     // it thins out inside the box exponentially (by e every [`L1630_FADE`]: its optical
     // depth, tens through the slab, falls gradually to the window), beyond a wavy line that
-    // a low-frequency noise moves by up to ±0.6, and its faces are warped.
+    // a low-frequency noise moves by up to ±0.6, and its faces are warped. It fills the
+    // east of the front up to |y| 0.7 and x −0.8 before it thins (this model's choice: a
+    // narrower strip read as a hammer's head with the neck for its handle).
     let thin = 0.6 * NOISE.fbm(p * 1.4 + Vec3::splat(8.0), 2);
     let fade = |beyond: f32| (-beyond.max(0.0) / L1630_FADE).exp();
     let lateral = fade(p.y.abs() + thin - 0.7);
     let eastward = fade(-0.8 - (p.x - thin));
     let slab = fade((p.z + 0.12 * NOISE.fbm(p * 1.8 - Vec3::splat(3.0), 2)).abs() - 0.15);
     let cloud = smoothstep(front + 0.03, front - 0.08, p.x) * slab * lateral * eastward;
-    // The neck, rising north-westwards from the front to the head, and the head.
+    // The neck, rising north-westwards from the front to the head, and the head (the
+    // neck's base and the ears' place are this model's choice, for the silhouette).
     let neck_t = ((p.x - front) / (HORSE_HEAD.x - front)).clamp(0.0, 1.0);
     let neck_c = Vec3::new(
         front + neck_t * (HORSE_HEAD.x - front),
